@@ -12,6 +12,14 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
 endif()
 
+# Blender 4.2+ itself requires x86-64-v2 (SSE4.2): floor/ceil/round inline as single instructions.
+# No FMA (x86-64-v3), so results stay bit-identical to the baseline build. sqrt never sets errno
+# here, which lets the compiler vectorise it; no value changes.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  add_compile_options(-march=x86-64-v2)
+endif()
+add_compile_options(-fno-math-errno)
+
 option(ATOLL_WERROR "Treat warnings as errors" OFF)
 option(ATOLL_BUILD_TESTS "Build the native tests" ON)
 option(ATOLL_BUILD_BENCHMARKS "Build the benchmarks" ON)

@@ -5,14 +5,16 @@
 //   atoll erode [SCENE.json] [--preset NAME] [-o DIR]     erode a terrain (preset's or the scene's) and write it
 //   atoll presets                                          list the erosion presets
 #include <CLI/CLI.hpp>
+#include <tbb/global_control.h>
 
 #include <chrono>
-#include <filesystem>
-#include <nlohmann/json.hpp>
-#include <sstream>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
 
 #include "atoll/core/Error.h"
 #include "atoll/erosion/ErosionScene.h"
@@ -108,6 +110,9 @@ int runErode(const std::string& scenePath, const std::string& preset, const std:
 int main(int argc, char** argv) {
   CLI::App app{"Atoll: coral reef islands and underwater terrains from sketches"};
   app.require_subcommand(1);
+  int threads = 0;
+  app.add_option("-j,--threads", threads, "Worker threads (default: all cores); results do not depend on it")
+      ->check(CLI::Range(1, 1024));
 
   std::string scenePath, outDir = "output", stem = "island";
   int resolution = 0;
@@ -136,6 +141,8 @@ int main(int argc, char** argv) {
   auto* presets = app.add_subcommand("presets", "List the erosion presets");
 
   CLI11_PARSE(app, argc, argv);
+  std::optional<tbb::global_control> threadLimit;
+  if (threads > 0) threadLimit.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
   try {
     if (*island) return runIsland(scenePath, outDir, resolution, stem);
     if (*erode) return runErode(erodeScene, erodePreset, erodeOut, erodeParticles, erodeIterations);

@@ -334,16 +334,16 @@ TEST(HeightFieldTerrain, BadInputsThrowNamingTheValue) {
   g.nx = 4;
   g.ny = 4;
   g.cellSize = {0.0, 1.0};
-  expectInputError([&] { HeightFieldTerrain t{Grid<float>(g)}; }, "height.geometry.cellSize", "0.000000");
+  expectInputError([&] { HeightFieldTerrain t{Grid<float>(g)}; }, "height.geometry.cellSize", "got (0, 1)");
   g.cellSize = {1.0, 1.0};
   Grid<float> bad(g, 1.0f);
   bad(2, 3) = std::numeric_limits<float>::quiet_NaN();
   expectInputError([&] { HeightFieldTerrain t{bad}; }, "height", "(2, 3)");
-  expectInputError([&] { HeightFieldTerrain t(Grid<float>(g, 1.0f), 2.0); }, "floorHeight", "2.000000");
-  expectInputError([&] { HeightFieldTerrain t(Grid<float>(g, 1.0f), std::nullopt, -1.0); }, "headroom", "-1.000000");
+  expectInputError([&] { HeightFieldTerrain t(Grid<float>(g, 1.0f), 2.0); }, "floorHeight", "floor height 2 m");
+  expectInputError([&] { HeightFieldTerrain t(Grid<float>(g, 1.0f), std::nullopt, -1.0); }, "headroom", "got -1");
   HeightFieldTerrain t(Grid<float>(g, 1.0f));
-  expectInputError([&] { t.applyChange(Vec3(1, 1, 1), 0.0, 1.0); }, "radius", "0.000000");
-  expectInputError([&] { t.applyChange(Vec3(1, 1, 1), -2.0, 1.0); }, "radius", "-2.000000");
+  expectInputError([&] { t.applyChange(Vec3(1, 1, 1), 0.0, 1.0); }, "radius", "got 0");
+  expectInputError([&] { t.applyChange(Vec3(1, 1, 1), -2.0, 1.0); }, "radius", "got -2");
   expectInputError([&] { t.applyChange(Vec3(1, 1, 1), kNaN, 1.0); }, "radius", "nan");
   expectInputError([&] { t.applyChange(Vec3(1, kNaN, 1), 1.0, 1.0); }, "center", "nan");
   expectInputError([&] { t.applyChange(Vec3(1, 1, 1), 1.0, kNaN); }, "volume", "nan");
@@ -476,12 +476,12 @@ TEST(LayeredTerrain, GeometryIsTheSurfaceOfTheStacks) {
 TEST(LayeredTerrain, BadInputsThrowNamingTheValue) {
   const Grid<float> base = heightGrid(4, 4, 1.0, {0.0, 0.0}, [](double, double) { return 0.0; });
   Grid<float> th(base.geometry(), 1.0f);
-  expectInputError([&] { LayeredTerrain t(base, {{"rock", 0.0}}, {{0, th}}, 0); }, "materials[0].hardness", "0.000000");
+  expectInputError([&] { LayeredTerrain t(base, {{"rock", 0.0}}, {{0, th}}, 0); }, "materials[0].hardness", "got 0");
   expectInputError(
       [&] {
         LayeredTerrain t(base, {{"rock", -2.0}}, {{0, th}}, 0);
       },
-      "materials[0].hardness", "-2.000000");
+      "materials[0].hardness", "got -2");
   expectInputError([&] { LayeredTerrain t(base, {{"", 1.0}}, {{0, th}}, 0); }, "materials[0].name", "empty");
   expectInputError([&] { LayeredTerrain t(base, {{"rock", 1.0}}, {{3, th}}, 0); }, "layers[0].material", "3");
   expectInputError([&] { LayeredTerrain t(base, {{"rock", 1.0}}, {{0, th}}, 7); }, "sedimentMaterial", "7");
@@ -492,7 +492,7 @@ TEST(LayeredTerrain, BadInputsThrowNamingTheValue) {
   expectInputError([&] { LayeredTerrain t(base, {{"rock", 1.0}}, {{0, other}}, 0); }, "layers[0].thickness", "5 x 4");
   expectInputError([&] { LayeredTerrain t(Grid<float>(), {{"rock", 1.0}}, {}, 0); }, "baseHeight", "0 x 0");
   LayeredTerrain t(base, {{"rock", 1.0}}, {{0, th}}, 0);
-  expectInputError([&] { t.applyChange(Vec3(1, 1, 1), -1.0, 1.0); }, "radius", "-1.000000");
+  expectInputError([&] { t.applyChange(Vec3(1, 1, 1), -1.0, 1.0); }, "radius", "got -1");
   expectInputError([&] { t.applyChange(Vec3(1, 1, kNaN), 1.0, 1.0); }, "center", "nan");
   expectInputError([&] { t.stack(4, 0); }, "cell", "(4, 0)");
   expectInputError([&] { t.materialThickness(0, 0, 1); }, "material", "1");
@@ -525,12 +525,46 @@ TEST(DensityVoxels, DepositThenRemoveChangesMatterByExactlyQ) {
   EXPECT_EQ(t.name(), "density voxels");
 }
 
+TEST(VoxelLattice, CachedBallsEqualBallsBuiltPerCall) {
+  // The first 8 radii are cached, later ones built per call: both must give the same ball.
+  const Grid3Geometry g = voxelGeometry(20, 20, 20, 0.5, Vec3(-1.0, 2.0, 0.25));
+  const VoxelLattice warm(g), cold(g);
+  std::vector<VoxelWeight> a, b;
+  for (int n = 0; n < 8; ++n) warm.ball(Vec3(4.0, 7.0, 5.0), 0.3 + 0.1 * n, a);  // fill the cache
+  for (int n = 0; n < 8; ++n) cold.ball(Vec3(4.0, 7.0, 5.0), 5.0 + 0.1 * n, a);  // and this one with others
+  const Vec3 centres[] = {{4.03, 7.11, 5.27}, {-0.9, 2.1, 0.3}, {8.6, 11.7, 9.9}, {3.3, 6.5, 0.4}};
+  for (const Vec3& c : centres) {
+    for (double r : {0.3, 0.6, 1.1}) {
+      ASSERT_EQ(warm.ball(c, r, a), cold.ball(c, r, b));
+      ASSERT_EQ(a.size(), b.size());
+      for (std::size_t m = 0; m < a.size(); ++m) {
+        EXPECT_EQ(a[m].index, b[m].index);
+        EXPECT_EQ(a[m].weight, b[m].weight);  // bitwise
+      }
+      // The weights are eq. 5.15's about the centre snapped to a quarter voxel, in (0, 1].
+      double sum = 0.0;
+      for (const VoxelWeight& v : a) {
+        EXPECT_GE(v.weight, 0.0);
+        EXPECT_LE(v.weight, 1.0);
+        sum += v.weight;
+      }
+      EXPECT_NEAR(warm.ballWeightSum(warm.ball(c, r)), sum, 1e-12);
+    }
+  }
+  // A ball wholly outside the grid touches nothing; a tiny one the voxel holding its centre.
+  EXPECT_FALSE(warm.ball(Vec3(50.0, 50.0, 50.0), 1.0, a));
+  ASSERT_TRUE(warm.ball(Vec3(4.01, 7.01, 5.01), 0.01, a));
+  ASSERT_EQ(a.size(), 1u);
+  EXPECT_EQ(a[0].weight, 1.0);
+}
+
 TEST(DensityVoxels, WeightsAreLinearInDistanceAndStayInTheBall) {
   const Grid3Geometry g = voxelGeometry(16, 16, 16, 1.0);
   DensityVoxels t(Grid3<float>(g, 0.0f));
-  const Vec3 c(7.3, 8.1, 7.6);
   const double r = 3.2, q = 2.0;
-  t.applyChange(c, r, q);
+  t.applyChange(Vec3(7.3, 8.1, 7.6), r, q);
+  // The ball is taken around the centre snapped to the nearest quarter voxel.
+  const Vec3 c(7.25, 8.0, 7.5);
   double sumW = 0;
   for (int k = 0; k < 16; ++k) {
     for (int j = 0; j < 16; ++j) {
@@ -657,9 +691,9 @@ TEST(DensityVoxels, HardnessIsTheSoftestNearbyMaterialAndSteersRemoval) {
 TEST(DensityVoxels, BadInputsThrowNamingTheValue) {
   expectInputError([] { DensityVoxels t{Grid3<float>()}; }, "density", "0 x 0 x 0");
   Grid3Geometry g = voxelGeometry(3, 3, 3, 0.0);
-  expectInputError([&] { DensityVoxels t{Grid3<float>(g)}; }, "density.geometry.voxelSize", "0.000000");
+  expectInputError([&] { DensityVoxels t{Grid3<float>(g)}; }, "density.geometry.voxelSize", "got 0");
   g.voxelSize = -1.0;
-  expectInputError([&] { DensityVoxels t{Grid3<float>(g)}; }, "density.geometry.voxelSize", "-1.000000");
+  expectInputError([&] { DensityVoxels t{Grid3<float>(g)}; }, "density.geometry.voxelSize", "got -1");
   g.voxelSize = 1.0;
   Grid3<float> d(g, 0.5f);
   d(1, 2, 0) = 1.5f;
@@ -673,7 +707,7 @@ TEST(DensityVoxels, BadInputsThrowNamingTheValue) {
   expectInputError([&] { DensityVoxels t(d, Grid3<float>(voxelGeometry(2, 3, 3, 1.0), 1.0f)); }, "hardness",
                    "geometry");
   DensityVoxels t(d);
-  expectInputError([&] { t.applyChange(Vec3(1, 1, 1), 0.0, 1.0); }, "radius", "0.000000");
+  expectInputError([&] { t.applyChange(Vec3(1, 1, 1), 0.0, 1.0); }, "radius", "got 0");
   expectInputError([&] { t.applyChange(Vec3(kNaN, 1, 1), 1.0, 1.0); }, "center", "nan");
   expectInputError([&] { t.applyChange(Vec3(1, 1, 1), 1.0, std::numeric_limits<double>::infinity()); }, "volume",
                    "inf");
@@ -723,9 +757,10 @@ TEST(BinaryVoxels, CountsFollowEq516AndStayInTheBall) {
   params.hitsPerVoxel = 1000.0;
   params.criticalHits = 1000000;
   BinaryVoxels t(Grid3<std::uint8_t>(g, 1), params);
-  const Vec3 c(5.2, 6.1, 5.7);
   const double r = 2.6, q = -1.5;
-  EXPECT_EQ(t.applyChange(c, r, q), 0.0);
+  EXPECT_EQ(t.applyChange(Vec3(5.2, 6.1, 5.7), r, q), 0.0);
+  // The ball is taken around the centre snapped to the nearest quarter voxel.
+  const Vec3 c(5.25, 6.0, 5.75);
   double sumW = 0;
   for (int k = 0; k < 12; ++k)
     for (int j = 0; j < 12; ++j)
@@ -797,11 +832,11 @@ TEST(BinaryVoxels, BadInputsThrowNamingTheValue) {
   expectInputError([&] { BinaryVoxels t(Grid3<std::uint8_t>(g, 1), p); }, "params.criticalHits", "0");
   p.criticalHits = 10;
   p.hitsPerVoxel = -3.0;
-  expectInputError([&] { BinaryVoxels t(Grid3<std::uint8_t>(g, 1), p); }, "params.hitsPerVoxel", "-3.000000");
+  expectInputError([&] { BinaryVoxels t(Grid3<std::uint8_t>(g, 1), p); }, "params.hitsPerVoxel", "got -3");
   expectInputError([&] { BinaryVoxels t(Grid3<std::uint8_t>(voxelGeometry(3, 3, 3, kNaN), 1)); },
                    "occupancy.geometry.voxelSize", "nan");
   BinaryVoxels t(Grid3<std::uint8_t>(g, 1));
-  expectInputError([&] { t.applyChange(Vec3(1, 1, 1), -0.5, 1.0); }, "radius", "-0.500000");
+  expectInputError([&] { t.applyChange(Vec3(1, 1, 1), -0.5, 1.0); }, "radius", "-0.5");
   expectInputError([&] { t.applyChange(Vec3(1, 1, 1), 1.0, kNaN); }, "volume", "nan");
 }
 
@@ -953,7 +988,7 @@ TEST(VoxelVdb, WriteBadInputsThrow) {
   bad(1, 0, 1) = std::numeric_limits<float>::infinity();
   expectInputError([&] { Atoll::io::writeDensityVdb(path, {{"density", &bad}}); }, "grids[0]", "(1, 0, 1)");
   Grid3<float> flat(voxelGeometry(2, 2, 2, 0.0), 0.5f);
-  expectInputError([&] { Atoll::io::writeDensityVdb(path, {{"density", &flat}}); }, "voxelSize", "0.000000");
+  expectInputError([&] { Atoll::io::writeDensityVdb(path, {{"density", &flat}}); }, "voxelSize", "got 0");
   Grid3<float> empty;
   expectInputError([&] { Atoll::io::writeDensityVdb(path, {{"density", &empty}}); }, "grids[0]", "0 x 0 x 0");
   Grid3<Vec3> v(voxelGeometry(2, 2, 2, 1.0));

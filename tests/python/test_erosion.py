@@ -109,6 +109,9 @@ def test_karst_follows_the_softest_layer():
     lost = (before > 0.5) & (r.density < 0.5)
     per_layer = lost.sum(axis=(1, 2))
     assert per_layer[soft].mean() > 3 * per_layer[hard].mean()
+    # Corrosion: the dissolved matter leaves with the water instead of settling again.
+    assert r.report["volume_after"] < r.report["volume_before"]
+    assert r.report["suspended"] > 10 * r.report["deposited"]
 
 
 def test_meanders_follow_the_sinusoidal_field():

@@ -3,6 +3,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
@@ -33,14 +34,8 @@ struct ParticleOutcome {
   bool skipped = false;
 };
 
-std::string num(double v) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
-
 void check(bool ok, const std::string& field, double value, const char* rule) {
-  if (!ok || !std::isfinite(value)) throw InputError(field, std::string("must be ") + rule + ", got " + num(value));
+  if (!ok || !std::isfinite(value)) throw InputError(field, std::string("must be ") + rule + ", got " + valueText(value));
 }
 
 bool finite(const Vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
@@ -133,6 +128,65 @@ ParticleOutcome trace(const terrain::ErodibleTerrain& ground, const ErosionParam
   return out;
 }
 
+// Applies `changes` (in particle order) to the terrain; applied[c] receives what change c did.
+// Where the terrain allows it (finite changeReach), the ground is cut into tiles at least one
+// reach long along each such axis, coloured with 3 colours per tiled axis (tile index mod 3):
+// tiles of one colour lie at least two reaches apart, so their changes touch disjoint data and
+// are applied concurrently, each tile in particle order, colour after colour. The result
+// depends on the tiling only, never on the thread count.
+void applyChanges(terrain::ErodibleTerrain& ground, const std::vector<const Change*>& changes, std::vector<double>& applied) {
+  if (changes.empty()) return;
+  double maxRadius = 0.0;
+  for (const Change* c : changes) maxRadius = std::max(maxRadius, c->radius);
+  const Vec3 reach = ground.changeReach(maxRadius);
+  const Box3 box = ground.bounds();
+  constexpr int kMaxTiles = 64;  // per axis
+  int n[3];
+  for (int axis = 0; axis < 3; ++axis) {
+    const double extent = box.max[axis] - box.min[axis], r = reach[axis];
+    n[axis] = std::isfinite(r) && r > 0.0 && std::isfinite(extent)
+                  ? std::clamp(static_cast<int>(std::min(extent / r, double(kMaxTiles))), 1, kMaxTiles)
+                  : 1;
+    if (n[axis] < 3) n[axis] = 1;  // fewer than three tiles cannot be coloured apart
+  }
+  auto apply = [&](std::uint32_t c) {
+    const Change& ch = *changes[c];
+    applied[c] = ground.applyChange(ch.center, ch.radius, ch.deposited - ch.detached);
+  };
+  if (n[0] * n[1] * n[2] == 1) {  // nothing to share out: one at a time, in particle order
+    for (std::size_t c = 0; c < changes.size(); ++c) apply(static_cast<std::uint32_t>(c));
+    return;
+  }
+  auto tileOf = [&](const Vec3& p, int axis) {
+    const double f = (p[axis] - box.min[axis]) / (box.max[axis] - box.min[axis]) * n[axis];
+    return std::isfinite(f) ? std::clamp(static_cast<int>(std::floor(std::clamp(f, -1.0, double(n[axis])))), 0, n[axis] - 1) : 0;
+  };
+  std::vector<std::vector<std::uint32_t>> tiles(static_cast<std::size_t>(n[0] * n[1] * n[2]));
+  for (std::size_t c = 0; c < changes.size(); ++c) {
+    const Vec3& p = changes[c]->center;
+    const int t = (tileOf(p, 2) * n[1] + tileOf(p, 1)) * n[0] + tileOf(p, 0);
+    tiles[static_cast<std::size_t>(t)].push_back(static_cast<std::uint32_t>(c));
+  }
+  for (int colour = 0; colour < 27; ++colour) {
+    const int ci = colour % 3, cj = (colour / 3) % 3, ck = colour / 9;
+    if ((ci && n[0] == 1) || (cj && n[1] == 1) || (ck && n[2] == 1)) continue;
+    std::vector<const std::vector<std::uint32_t>*> batch;
+    for (int k = ck; k < n[2]; k += 3) {
+      for (int j = cj; j < n[1]; j += 3) {
+        for (int i = ci; i < n[0]; i += 3) {
+          const auto& t = tiles[static_cast<std::size_t>((k * n[1] + j) * n[0] + i)];
+          if (!t.empty()) batch.push_back(&t);
+        }
+      }
+    }
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, batch.size(), 1), [&](const tbb::blocked_range<std::size_t>& r) {
+      for (std::size_t b = r.begin(); b != r.end(); ++b) {
+        for (std::uint32_t c : *batch[b]) apply(c);
+      }
+    });
+  }
+}
+
 }  // namespace
 
 void validateErosionParams(const ErosionParams& P) {
@@ -179,6 +233,8 @@ ErosionReport erode(terrain::ErodibleTerrain& ground, const ErosionParams& P, co
   const ParticleParams& pp = P.particle;
   const int n = P.particlesPerIteration;
   std::vector<ParticleOutcome> outcomes(static_cast<std::size_t>(n));
+  std::vector<const Change*> changes;
+  std::vector<double> applied;
   for (int iteration = 0; iteration < P.iterations; ++iteration) {
     reportProgress(job, double(iteration) / std::max(1, P.iterations));
     if (beforeIteration) beforeIteration(iteration);
@@ -203,7 +259,9 @@ ErosionReport erode(terrain::ErodibleTerrain& ground, const ErosionParams& P, co
       }
     });
     if (stop.load() || (job && job->cancelled())) throw Cancelled();
-    // Apply the changes in particle order: the same terrain whatever the thread count.
+    // The bookkeeping in particle order, then the terrain changes in a fixed tiled order:
+    // the same terrain whatever the thread count.
+    changes.clear();
     for (ParticleOutcome& out : outcomes) {
       if (out.skipped) {
         ++report.skippedEmissions;
@@ -217,11 +275,14 @@ ErosionReport erode(terrain::ErodibleTerrain& ground, const ErosionParams& P, co
       for (const Change& c : out.changes) {
         report.detached += c.detached;
         report.deposited += c.deposited;
-        const double wanted = c.deposited - c.detached;
-        const double applied = ground.applyChange(c.center, c.radius, wanted);
-        report.notApplied += wanted - applied;
+        changes.push_back(&c);
       }
       if (!out.path.empty()) report.trajectories.push_back(std::move(out.path));
+    }
+    applied.assign(changes.size(), 0.0);
+    applyChanges(ground, changes, applied);
+    for (std::size_t c = 0; c < changes.size(); ++c) {
+      report.notApplied += (changes[c]->deposited - changes[c]->detached) - applied[c];
     }
   }
   report.volumeAfter = ground.matterVolume();

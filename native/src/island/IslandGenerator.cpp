@@ -21,19 +21,13 @@ constexpr int kMaxResolution = 16384;
 constexpr double kMaxSamples = 268435456.0;  // 2^28 samples: ~5 GB of fields
 constexpr int kWarpIterations = 6;  // fixed-point steps of the inverse warp, at most
 
-std::string num(double v) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
-
 void requireFinite(double v, const std::string& field) {
-  if (!std::isfinite(v)) throw InputError(field, "must be a finite number, got " + num(v));
+  if (!std::isfinite(v)) throw InputError(field, "must be a finite number, got " + valueText(v));
 }
 
 void requireRange(double v, double lo, double hi, const std::string& field) {
   requireFinite(v, field);
-  if (v < lo || v > hi) throw InputError(field, "must be in [" + num(lo) + ", " + num(hi) + "], got " + num(v));
+  if (v < lo || v > hi) throw InputError(field, "must be in [" + valueText(lo) + ", " + valueText(hi) + "], got " + valueText(v));
 }
 
 // The profile as z(r): r measured from its first point, outwards in the drawing's direction.
@@ -53,8 +47,8 @@ PiecewiseLinear radialProfile(const std::vector<Vec2>& profile) {
     const double r = direction * (profile[i].x - s0);
     if (r <= rs.back()) {
       if (rs.back() - r > 0.005 * extent)
-        throw InputError(field, "goes backwards at point " + std::to_string(i) + " (from " + num(rs.back()) +
-                                    " m to " + num(r) + " m from the centre); draw it outwards only");
+        throw InputError(field, "goes backwards at point " + std::to_string(i) + " (from " + valueText(rs.back()) +
+                                    " m to " + valueText(r) + " m from the centre); draw it outwards only");
       continue;
     }
     rs.push_back(r);
@@ -126,14 +120,14 @@ void validateSketch(const IslandSketch& s) {
     throw InputError("island.grid.resolution", "each side must be in [2, " + std::to_string(kMaxResolution) +
                                                    "], got [" + std::to_string(g.nx) + ", " + std::to_string(g.ny) + "]");
   if (double(g.nx) * double(g.ny) > kMaxSamples)
-    throw InputError("island.grid.resolution", "too many samples (" + num(double(g.nx) * g.ny) + "), at most " +
-                                                   num(kMaxSamples));
+    throw InputError("island.grid.resolution", "too many samples (" + valueText(double(g.nx) * g.ny) + "), at most " +
+                                                   valueText(kMaxSamples));
   if (g.size) {
     requireFinite(g.size->x, "island.grid.size[0]");
     requireFinite(g.size->y, "island.grid.size[1]");
     if (g.size->x <= 0 || g.size->y <= 0 || g.size->x > 1e7 || g.size->y > 1e7)
-      throw InputError("island.grid.size", "must be positive and at most 10000 km, got [" + num(g.size->x) + ", " +
-                                               num(g.size->y) + "]");
+      throw InputError("island.grid.size", "must be positive and at most 10000 km, got [" + valueText(g.size->x) + ", " +
+                                               valueText(g.size->y) + "]");
   }
   if (g.center && !isFinite(*g.center)) throw InputError("island.grid.center", "is not a finite point");
   if (s.center && !isFinite(*s.center)) throw InputError("island.center", "is not a finite point");
@@ -148,15 +142,15 @@ void validateSketch(const IslandSketch& s) {
   requireRange(c.lagoonDepth, 0.0, c.photicDepth, "island.coral.lagoon_depth");
   requireRange(c.crestStart, 0.0, 1.0, "island.coral.crest_start");
   if (c.crestStart <= 0.0 || c.crestStart >= 1.0)
-    throw InputError("island.coral.crest_start", "must be strictly between 0 and 1, got " + num(c.crestStart));
+    throw InputError("island.coral.crest_start", "must be strictly between 0 and 1, got " + valueText(c.crestStart));
   requireFinite(c.smoothness, "island.coral.smoothness");
   if (c.smoothness <= 0.0 || c.smoothness > 1e6)
-    throw InputError("island.coral.smoothness", "must be in (0, 1e6] 1/m, got " + num(c.smoothness));
+    throw InputError("island.coral.smoothness", "must be in (0, 1e6] 1/m, got " + valueText(c.smoothness));
   for (std::size_t w = 0; w < s.wind.size(); ++w) {
     const std::string field = "island.wind[" + std::to_string(w) + "]";
     const WindStroke& ws = s.wind[w];
     requireFinite(ws.width, field + ".width");
-    if (ws.width <= 0.0) throw InputError(field + ".width", "must be positive, got " + num(ws.width));
+    if (ws.width <= 0.0) throw InputError(field + ".width", "must be positive, got " + valueText(ws.width));
     requireFinite(ws.strength, field + ".strength");
     for (std::size_t i = 0; i < ws.points.size(); ++i)
       if (!isFinite(ws.points[i]))

@@ -2,6 +2,7 @@
 /// @brief Occupancy voxels with hit counters (eq. 5.16), DDA intersection, gradient normals.
 #include "atoll/terrain/BinaryVoxels.h"
 
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <utility>
@@ -134,40 +135,47 @@ double BinaryVoxels::hardness(const Vec3& p) const {
 double BinaryVoxels::applyChange(const Vec3& center, double radius, double volume) {
   validateChange(center, radius, volume);
   if (volume == 0.0) return 0.0;
-  if (!lattice_.ball(center, radius, scratch_)) return 0.0;
-  double sum = 0.0;
-  for (const VoxelWeight& v : scratch_) sum += v.weight;
+  const VoxelBall ball = lattice_.ball(center, radius);
+  const double sum = lattice_.ballWeightSum(ball);
+  if (!(sum > 0.0)) return 0.0;
   const double scale = params_.hitsPerVoxel * std::abs(volume) / lattice_.voxelVolume() / sum;
   const std::int64_t sign = volume < 0.0 ? 1 : -1;  // erosion counts up, deposition down
   const double critical = params_.criticalHits;
   std::uint8_t* occ = occupancy_.data();
   std::int32_t* hits = hits_.data();
+  const float* hard = hardness_ ? hardness_->data() : nullptr;
   std::int64_t flipped = 0;  // voxels that became ground minus voxels that became background
-  for (const VoxelWeight& v : scratch_) {
-    const double counts = std::floor(std::min(scale * v.weight, 1073741824.0));
-    if (counts < 1.0) continue;
-    std::int64_t h = std::int64_t(hits[v.index]) + sign * static_cast<std::int64_t>(counts);
-    const double threshold = hardness_ ? critical * hardness_->values()[v.index] : critical;
-    if (occ[v.index]) {
-      h = std::max<std::int64_t>(0, h);
-      if (double(h) > threshold) {
-        occ[v.index] = 0;
-        h = 0;
-        --flipped;
-        --groundCount_;
+  // Only voxels with scale * w >= 1 get counts: none when scale < 1 (w <= 1), which is most
+  // contacts; rows whose largest weight gets none are skipped whole.
+  if (scale < 1.0) return 0.0;
+  lattice_.forEachBallRow(ball, [&](std::size_t first, const double* w, int n, int, double rowMax) {
+    if (scale * rowMax < 1.0) return;  // then scale * w < 1 for every w <= rowMax
+    for (int m = 0; m < n; ++m) {
+      const auto counts = static_cast<std::int64_t>(std::min(scale * w[m], 1073741824.0));  // floor: w >= 0
+      if (counts < 1) continue;
+      const std::size_t index = first + std::size_t(m);
+      std::int64_t h = std::int64_t(hits[index]) + sign * counts;
+      const double threshold = hard ? critical * hard[index] : critical;
+      if (occ[index]) {
+        h = std::max<std::int64_t>(0, h);
+        if (double(h) > threshold) {
+          occ[index] = 0;
+          h = 0;
+          --flipped;
+        }
+      } else {
+        h = std::min<std::int64_t>(0, h);
+        if (double(h) < -threshold) {
+          occ[index] = 1;
+          h = 0;
+          ++flipped;
+        }
       }
-    } else {
-      h = std::min<std::int64_t>(0, h);
-      if (double(h) < -threshold) {
-        occ[v.index] = 1;
-        h = 0;
-        ++flipped;
-        ++groundCount_;
-      }
+      hits[index] = static_cast<std::int32_t>(std::clamp<std::int64_t>(h, std::numeric_limits<std::int32_t>::min(),
+                                                                     std::numeric_limits<std::int32_t>::max()));
     }
-    hits[v.index] = static_cast<std::int32_t>(std::clamp<std::int64_t>(h, std::numeric_limits<std::int32_t>::min(),
-                                                                       std::numeric_limits<std::int32_t>::max()));
-  }
+  });
+  if (flipped != 0) std::atomic_ref<std::int64_t>(groundCount_).fetch_add(flipped, std::memory_order_relaxed);
   return double(flipped) * lattice_.voxelVolume();
 }
 

@@ -1,5 +1,5 @@
 /// @file DensityVoxels.cpp
-/// @brief Voxel index arithmetic and density voxels eroded with eq. 5.15.
+/// @brief Density voxels eroded with eq. 5.15.
 #include "atoll/terrain/DensityVoxels.h"
 
 #include <cmath>
@@ -10,138 +10,6 @@
 #include "atoll/terrain/HeightFieldTerrain.h"
 
 namespace Atoll::terrain {
-namespace {
-
-std::string num(double v) {
-  if (std::isnan(v)) return "nan";
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  return std::to_string(v);
-}
-
-std::string ijk(int i, int j, int k) {
-  return "(" + std::to_string(i) + ", " + std::to_string(j) + ", " + std::to_string(k) + ")";
-}
-
-bool sameGeometry(const Grid3Geometry& a, const Grid3Geometry& b) {
-  return a.nx == b.nx && a.ny == b.ny && a.nz == b.nz && a.origin == b.origin && a.voxelSize == b.voxelSize;
-}
-
-/// Clamps a real index to [lo - 1, hi + 1] before converting it, so huge values cannot overflow.
-int clampIndex(double v, int lo, int hi) { return static_cast<int>(std::clamp(v, double(lo) - 1.0, double(hi) + 1.0)); }
-
-}  // namespace
-
-// ---------------------------------------------------------------------------------------------
-// VoxelLattice
-
-void validateVoxelGeometry(const Grid3Geometry& g, std::size_t valueCount, const std::string& field) {
-  if (g.nx <= 0 || g.ny <= 0 || g.nz <= 0) {
-    throw InputError(field, "the grid is empty (" + std::to_string(g.nx) + " x " + std::to_string(g.ny) + " x " +
-                                std::to_string(g.nz) + " voxels)");
-  }
-  if (valueCount != g.count()) {
-    throw InputError(field,
-                     "holds " + std::to_string(valueCount) + " values for " + std::to_string(g.count()) + " voxels");
-  }
-  if (!(std::isfinite(g.voxelSize) && g.voxelSize > 0.0)) {
-    throw InputError(field + ".geometry.voxelSize", "voxel size must be positive and finite, got " + num(g.voxelSize));
-  }
-  if (!(std::isfinite(g.origin.x) && std::isfinite(g.origin.y) && std::isfinite(g.origin.z))) {
-    throw InputError(field + ".geometry.origin", "origin must be finite, got (" + num(g.origin.x) + ", " +
-                                                     num(g.origin.y) + ", " + num(g.origin.z) + ")");
-  }
-}
-
-void validateVoxelHardness(const Grid3<float>& hardness, const Grid3Geometry& g, const std::string& field) {
-  if (!sameGeometry(hardness.geometry(), g) || hardness.size() != g.count()) {
-    throw InputError(field, "hardness grid must have the geometry of the terrain grid (" + std::to_string(g.nx) +
-                                " x " + std::to_string(g.ny) + " x " + std::to_string(g.nz) + ")");
-  }
-  const Grid3Geometry& h = hardness.geometry();
-  for (int k = 0; k < h.nz; ++k) {
-    for (int j = 0; j < h.ny; ++j) {
-      for (int i = 0; i < h.nx; ++i) {
-        const float v = hardness(i, j, k);
-        if (!(std::isfinite(v) && v > 0.0f)) {
-          throw InputError(field, "hardness at " + ijk(i, j, k) + " is " + num(v) + ", not positive and finite");
-        }
-      }
-    }
-  }
-}
-
-VoxelLattice::VoxelLattice(const Grid3Geometry& g) : g_(g) {
-  inv_ = 1.0 / g.voxelSize;
-  lo_ = g.origin - Vec3(0.5 * g.voxelSize);
-  hi_ = lo_ + Vec3(g.nx, g.ny, g.nz) * g.voxelSize;
-  lastX_ = g.nx - 1;
-  lastY_ = g.ny - 1;
-  lastZ_ = g.nz - 1;
-  topX_ = std::max(g.nx - 2, 0);
-  topY_ = std::max(g.ny - 2, 0);
-  topZ_ = std::max(g.nz - 2, 0);
-  sx_ = g.nx > 1 ? 1 : 0;
-  sy_ = g.ny > 1 ? std::size_t(g.nx) : 0;
-  sz_ = g.nz > 1 ? std::size_t(g.nx) * std::size_t(g.ny) : 0;
-}
-
-bool VoxelLattice::voxelOf(const Vec3& p, int& i, int& j, int& k) const {
-  if (!(p.x >= lo_.x && p.y >= lo_.y && p.z >= lo_.z && p.x <= hi_.x && p.y <= hi_.y && p.z <= hi_.z)) return false;
-  i = std::min(static_cast<int>((p.x - lo_.x) * inv_), g_.nx - 1);
-  j = std::min(static_cast<int>((p.y - lo_.y) * inv_), g_.ny - 1);
-  k = std::min(static_cast<int>((p.z - lo_.z) * inv_), g_.nz - 1);
-  return true;
-}
-
-bool VoxelLattice::clip(const Vec3& a, const Vec3& d, double& t0, double& t1) const {
-  for (int axis = 0; axis < 3; ++axis) {
-    const double o = a[axis], v = d[axis];
-    if (!(std::isfinite(o) && std::isfinite(v))) return false;
-    if (v == 0.0) {
-      if (o < lo_[axis] || o > hi_[axis]) return false;
-      continue;
-    }
-    double ta = (lo_[axis] - o) / v, tb = (hi_[axis] - o) / v;
-    if (ta > tb) std::swap(ta, tb);
-    t0 = std::max(t0, ta);
-    t1 = std::min(t1, tb);
-  }
-  return t0 <= t1;
-}
-
-bool VoxelLattice::ball(const Vec3& center, double radius, std::vector<VoxelWeight>& out) const {
-  out.clear();
-  const double vs = g_.voxelSize;
-  const Vec3 lo = (center - Vec3(radius) - g_.origin) * inv_;
-  const Vec3 hi = (center + Vec3(radius) - g_.origin) * inv_;
-  const int i0 = std::max(0, clampIndex(std::ceil(lo.x), 0, g_.nx - 1));
-  const int i1 = std::min(g_.nx - 1, clampIndex(std::floor(hi.x), 0, g_.nx - 1));
-  const int j0 = std::max(0, clampIndex(std::ceil(lo.y), 0, g_.ny - 1));
-  const int j1 = std::min(g_.ny - 1, clampIndex(std::floor(hi.y), 0, g_.ny - 1));
-  const int k0 = std::max(0, clampIndex(std::ceil(lo.z), 0, g_.nz - 1));
-  const int k1 = std::min(g_.nz - 1, clampIndex(std::floor(hi.z), 0, g_.nz - 1));
-  const double r2 = radius * radius, invR = 1.0 / radius;
-  for (int k = k0; k <= k1; ++k) {
-    const double dz = g_.origin.z + k * vs - center.z;
-    for (int j = j0; j <= j1; ++j) {
-      const double dy = g_.origin.y + j * vs - center.y;
-      for (int i = i0; i <= i1; ++i) {
-        const double dx = g_.origin.x + i * vs - center.x;
-        const double d2 = dx * dx + dy * dy + dz * dz;
-        if (d2 < r2) {
-          const double w = 1.0 - std::sqrt(d2) * invR;
-          if (w > 0.0) out.push_back({g_.index(i, j, k), k, w});
-        }
-      }
-    }
-  }
-  if (!out.empty()) return true;
-  int i = 0, j = 0, k = 0;
-  if (!voxelOf(center, i, j, k)) return false;
-  out.push_back({g_.index(i, j, k), k, 1.0});
-  return true;
-}
-
 // ---------------------------------------------------------------------------------------------
 // DensityVoxels
 
@@ -154,7 +22,7 @@ DensityVoxels::DensityVoxels(Grid3<float> density, std::optional<Grid3<float>> h
       for (int i = 0; i < g.nx; ++i) {
         const float v = density_(i, j, k);
         if (!(v >= 0.0f && v <= 1.0f)) {
-          throw InputError("density", "density at " + ijk(i, j, k) + " is " + num(v) + ", outside [0, 1]");
+          throw InputError("density", "density at " + indexText(i, j, k) + " is " + valueText(v) + ", outside [0, 1]");
         }
       }
     }
@@ -225,7 +93,7 @@ double DensityVoxels::hardness(const Vec3& p) const {
   return hard[s.base];
 }
 
-double DensityVoxels::removeFromBall(double amount) {
+double DensityVoxels::removeFromBall(std::vector<VoxelWeight>& ball, double amount) {
   float* rho = density_.data();
   float* ero = erosion_.data();
   double removed = 0.0;
@@ -241,12 +109,12 @@ double DensityVoxels::removeFromBall(double amount) {
   };
   // Pass 1: eq. 5.15 (weights divided by hardness when there is a hardness grid).
   double sum = 0.0;
-  for (VoxelWeight& v : scratch_) {
+  for (VoxelWeight& v : ball) {
     if (hardness_) v.weight /= hardness_->values()[v.index];
     sum += v.weight;
   }
   double shortfall = 0.0;
-  for (const VoxelWeight& v : scratch_) {
+  for (const VoxelWeight& v : ball) {
     const double want = amount * v.weight / sum;
     shortfall += want - take(v.index, want);
   }
@@ -254,10 +122,10 @@ double DensityVoxels::removeFromBall(double amount) {
   const double tiny = 1e-12 * amount;
   if (shortfall > tiny) {
     double s = 0.0;
-    for (const VoxelWeight& v : scratch_) s += v.weight * rho[v.index];
+    for (const VoxelWeight& v : ball) s += v.weight * rho[v.index];
     if (s > 0.0) {
       const double need = shortfall;
-      for (const VoxelWeight& v : scratch_) {
+      for (const VoxelWeight& v : ball) {
         if (rho[v.index] > 0.0f) {
           const double want = need * v.weight * rho[v.index] / s;
           shortfall -= take(v.index, want);
@@ -268,10 +136,10 @@ double DensityVoxels::removeFromBall(double amount) {
   // Pass 3: what is still missing, by density (exact unless the ball runs out of matter).
   if (shortfall > tiny) {
     double s = 0.0;
-    for (const VoxelWeight& v : scratch_) s += rho[v.index];
+    for (const VoxelWeight& v : ball) s += rho[v.index];
     if (s > 0.0) {
       const double f = std::min(1.0, shortfall / s);
-      for (const VoxelWeight& v : scratch_) {
+      for (const VoxelWeight& v : ball) {
         if (rho[v.index] > 0.0f) take(v.index, f >= 1.0 ? double(rho[v.index]) : rho[v.index] * f);
       }
     }
@@ -282,18 +150,19 @@ double DensityVoxels::removeFromBall(double amount) {
 double DensityVoxels::applyChange(const Vec3& center, double radius, double volume) {
   validateChange(center, radius, volume);
   if (volume == 0.0) return 0.0;
-  if (!lattice_.ball(center, radius, scratch_)) return 0.0;
+  thread_local std::vector<VoxelWeight> ball;  // per thread: changes in disjoint tiles run concurrently
+  if (!lattice_.ball(center, radius, ball)) return 0.0;
   const double vv = lattice_.voxelVolume();
-  if (volume < 0.0) return -removeFromBall(-volume / vv) * vv;
+  if (volume < 0.0) return -removeFromBall(ball, -volume / vv) * vv;
 
   double sum = 0.0;
-  for (const VoxelWeight& v : scratch_) sum += v.weight;
+  for (const VoxelWeight& v : ball) sum += v.weight;
   const Grid3Geometry& g = density_.geometry();
   const std::size_t layer = std::size_t(g.nx) * std::size_t(g.ny);
   float* rho = density_.data();
   float* dep = deposition_.data();
   double added = 0.0;
-  for (const VoxelWeight& v : scratch_) {
+  for (const VoxelWeight& v : ball) {
     double amount = volume / vv * v.weight / sum;
     std::size_t idx = v.index;
     for (int k = v.k; k < g.nz && amount > 0.0; ++k, idx += layer) {

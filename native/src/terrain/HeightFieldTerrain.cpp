@@ -12,12 +12,6 @@
 namespace Atoll::terrain {
 namespace {
 
-std::string num(double v) {
-  if (std::isnan(v)) return "nan";
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  return std::to_string(v);
-}
-
 /// Clamps a real index to [lo - 1, hi + 1] before converting it, so huge values cannot overflow.
 int clampIndex(double v, int lo, int hi) { return static_cast<int>(std::clamp(v, double(lo) - 1.0, double(hi) + 1.0)); }
 
@@ -30,18 +24,18 @@ void validateHeightGrid(const Grid<float>& grid, const std::string& field) {
         field, "the grid needs at least 2 x 2 samples, got " + std::to_string(g.nx) + " x " + std::to_string(g.ny));
   }
   if (!(std::isfinite(g.cellSize.x) && std::isfinite(g.cellSize.y) && g.cellSize.x > 0 && g.cellSize.y > 0)) {
-    throw InputError(field + ".geometry.cellSize", "cell size must be positive and finite, got (" + num(g.cellSize.x) +
-                                                       ", " + num(g.cellSize.y) + ")");
+    throw InputError(field + ".geometry.cellSize", "cell size must be positive and finite, got (" + valueText(g.cellSize.x) +
+                                                       ", " + valueText(g.cellSize.y) + ")");
   }
   if (!isFinite(g.origin)) {
     throw InputError(field + ".geometry.origin",
-                     "origin must be finite, got (" + num(g.origin.x) + ", " + num(g.origin.y) + ")");
+                     "origin must be finite, got (" + valueText(g.origin.x) + ", " + valueText(g.origin.y) + ")");
   }
   for (int j = 0; j < g.ny; ++j) {
     for (int i = 0; i < g.nx; ++i) {
       if (!std::isfinite(grid(i, j))) {
         throw InputError(field, "value at (" + std::to_string(i) + ", " + std::to_string(j) + ") is " +
-                                    num(grid(i, j)) + ", not finite");
+                                    valueText(grid(i, j)) + ", not finite");
       }
     }
   }
@@ -50,12 +44,12 @@ void validateHeightGrid(const Grid<float>& grid, const std::string& field) {
 void validateChange(const Vec3& center, double radius, double volume) {
   if (!(std::isfinite(center.x) && std::isfinite(center.y) && std::isfinite(center.z))) {
     throw InputError(
-        "center", "centre must be finite, got (" + num(center.x) + ", " + num(center.y) + ", " + num(center.z) + ")");
+        "center", "centre must be finite, got (" + valueText(center.x) + ", " + valueText(center.y) + ", " + valueText(center.z) + ")");
   }
   if (!(std::isfinite(radius) && radius > 0.0)) {
-    throw InputError("radius", "radius must be positive and finite, got " + num(radius));
+    throw InputError("radius", "radius must be positive and finite, got " + valueText(radius));
   }
-  if (!std::isfinite(volume)) throw InputError("volume", "volume must be finite, got " + num(volume));
+  if (!std::isfinite(volume)) throw InputError("volume", "volume must be finite, got " + valueText(volume));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -204,10 +198,10 @@ HeightFieldTerrain::HeightFieldTerrain(Grid<float> height, std::optional<double>
   for (float h : height.values()) lowest = std::min(lowest, h);
   if (floorHeight) {
     if (!std::isfinite(*floorHeight))
-      throw InputError("floorHeight", "floor height must be finite, got " + num(*floorHeight));
+      throw InputError("floorHeight", "floor height must be finite, got " + valueText(*floorHeight));
     if (*floorHeight > lowest) {
       throw InputError("floorHeight",
-                       "floor height " + num(*floorHeight) + " m is above the lowest sample " + num(lowest) + " m");
+                       "floor height " + valueText(*floorHeight) + " m is above the lowest sample " + valueText(lowest) + " m");
     }
     floorF_ = static_cast<float>(*floorHeight);
     if (floorF_ > lowest) floorF_ = lowest;
@@ -218,7 +212,7 @@ HeightFieldTerrain::HeightFieldTerrain(Grid<float> height, std::optional<double>
   surface_ = HeightSurface(std::move(height));
   if (headroom) {
     if (!(std::isfinite(*headroom) && *headroom >= 0.0)) {
-      throw InputError("headroom", "headroom must be finite and >= 0, got " + num(*headroom));
+      throw InputError("headroom", "headroom must be finite and >= 0, got " + valueText(*headroom));
     }
     headroom_ = *headroom;
   } else {
@@ -234,13 +228,14 @@ HeightFieldTerrain::HeightFieldTerrain(Grid<float> height, std::optional<double>
 double HeightFieldTerrain::applyChange(const Vec3& center, double radius, double volume) {
   validateChange(center, radius, volume);
   if (volume == 0.0) return 0.0;
-  if (!surface_.kernel(center, radius, scratch_)) return 0.0;
+  thread_local std::vector<KernelCell> cells;  // per thread: changes in disjoint tiles run concurrently
+  if (!surface_.kernel(center, radius, cells)) return 0.0;
   const double scale = volume / surface_.cellArea();
   float* h = surface_.data();
   float* ero = erosion_.data();
   float* dep = deposition_.data();
   double applied = 0.0;  // [m], summed over samples
-  for (const KernelCell& c : scratch_) {
+  for (const KernelCell& c : cells) {
     const float old = h[c.index];
     float now = static_cast<float>(double(old) + scale * c.share);
     if (now < floorF_) now = floorF_;

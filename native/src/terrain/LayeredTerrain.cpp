@@ -179,13 +179,14 @@ double LayeredTerrain::hardness(const Vec3& p) const {
 double LayeredTerrain::applyChange(const Vec3& center, double radius, double volume) {
   validateChange(center, radius, volume);
   if (volume == 0.0) return 0.0;
-  if (!surface_.kernel(center, radius, scratch_)) return 0.0;
+  thread_local std::vector<KernelCell> cells;  // per thread: changes in disjoint tiles run concurrently
+  if (!surface_.kernel(center, radius, cells)) return 0.0;
   const double scale = std::abs(volume) / surface_.cellArea();
   float* top = surface_.data();
   float* ero = erosion_.data();
   float* dep = deposition_.data();
   double applied = 0.0;  // [m], summed over samples
-  for (const KernelCell& kc : scratch_) {
+  for (const KernelCell& kc : cells) {
     const std::size_t c = kc.index;
     const double dz = scale * kc.share;
     int n = count_[c];

@@ -1,6 +1,7 @@
 #pragma once
 /// @file Error.h
 /// @brief Typed errors thrown by the engine. Messages name the offending field and value.
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 
@@ -30,5 +31,19 @@ class Cancelled : public std::runtime_error {
 public:
   Cancelled() : std::runtime_error("cancelled") {}
 };
+
+/// @brief A number as error messages show it (printf "%g": "0.5", "1e+07", "nan", "-inf").
+inline std::string valueText(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+/// @brief Grid indices as error messages show them: "(i, j, k)".
+inline std::string indexText(int i, int j, int k) {
+  char buf[48];
+  std::snprintf(buf, sizeof buf, "(%d, %d, %d)", i, j, k);
+  return buf;
+}
 
 }  // namespace Atoll

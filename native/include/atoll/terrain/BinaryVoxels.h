@@ -70,9 +70,11 @@ public:
   /// volume of the voxels that flipped [m^3] (positive: became ground).
   /// @throws InputError on a non-finite centre or volume or a non-positive radius.
   double applyChange(const Vec3& center, double radius, double volume) override;
-  /// @brief Ground voxels * voxelVolume [m^3].
   /// @brief Matter within the change kernel around `center` [m^3] (see ErodibleTerrain).
   double matterNear(const Vec3& center, double radius) const override;
+  /// @brief radius + one voxel along every axis (the ball's centre snaps to a quarter voxel).
+  Vec3 changeReach(double radius) const override { return Vec3(radius + lattice_.geometry().voxelSize); }
+  /// @brief Ground voxels * voxelVolume [m^3].
   double matterVolume() const override { return double(groundCount_) * lattice_.voxelVolume(); }
   std::string name() const override { return "binary voxels"; }
 
@@ -85,7 +87,7 @@ public:
   /// @brief The hardness grid, if one was given.
   const std::optional<Grid3<float>>& hardnessGrid() const { return hardness_; }
   /// @brief Number of ground voxels.
-  std::size_t groundCount() const { return groundCount_; }
+  std::size_t groundCount() const { return static_cast<std::size_t>(groundCount_); }
   /// @brief Volume of one voxel [m^3].
   double voxelVolume() const { return lattice_.voxelVolume(); }
   /// @brief The shared voxel arithmetic.
@@ -99,8 +101,7 @@ private:
   BinaryVoxelParams params_;
   std::optional<Grid3<float>> hardness_;
   VoxelLattice lattice_;
-  std::size_t groundCount_ = 0;
-  std::vector<VoxelWeight> scratch_;
+  alignas(8) std::int64_t groundCount_ = 0;  // changed through atomic_ref: changes in disjoint tiles run concurrently
 };
 
 }  // namespace Atoll::terrain

@@ -19,8 +19,10 @@ struct GroundHit {
 };
 
 /// @brief A terrain that particles can hit and erode. Implementations must be safe to query
-/// (intersect, normal, inside, hardness) from many threads at once while nobody changes them;
-/// changes (applyChange) are made by one thread at a time, in a fixed order, between batches.
+/// (intersect, normal, inside, hardness, matterNear) from many threads at once while nobody
+/// changes them. Changes (applyChange) are made between batches of queries, in a fixed order:
+/// one at a time, or, where changeReach() is finite, concurrently for changes whose centres lie
+/// in tiles more than 2 * changeReach apart (they touch disjoint data).
 class ErodibleTerrain {
 public:
   virtual ~ErodibleTerrain() = default;
@@ -49,6 +51,11 @@ public:
   /// representation runs out of matter or room (then less), or does not conserve matter
   /// (binary voxels: the change is in whole voxels).
   virtual double applyChange(const Vec3& center, double radius, double volume) = 0;
+  /// @brief How far from its centre a change of `radius` may touch the terrain, along X, Y and
+  /// Z [m]. applyChange may run concurrently on changes whose reaches are disjoint along an
+  /// axis where the reach is finite. Infinite along every axis (the default): changes share
+  /// state and are applied one at a time.
+  virtual Vec3 changeReach(double /*radius*/) const { return Vec3(std::numeric_limits<double>::infinity()); }
   /// @brief Total volume of ground matter [m^3] (for the mass balance of a run).
   virtual double matterVolume() const = 0;
   /// @brief Short name for reports ("height field", "density voxels", ...).

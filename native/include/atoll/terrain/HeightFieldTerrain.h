@@ -4,6 +4,8 @@
 /// geometry (lookup, segment intersection, normal, the normalised half-sphere kernel) that the
 /// 2.5D representations share.
 #include <algorithm>
+#include <atomic>
+#include <cmath>
 #include <cstddef>
 #include <optional>
 #include <string>
@@ -36,11 +38,19 @@ public:
   /// @brief Mutable samples for the owning terrain; call raiseMax() with every raised value.
   float* data() { return height_.data(); }
   /// @brief Keeps maxHeight() an upper bound after a sample was set to `h` [m].
-  void raiseMax(float h) { maxHeight_ = std::max(maxHeight_, h); }
+  /// Safe to call concurrently (changes in disjoint tiles); a maximum is order-independent.
+  void raiseMax(float h) {
+    std::atomic_ref<float> top(maxHeight_);
+    float now = top.load(std::memory_order_relaxed);
+    while (h > now && !top.compare_exchange_weak(now, h, std::memory_order_relaxed)) {
+    }
+  }
   /// @brief An upper bound of every sample [m] (exact until samples are lowered).
   float maxHeight() const { return maxHeight_; }
   /// @brief Area a sample stands for, cellSize.x * cellSize.y [m^2].
   double cellArea() const { return cellX_ * cellY_; }
+  /// @brief Diagonal of a cell [m].
+  double cellDiagonal() const { return std::hypot(cellX_, cellY_); }
   /// @brief Lower corner of the grid's rectangle (sample (0, 0)) [m].
   double minX() const { return minX_; }
   double minY() const { return minY_; }  ///< see minX
@@ -160,9 +170,15 @@ public:
   /// normalised; returns the volume actually added (negative: removed) [m^3].
   /// @throws InputError on a non-finite centre or volume or a non-positive radius.
   double applyChange(const Vec3& center, double radius, double volume) override;
-  /// @brief sum (h - floorHeight) * cellArea [m^3].
   /// @brief Matter within the change kernel around `center` [m^3] (see ErodibleTerrain).
   double matterNear(const Vec3& center, double radius) const override;
+  /// @brief max(radius, a cell's diagonal) along X and Y (the kernel's samples, or the four
+  /// around the centre); unbounded along Z (a change moves whole columns).
+  Vec3 changeReach(double radius) const override {
+    const double r = std::max(radius, surface_.cellDiagonal());
+    return Vec3(r, r, std::numeric_limits<double>::infinity());
+  }
+  /// @brief sum (h - floorHeight) * cellArea [m^3].
   double matterVolume() const override;
   std::string name() const override { return "height field"; }
 
@@ -190,7 +206,6 @@ private:
   float floorF_ = 0.0f;
   double headroom_ = 0.0;
   Box3 bounds_;
-  std::vector<KernelCell> scratch_;
 };
 
 }  // namespace Atoll::terrain

@@ -78,9 +78,15 @@ public:
   /// [m^3]; returns the volume actually added (negative: removed) [m^3].
   /// @throws InputError on a non-finite centre or volume or a non-positive radius.
   double applyChange(const Vec3& center, double radius, double volume) override;
-  /// @brief Sum of all layer thicknesses times cellArea [m^3].
   /// @brief Matter within the change kernel around `center` [m^3] (see ErodibleTerrain).
   double matterNear(const Vec3& center, double radius) const override;
+  /// @brief max(radius, a cell's diagonal) along X and Y (the kernel's samples, or the four
+  /// around the centre); unbounded along Z (a change moves whole columns).
+  Vec3 changeReach(double radius) const override {
+    const double r = std::max(radius, surface_.cellDiagonal());
+    return Vec3(r, r, std::numeric_limits<double>::infinity());
+  }
+  /// @brief Sum of all layer thicknesses times cellArea [m^3].
   double matterVolume() const override;
   std::string name() const override { return "layered terrain"; }
 
@@ -142,7 +148,6 @@ private:
   HeightSurface surface_;
   Grid<float> erosion_, deposition_;
   Box3 bounds_;
-  std::vector<KernelCell> scratch_;
 };
 
 }  // namespace Atoll::terrain
