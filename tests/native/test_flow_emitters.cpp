@@ -221,6 +221,28 @@ TEST(TerrainWindFlow, FlatGroundGivesThePrevailingWind) {
   EXPECT_NEAR(v.y, -2.0 * 1.5, 1e-9);
 }
 
+TEST(TerrainWindFlow, RocksFarSmallerThanTheScalesBarelyTurnIt) {
+  // A 3 m rock on a 20 m tile: smoothed over 100 m and 25 m (sigma), its slope is about
+  // height * width^2 / sigma^3 -- the wind keeps its direction. The kernels are many times
+  // wider than the grid: the clamped borders count once with their summed weight.
+  const Grid<float> rock = heightGrid(100, 0.2, {0, 0}, [](double x, double y) {
+    return std::hypot(x - 10.0, y - 10.0) < 1.5 ? 3.0 : 0.0;
+  });
+  TerrainWindParams p;
+  p.prevailingWind = {8.0, 0.0};
+  p.venturi = 0.0;
+  const TerrainWindFlow wind(rock, p);
+  for (const Vec3& q : {Vec3(8.0, 10.5, 1.0), Vec3(12.0, 9.0, 1.0), Vec3(10.0, 12.0, 1.0)}) {
+    const Vec3 v = wind.velocity(q);
+    EXPECT_NEAR(glm::length(v), 8.0, 1e-9);
+    EXPECT_LT(std::abs(v.y), 0.05 * 8.0) << q.x << "," << q.y;  // turned by less than 3 degrees
+  }
+  // The same rock with metre scales turns the wind around it.
+  p.scales = {{2.0, 0.8, 30.0}, {0.5, 0.2, 5.0}};
+  const TerrainWindFlow small(rock, p);
+  EXPECT_GT(std::abs(small.velocity(Vec3(8.8, 10.8, 1.0)).y), 0.3 * 8.0);
+}
+
 TEST(TerrainWindFlow, InclinedPlaneFollowsTheFormula) {
   // On a plane the smoothed heights are the plane (far from the border), so every scale sees
   // grad = (sx, sy) and W has a closed form.

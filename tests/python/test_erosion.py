@@ -134,6 +134,26 @@ def test_wind_carries_air_borne_particles_downwind():
     assert drift(windy) > 1.0 > abs(drift(still))  # the terrain-warped wind blows towards +x
 
 
+def test_wind_sand_blasts_the_windward_side_of_the_rock_columns():
+    # Goblins (§5.6.6): the wind blows towards +x; the columns' faces that look upwind lose more.
+    r = run("wind")
+    nz, ny, nx = r.density.shape
+    vs, o = r.voxel_size, r.voxel_origin
+    x = o[0] + vs * np.arange(nx)
+    y = o[1] + vs * np.arange(ny)
+    z = o[2] + vs * np.arange(nz)
+    rock = (z > 0.1 * nz * vs + vs) & (z < 0.6 * nz * vs)  # above the sand floor, below the tops
+    worn = r.voxel_erosion[rock].sum(axis=0)
+    windward = leeward = 0.0
+    for cx, cy in ((0.3, 0.3), (0.7, 0.35), (0.35, 0.7), (0.65, 0.65)):  # the columns of "columns"
+        dx, dy = x[None, :] - cx * nx * vs, y[:, None] - cy * ny * vs
+        near = np.hypot(dx, dy) < 0.07 * nx * vs + 2 * vs
+        windward += worn[near & (dx < -0.5 * np.abs(dy))].sum()
+        leeward += worn[near & (dx > 0.5 * np.abs(dy))].sum()
+    assert windward > 0.5  # voxels' worth of rock worn away
+    assert windward > 5 * leeward
+
+
 def test_underwater_currents_scour_the_seabed():
     r = run("underwater", particles=200, iterations=3, terrain={"cells": [48, 48], "cell_size": 20.0})
     assert r.report["contacts"] > 0 and r.report["detached"] > 0

@@ -416,7 +416,7 @@ std::unique_ptr<FlowField> buildFlow(const json& f, const std::string& p, const 
     return std::make_unique<StrokeFlow>(strokes, b.ground->bounds());
   }
   if (kind == "terrain_wind") {
-    allowKeys(f, p, {"kind", "direction", "speed", "venturi"});
+    allowKeys(f, p, {"kind", "direction", "speed", "venturi", "scales"});
     TerrainWindParams w;
     const Vec2 dir = f.contains("direction") ? point(f["direction"], p + ".direction") : Vec2{1.0, 0.0};
     const double speed = f.contains("speed") ? number(f["speed"], p + ".speed") : 10.0;
@@ -425,12 +425,22 @@ std::unique_ptr<FlowField> buildFlow(const json& f, const std::string& p, const 
     w.prevailingWind = dir * (speed / len);
     ifPresent(f, "venturi", [&](const json& v) { w.venturi = number(v, p + ".venturi"); });
     w.referenceHeight = waterLevel;
-    const Grid<float> h = surfaceHeights(b);
-    // Desertscape's scales are for kilometre-wide terrains; shrink them for small ones.
-    const double extent = std::max(h.nx() * h.geometry().cellSize.x, h.ny() * h.geometry().cellSize.y);
-    if (extent < 2000.0)
-      for (auto& s : w.scales) s.radius *= extent / 2000.0;
-    return std::make_unique<TerrainWindFlow>(h, w);
+    // The scales are lengths of the relief the wind turns around (Desertscape: 200 m and 50 m
+    // hills), whatever the terrain's extent: metre-sized rocks do not deflect it.
+    ifPresent(f, "scales", [&](const json& v) {
+      if (!v.is_array() || v.empty()) throw InputError(p + ".scales", "must be a non-empty list of {radius, weight, deviation}");
+      w.scales.clear();
+      for (std::size_t k = 0; k < v.size(); ++k) {
+        const std::string q = p + ".scales[" + std::to_string(k) + "]";
+        if (!v[k].is_object()) throw InputError(q, "must be an object {radius, weight, deviation}");
+        allowKeys(v[k], q, {"radius", "weight", "deviation"});
+        for (const char* key : {"radius", "weight", "deviation"})
+          if (!v[k].contains(key)) throw InputError(q + "." + key, "is missing");
+        w.scales.push_back({number(v[k]["radius"], q + ".radius"), number(v[k]["weight"], q + ".weight"),
+                            number(v[k]["deviation"], q + ".deviation")});
+      }
+    });
+    return std::make_unique<TerrainWindFlow>(surfaceHeights(b), w);
   }
   if (kind == "stable_fluids") {
     allowKeys(f, p, {"kind", "inflow", "cells", "steps"});

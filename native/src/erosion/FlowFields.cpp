@@ -282,40 +282,55 @@ Vec3 GridFlow::velocity(const Vec3& p) const {
 
 namespace {
 
-// Separable Gaussian of standard deviation sigma [m], truncated at 3 sigma, borders clamped.
-Grid<double> gaussianSmooth(const Grid<double>& in, double sigma) {
-  const GridGeometry& g = in.geometry();
-  auto kernel = [&](double cell) {
+// A normalised Gaussian kernel of `sigma` [m] on cells of `cell` [m], truncated at 3 sigma, and
+// its running sums (sums[m] = w[0] + ... + w[m - 1]).
+struct GaussianKernel {
+  std::vector<double> w, sums;
+  int half = 0;
+
+  GaussianKernel(double sigma, double cell) {
     const double s = sigma / cell;
-    const int half = static_cast<int>(std::ceil(3.0 * s));
-    std::vector<double> w(static_cast<std::size_t>(2 * half + 1));
-    double sum = 0.0;
+    half = static_cast<int>(std::min(std::ceil(3.0 * s), 1e6));  // 1e6 taps: 16 MB at most
+    w.resize(static_cast<std::size_t>(2 * half + 1));
+    double total = 0.0;
     for (int t = -half; t <= half; ++t) {
       const double v = s > 0.0 ? std::exp(-0.5 * t * t / (s * s)) : (t == 0 ? 1.0 : 0.0);
       w[static_cast<std::size_t>(t + half)] = v;
-      sum += v;
+      total += v;
     }
-    for (double& v : w) v /= sum;
-    return w;
-  };
-  const std::vector<double> kx = kernel(g.cellSize.x), ky = kernel(g.cellSize.y);
-  const int hx = static_cast<int>(kx.size() / 2), hy = static_cast<int>(ky.size() / 2);
+    sums.assign(w.size() + 1, 0.0);
+    for (std::size_t m = 0; m < w.size(); ++m) {
+      w[m] /= total;
+      sums[m + 1] = sums[m] + w[m];
+    }
+  }
+
+  // Smooths sample i of a line of n values read by at(k), the borders clamped: taps beyond an
+  // end all read the end value, so they count once with their summed weight (the cost stays
+  // within the line's length however wide the kernel).
+  template <class At>
+  double apply(int i, int n, const At& at) const {
+    const int t0 = std::max(-half, -i), t1 = std::min(half, n - 1 - i);
+    double s = 0.0;
+    if (t0 > -half) s += sums[static_cast<std::size_t>(t0 + half)] * at(0);
+    for (int t = t0; t <= t1; ++t) s += w[static_cast<std::size_t>(t + half)] * at(i + t);
+    if (t1 < half) s += (sums.back() - sums[static_cast<std::size_t>(t1 + half + 1)]) * at(n - 1);
+    return s;
+  }
+};
+
+// Separable Gaussian smoothing with clamped borders.
+Grid<double> gaussianSmooth(const Grid<double>& in, double sigma) {
+  const GridGeometry& g = in.geometry();
+  const GaussianKernel kx(sigma, g.cellSize.x), ky(sigma, g.cellSize.y);
   Grid<double> tmp(g), out(g);
   tbb::parallel_for(tbb::blocked_range<int>(0, g.ny), [&](const tbb::blocked_range<int>& rows) {
     for (int j = rows.begin(); j != rows.end(); ++j)
-      for (int i = 0; i < g.nx; ++i) {
-        double s = 0.0;
-        for (int t = -hx; t <= hx; ++t) s += kx[static_cast<std::size_t>(t + hx)] * in(std::clamp(i + t, 0, g.nx - 1), j);
-        tmp(i, j) = s;
-      }
+      for (int i = 0; i < g.nx; ++i) tmp(i, j) = kx.apply(i, g.nx, [&](int k) { return in(k, j); });
   });
   tbb::parallel_for(tbb::blocked_range<int>(0, g.ny), [&](const tbb::blocked_range<int>& rows) {
     for (int j = rows.begin(); j != rows.end(); ++j)
-      for (int i = 0; i < g.nx; ++i) {
-        double s = 0.0;
-        for (int t = -hy; t <= hy; ++t) s += ky[static_cast<std::size_t>(t + hy)] * tmp(i, std::clamp(j + t, 0, g.ny - 1));
-        out(i, j) = s;
-      }
+      for (int i = 0; i < g.nx; ++i) out(i, j) = ky.apply(j, g.ny, [&](int k) { return tmp(i, k); });
   });
   return out;
 }
