@@ -8,7 +8,9 @@ Two halves, so that the Erode operator can fail or be cancelled without touching
   holding plain ``ErosionInputs`` (numpy arrays and a scene dict). Nothing changes.
 * ``apply_erosion()`` writes a finished run into bpy.data: for height-based
   representations the eroded mesh (the input's data replaced, or a new object
-  "<name> Eroded") with POINT attributes ``erosion`` and ``deposition`` [m]; for
+  "<name> Eroded") with POINT attributes ``erosion`` and ``deposition`` [m]; for the
+  "mesh" representation (Terrain: Mesh Surface) the same mesh with its vertices moved,
+  its faces, UVs and materials kept, and the same attributes; for
   volumetric ones a Volume object "<name> Volume" (the engine's VDB, a Principled
   Volume material reading ``density``) and the iso-surface mesh; optionally the
   particle trajectories as a curve "<name> Trajectories". New data-blocks are made
@@ -241,6 +243,28 @@ def read_terrain(context, obj, resolution=0, atoll=None):
     return raycast_heights(context, obj, resolution)
 
 
+def read_mesh_surface(obj):
+    """World vertices (n, 3) and triangles (m, 3) of *obj*'s own mesh (modifiers are not
+    applied): the terrain of the "mesh" representation, eroded in place. Raises ErosionInputError."""
+    world = check_mesh(obj)
+    mesh = obj.data
+    mesh.calc_loop_triangles()
+    triangles = np.zeros(len(mesh.loop_triangles) * 3, dtype=np.int64)
+    if len(triangles):
+        mesh.loop_triangles.foreach_get("vertices", triangles)
+    triangles = triangles.reshape(-1, 3)
+    if np.linalg.det(_matrix(obj)[:3, :3]) < 0.0:  # a mirroring transform turns the faces inside out
+        triangles = triangles[:, ::-1].copy()
+    return world, triangles
+
+
+def mesh_placeholder_grid(world):
+    """The TerrainGrid of a "mesh" run: no samples, the mesh's XY box and its mean spacing."""
+    lo = world.min(axis=0)
+    spacing = max(float(np.ptp(world[:, 0]) + np.ptp(world[:, 1])) / (2.0 * max(np.sqrt(len(world)), 1.0)), 1e-6)
+    return TerrainGrid(np.zeros((1, 1), dtype=np.float32), (float(lo[0]), float(lo[1])), (spacing, spacing), 'MESH')
+
+
 def water_level_of(obj):
     """The water level an object carries: an Atoll island's (its stored scene), or the one an
     eroded object inherited; None if it has none."""
@@ -388,7 +412,12 @@ def plan_erosion(context, obj, values, atoll, export_folder="//atoll_export"):
     flow, note = flow_overrides(context, values)
     overrides = parse_overrides(values.get("overrides", ""))
     scene = erosion_scene(values, preset, water_level, flow=flow, overrides=overrides)
-    grid = read_terrain(context, obj, values.get("resolution", 0), atoll)
+    mesh_vertices = mesh_faces = None
+    if values.get("terrain") == 'MESH':
+        mesh_vertices, mesh_faces = read_mesh_surface(obj)
+        grid = mesh_placeholder_grid(mesh_vertices)
+    else:
+        grid = read_terrain(context, obj, values.get("resolution", 0), atoll)
     if hasattr(atoll, "resolve_erosion"):  # the engine's own validation of the parameters
         try:
             resolved = atoll.resolve_erosion(scene)
@@ -398,8 +427,12 @@ def plan_erosion(context, obj, values, atoll, export_folder="//atoll_export"):
         resolved = preset
     representation = (resolved.get("terrain") or {}).get("representation", "height_field")
     folder = output_folder(context, export_folder)
-    inputs = ErosionInputs(scene=scene, height=grid.height, origin=tuple(grid.origin),
-                           cell_size=tuple(grid.cell_size), output=(folder, _file_stem(folder, obj.name)))
+    if mesh_vertices is not None:
+        inputs = ErosionInputs(scene=scene, output=(folder, _file_stem(folder, obj.name)),
+                               mesh_vertices=mesh_vertices, mesh_faces=mesh_faces)
+    else:
+        inputs = ErosionInputs(scene=scene, height=grid.height, origin=tuple(grid.origin),
+                               cell_size=tuple(grid.cell_size), output=(folder, _file_stem(folder, obj.name)))
     return ErosionPlan(inputs=inputs, source_name=obj.name, mode=values.get("result_mode", 'REPLACE'),
                        grid=grid, representation=representation, water_level=water_level,
                        show_trajectories=bool(values.get("show_trajectories")), flow_note=note, resolved=resolved)
@@ -509,6 +542,16 @@ def prepare_result(plan, outcome, source_mesh=None):
     trajectories = [np.asarray(t, dtype=np.float64) for t in (getattr(result, "trajectories", None) or [])
                     if len(t) >= 2] if plan.show_trajectories else []
     inherited = _point_attributes(source_mesh) if (source_mesh is not None and plan.grid.kind == 'GRID') else {}
+    if getattr(result, "vertex_erosion", None) is not None:  # the mesh itself, moved
+        vertices = np.asarray(result.mesh_vertices, dtype=np.float64).reshape(-1, 3)
+        if not np.isfinite(vertices).all():
+            raise ValueError("erosion result: non-finite mesh vertices")
+        if source_mesh is not None and len(source_mesh.vertices) != len(vertices):
+            raise ValueError("erosion result: the mesh's vertex count changed while the erosion ran")
+        attributes = {name: ('FLOAT', np.asarray(getattr(result, "vertex_" + name), dtype=np.float32))
+                      for name in EROSION_ATTRIBUTES}
+        return PreparedResult(False, vertices, np.asarray(result.mesh_faces), attributes, True,
+                              trajectories=trajectories, report=report, representation=result.representation)
     if result.height is not None:
         height = np.asarray(result.height, dtype=np.float32)
         if height.ndim != 2 or not np.isfinite(height).all():

@@ -50,9 +50,14 @@ class ErosionInputs:
     cell_size: tuple = None    # (dx, dy) [m]
     output: tuple = None
     write_height_outputs: bool = False  # also write the EXR/PLY of a height-based result
+    mesh_vertices: np.ndarray = None  # float (n, 3) world [m]: the terrain of the "mesh" representation
+    mesh_faces: np.ndarray = None     # int (m, 3) triangles
 
     def kwargs(self):
-        return {"height": self.height, "origin": self.origin, "cell_size": self.cell_size}
+        out = {"height": self.height, "origin": self.origin, "cell_size": self.cell_size}
+        if self.mesh_vertices is not None:
+            out["mesh"] = (self.mesh_vertices, self.mesh_faces)
+        return out
 
 
 @dataclass
@@ -139,6 +144,8 @@ def erosion_scene(values, preset, water_level, flow=None, overrides=None):
     trajectories = int(values.get("trajectory_count", 0)) if values.get("show_trajectories") else 0
     if trajectories > 0:
         section["record_trajectories"] = trajectories
+    if values.get("terrain") == 'MESH':  # the mesh itself, whatever the preset's representation
+        section["terrain"] = {"representation": "mesh"}
     scene = {"erosion": section}
     if overrides:
         scene["erosion"] = merge_patch(section, overrides)
@@ -185,7 +192,7 @@ class ErosionJob:
         try:
             result = self._atoll.erode(self.inputs.scene, job=self._job, **self.inputs.kwargs())
             paths = {}
-            volumetric = getattr(result, "height", None) is None
+            volumetric = getattr(result, "density", None) is not None
             if self.inputs.output is not None and (volumetric or self.inputs.write_height_outputs):
                 folder, stem = self.inputs.output
                 paths = dict(self._atoll.write_erosion_outputs(result, folder, stem))

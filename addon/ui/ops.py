@@ -485,7 +485,10 @@ def draw_erosion_parameters(layout, owner, sections=("main", "particle", "water"
                 column.prop(owner, name)
     if "result" in sections:
         column = layout.column(align=True)
-        column.prop(owner, "resolution")
+        column.prop(owner, "terrain")
+        row = column.row()
+        row.active = owner.terrain != 'MESH'
+        row.prop(owner, "resolution")
         column.prop(owner, "result_mode")
         column.prop(owner, "show_trajectories")
         row = column.row()

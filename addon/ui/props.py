@@ -315,6 +315,14 @@ def erosion_parameters(for_operator=False):
             name="Medium", description="Which flow the VDB velocity replaces",
             items=(('WATER', "Water", "The water's flow"), ('AIR', "Air", "The air's flow")),
             default='WATER', options=options),
+        "terrain": EnumProperty(
+            name="Terrain", description="What the particles erode",
+            items=(('PRESET', "Preset's Representation",
+                    "The mesh sampled into the representation the preset names (height field, voxels ...)"),
+                   ('MESH', "Mesh Surface",
+                    "The mesh itself: its vertices move along their normals, its topology, UVs and materials "
+                    "stay. A closed mesh needs outward normals, an open one must face up")),
+            default='PRESET', options=options),
         "resolution": IntProperty(
             name="Resolution",
             description="Samples along the longer side when a mesh is sampled from above; 0: an Atoll island's "

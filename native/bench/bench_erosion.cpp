@@ -70,8 +70,24 @@ void ErosionParticleLoop(benchmark::State& state) {
   state.counters["threads"] = static_cast<double>(state.range(0));
 }
 
+// Rain on the Table 5.1 rain terrain as a closed triangle mesh (Embree queries, vertex moves):
+// the same scene as ErosionPreset/0 in the "mesh" representation. args: threads
+void ErosionMeshRain(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(state.range(0)));
+  const std::string scene = R"({"erosion": {"preset": "rain", "terrain": {"representation": "mesh"}}})";
+  std::uint64_t steps = 0;
+  for (auto _ : state) {
+    const auto outcome = Atoll::erosion::runErosionScene(scene);
+    steps += outcome.report.steps;
+    benchmark::DoNotOptimize(outcome.report.volumeAfter);
+  }
+  state.counters["steps/s"] = benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsRate);
+  state.counters["threads"] = static_cast<double>(state.range(0));
+}
+
 }  // namespace
 
+BENCHMARK(ErosionMeshRain)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 BENCHMARK(ErosionParticleLoop)
     ->ArgsProduct({{1, 2}, {1024}, {20000}})
     ->ArgsProduct({{2}, {256, 512, 1024, 2048}, {5000}})

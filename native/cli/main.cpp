@@ -58,7 +58,7 @@ std::vector<std::string> writeErosion(const Atoll::erosion::ErosionOutcome& o, c
   if (o.height) {
     paths.push_back(base + ".exr");
     Atoll::io::writeExr(paths.back(), {{"height", &*o.height, nullptr}, {"erosion", &*o.erosion, nullptr}, {"deposition", &*o.deposition, nullptr}});
-  } else {
+  } else if (o.density) {
     paths.push_back(base + ".vdb");
     std::vector<std::pair<std::string, const Atoll::Grid3<float>*>> grids{{"density", &*o.density}};
     if (o.voxelErosion) grids.emplace_back("erosion", &*o.voxelErosion);
@@ -69,6 +69,10 @@ std::vector<std::string> writeErosion(const Atoll::erosion::ErosionOutcome& o, c
   mesh.positions = o.mesh.positions;
   mesh.faceIndices = o.mesh.triangles;
   mesh.verticesPerFace = 3;
+  if (!o.vertexErosion.empty()) {  // the mesh representation: how far each vertex moved [m]
+    mesh.floatProperties.emplace_back("erosion", o.vertexErosion);
+    mesh.floatProperties.emplace_back("deposition", o.vertexDeposition);
+  }
   paths.push_back(base + ".ply");
   Atoll::io::writePly(paths.back(), mesh);
   paths.push_back(base + ".erosion.json");

@@ -2,6 +2,7 @@
 #include <pybind11/stl.h>
 #include <tbb/global_control.h>
 
+#include <map>
 #include <optional>
 
 #include "atoll/erosion/ErosionScene.h"
@@ -48,17 +49,41 @@ py::dict reportDict(const erosion::ErosionReport& r, bool conserves) {
   return d;
 }
 
-py::dict erode(const std::string& sceneJson, const std::optional<py::array_t<float, py::array::c_style | py::array::forcecast>>& height,
-               std::pair<double, double> origin, std::pair<double, double> cell, JobControl* job, int threads) {
+using FloatArray = py::array_t<float, py::array::c_style | py::array::forcecast>;
+using IndexArray = py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>;
+
+// A triangle mesh from (n, 3) vertices and (m, 3) vertex indices.
+mesh::TriangleMesh meshFromNumpy(const FloatArray& vertices, const IndexArray& faces) {
+  if (vertices.ndim() != 2 || vertices.shape(1) != 3) throw InputError("mesh_vertices", "must be an (n, 3) array");
+  if (faces.ndim() != 2 || faces.shape(1) != 3) throw InputError("mesh_faces", "must be an (m, 3) array of triangles");
+  mesh::TriangleMesh m;
+  m.positions.assign(vertices.data(), vertices.data() + vertices.size());
+  m.triangles.reserve(static_cast<std::size_t>(faces.size()));
+  const std::int64_t nv = vertices.shape(0);
+  for (py::ssize_t k = 0; k < faces.size(); ++k) {
+    const std::int64_t v = faces.data()[k];
+    if (v < 0 || v >= nv) throw InputError("mesh_faces", "index " + std::to_string(v) + " is not a vertex (0.." + std::to_string(nv - 1) + ")");
+    m.triangles.push_back(static_cast<std::uint32_t>(v));
+  }
+  return m;
+}
+
+py::dict erode(const std::string& sceneJson, const std::optional<FloatArray>& height, std::pair<double, double> origin,
+               std::pair<double, double> cell, JobControl* job, int threads, const std::optional<FloatArray>& meshVertices,
+               const std::optional<IndexArray>& meshFaces) {
   std::optional<Grid<float>> given;
   if (height) given = fromNumpy<float>(*height, "height", origin, cell);
+  if (meshVertices.has_value() != meshFaces.has_value())
+    throw InputError("mesh", "give both mesh_vertices and mesh_faces, or neither");
+  std::optional<mesh::TriangleMesh> givenMesh;
+  if (meshVertices) givenMesh = meshFromNumpy(*meshVertices, *meshFaces);
   if (threads < 0 || threads > 1024) throw InputError("threads", "must be 0 (all cores) or a thread count");
   erosion::ErosionOutcome o;
   {
     py::gil_scoped_release release;
     std::optional<tbb::global_control> limit;
     if (threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
-    o = erosion::runErosionScene(sceneJson, given ? &*given : nullptr, job);
+    o = erosion::runErosionScene(sceneJson, given ? &*given : nullptr, job, givenMesh ? &*givenMesh : nullptr);
   }
   py::dict d;
   d["preset"] = o.preset;
@@ -95,6 +120,13 @@ py::dict erode(const std::string& sceneJson, const std::optional<py::array_t<flo
   std::copy(o.mesh.triangles.begin(), o.mesh.triangles.end(), faces.mutable_data());
   d["mesh_vertices"] = vertices;
   d["mesh_faces"] = faces;
+  if (!o.vertexErosion.empty()) {
+    d["vertex_erosion"] = py::array_t<float>(static_cast<py::ssize_t>(o.vertexErosion.size()), o.vertexErosion.data());
+    d["vertex_deposition"] = py::array_t<float>(static_cast<py::ssize_t>(o.vertexDeposition.size()), o.vertexDeposition.data());
+  } else {
+    d["vertex_erosion"] = py::none();
+    d["vertex_deposition"] = py::none();
+  }
   py::list paths;
   for (const auto& path : o.report.trajectories) {
     py::array_t<float> a({path.size(), std::size_t(3)});
@@ -130,6 +162,7 @@ void bindErosion(py::module_& m) {
         "The preset with the scene's overrides applied, validated, as JSON text");
   m.def("erode", &erode, py::arg("scene_json"), py::arg("height") = py::none(), py::arg("origin") = std::make_pair(0.0, 0.0),
         py::arg("cell_size") = std::make_pair(1.0, 1.0), py::arg("job") = nullptr, py::arg("threads") = 0,
+        py::arg("mesh_vertices") = py::none(), py::arg("mesh_faces") = py::none(),
         "Runs a scene's erosion section; returns numpy grids, a mesh and the mass balance");
   m.def(
       "write_density_vdb",
@@ -164,17 +197,21 @@ void bindErosion(py::module_& m) {
   m.def(
       "write_mesh_ply",
       [](const std::string& path, const py::array_t<float, py::array::c_style | py::array::forcecast>& vertices,
-         const py::array_t<std::int32_t, py::array::c_style | py::array::forcecast>& faces) {
+         const py::array_t<std::int32_t, py::array::c_style | py::array::forcecast>& faces,
+         const std::map<std::string, FloatArray>& attributes) {
         if (vertices.ndim() != 2 || vertices.shape(1) != 3) throw InputError("vertices", "must be (n, 3)");
         if (faces.ndim() != 2 || faces.shape(1) != 3) throw InputError("faces", "must be (m, 3)");
         io::PlyMesh mesh;
         mesh.positions.assign(vertices.data(), vertices.data() + vertices.size());
         mesh.faceIndices.assign(faces.data(), faces.data() + faces.size());
         mesh.verticesPerFace = 3;
+        for (const auto& [name, values] : attributes)
+          mesh.floatProperties.emplace_back(name, std::vector<float>(values.data(), values.data() + values.size()));
         py::gil_scoped_release release;
         io::writePly(path, mesh);
       },
-      py::arg("path"), py::arg("vertices"), py::arg("faces"), "Writes a triangle mesh as binary PLY");
+      py::arg("path"), py::arg("vertices"), py::arg("faces"), py::arg("attributes") = std::map<std::string, FloatArray>{},
+      "Writes a triangle mesh as binary PLY, with optional per-vertex float attributes {name: (n,) array}");
 }
 
 }  // namespace Atoll::python

@@ -28,7 +28,9 @@ def resolve_erosion(scene):
 class ErosionResult:
     """What an erosion run produced. Height-based representations fill height/erosion/deposition
     ((ny, nx) float32 [m]); volumetric ones fill density/voxel_erosion/voxel_deposition
-    ((nz, ny, nx) float32, fractions of a voxel). Every run has a triangle mesh of its surface."""
+    ((nz, ny, nx) float32, fractions of a voxel); the "mesh" representation fills
+    vertex_erosion/vertex_deposition (per vertex of mesh_vertices [m]). Every run has a triangle
+    mesh of its surface."""
 
     preset: str
     representation: str
@@ -46,26 +48,42 @@ class ErosionResult:
     voxel_size: float = None
     mesh_vertices: np.ndarray = None
     mesh_faces: np.ndarray = None
+    vertex_erosion: np.ndarray = None     #: "mesh" representation: how far each vertex moved in [m]
+    vertex_deposition: np.ndarray = None  #: and out [m]
     trajectories: list = field(default_factory=list)
 
     @property
     def height_based(self):
         return self.height is not None
 
+    @property
+    def mesh_based(self):
+        return self.vertex_erosion is not None
 
-def erode(scene, height=None, origin=None, cell_size=None, job=None, threads=0):
+
+def erode(scene, height=None, origin=None, cell_size=None, job=None, threads=0, mesh=None):
     """Runs the "erosion" section of a scene (a dict or JSON text).
 
     ``height`` (float32 (ny, nx), with ``origin`` and ``cell_size`` in metres) replaces the
     preset's initial terrain: an Atoll island, or any mesh sampled to a grid. ``job`` (an
     ``atoll.Job``) gives progress and cancellation from another thread; the GIL is released.
     ``threads`` caps the worker threads (0: all cores); the result is the same for any value.
+    ``mesh`` ((n, 3) vertices [m], (m, 3) triangle indices) is the terrain of the "mesh"
+    representation: any closed mesh with outward normals, or an open one facing up; its
+    vertices move, its topology stays.
     Raises SceneError naming the bad field, atoll.Cancelled when cancelled.
     """
     if height is not None:
         height = np.ascontiguousarray(height, dtype=np.float32)
         if not np.isfinite(height).all():
             raise _atoll.InputError("height: contains NaN or infinite values")
+    vertices = faces = None
+    if mesh is not None:
+        vertices, faces = mesh
+        vertices = np.ascontiguousarray(vertices, dtype=np.float32)
+        faces = np.ascontiguousarray(faces, dtype=np.int64)
+        if not np.isfinite(vertices).all():
+            raise _atoll.InputError("mesh: vertices contain NaN or infinite values")
     d = _atoll.erode(
         _to_json(scene),
         height,
@@ -73,6 +91,8 @@ def erode(scene, height=None, origin=None, cell_size=None, job=None, threads=0):
         tuple(cell_size) if cell_size is not None else (1.0, 1.0),
         job,
         int(threads),
+        vertices,
+        faces,
     )
     d["scene"] = json.loads(d["scene"])
     for key in ("origin", "cell_size", "voxel_origin"):
@@ -83,7 +103,8 @@ def erode(scene, height=None, origin=None, cell_size=None, job=None, threads=0):
 
 def write_erosion_outputs(result, folder, stem="eroded"):
     """Height-based results: <stem>.exr (height, erosion, deposition) and <stem>.ply; volumetric
-    results: <stem>.vdb (grids density, erosion, deposition) and <stem>.ply. Returns the paths."""
+    results: <stem>.vdb (grids density, erosion, deposition) and <stem>.ply; mesh results:
+    <stem>.ply with per-vertex erosion and deposition [m]. Returns the paths."""
     folder = os.fspath(folder)
     os.makedirs(folder, exist_ok=True)
     base = os.path.join(folder, stem)
@@ -92,11 +113,14 @@ def write_erosion_outputs(result, folder, stem="eroded"):
         paths["exr"] = base + ".exr"
         channels = [("height", result.height), ("erosion", result.erosion), ("deposition", result.deposition)]
         _atoll.write_height_exr(paths["exr"], channels, result.origin, result.cell_size)
-    else:
+    elif result.density is not None:
         paths["vdb"] = base + ".vdb"
         _atoll.write_density_vdb(
             result.density, result.voxel_erosion, result.voxel_deposition, result.voxel_origin, result.voxel_size, paths["vdb"]
         )
     paths["ply"] = base + ".ply"
-    _atoll.write_mesh_ply(paths["ply"], result.mesh_vertices, result.mesh_faces)
+    attributes = {}
+    if result.mesh_based:
+        attributes = {"erosion": result.vertex_erosion, "deposition": result.vertex_deposition}
+    _atoll.write_mesh_ply(paths["ply"], result.mesh_vertices, result.mesh_faces, attributes)
     return paths

@@ -584,3 +584,49 @@ def test_invoke_reports_bad_input_before_starting(small_island, monkeypatch):
     assert fake.reports[0][0] == {'ERROR'} and "Particles per iteration is 0" in fake.reports[0][1]
     assert context.window_manager.handlers == [] and status == []
     assert erosion_job.running_jobs() == []
+
+
+def _rock(name="Rock"):
+    """A closed, UV-mapped rock: an icosphere of radius 6 m, 2562 vertices, standing at z = 8 m."""
+    bpy.ops.mesh.primitive_ico_sphere_add(subdivisions=4, radius=6.0, location=(3.0, -2.0, 8.0))
+    rock = bpy.context.active_object
+    rock.name = name
+    rock.data.uv_layers.new(name="UVMap")
+    return _activate(rock)
+
+
+def test_mesh_surface_erodes_the_mesh_itself(atoll):
+    rock = _rock()
+    faces_before = len(rock.data.polygons)
+    corners = np.zeros(len(rock.data.loops), dtype=np.int32)
+    rock.data.loops.foreach_get("vertex_index", corners)
+    before = world_vertices(rock)
+    assert bpy.ops.atoll.erode(terrain='MESH', preset="rain", particles=150, iterations=2, particle_radius=1.5,
+                               use_island_water_level=False, water_level=-100.0) == {'FINISHED'}
+    mesh = rock.data
+    after = world_vertices(rock)
+    # Same topology: polygons, corners and the UV map stay; vertices moved.
+    assert len(mesh.polygons) == faces_before and len(mesh.vertices) == len(before)
+    now = np.zeros(len(mesh.loops), dtype=np.int32)
+    mesh.loops.foreach_get("vertex_index", now)
+    assert np.array_equal(now, corners) and "UVMap" in mesh.uv_layers
+    moved = np.linalg.norm(after - before, axis=1)
+    assert moved.max() > 0.0
+    erosion = mesh_attribute(mesh, "erosion", np.float32)
+    deposition = mesh_attribute(mesh, "deposition", np.float32)
+    assert erosion.max() > 0.0
+    np.testing.assert_array_less(moved, erosion + deposition + 1e-3)
+    # Rain falls from above: the underside of the rock stays put.
+    below = before[:, 2] < 8.0 - 5.0
+    assert moved[below].max() < 1e-5  # (float round trip through the object transform)
+    report = json.loads(rock[erosion_build.REPORT_PROPERTY])
+    assert report["balanced"] and report["contacts"] > 0
+
+
+def test_mesh_surface_refuses_an_inside_out_mesh(atoll):
+    rock = _rock("Inside Out")
+    rock.data.flip_normals()
+    before = _snapshot()
+    with pytest.raises(RuntimeError, match="inside out"):
+        bpy.ops.atoll.erode(terrain='MESH', preset="rain", particles=20, iterations=1)
+    assert _snapshot() == before

@@ -232,3 +232,48 @@ def test_flow_refreshed_every_k_iterations_follows_the_changing_terrain():
     assert refreshed.report["balanced"] and static.report["balanced"]
     with pytest.raises(atoll.SceneError, match="erosion.flow.water.refresh_every"):
         atoll.erode({"erosion": base | {"flow": {"water": {"kind": "none", "refresh_every": -1}}}})
+
+
+def _box(nx=24, size=20.0, height=8.0):
+    """A closed box mesh (the solid under a flat 24 x 24 grid) as (vertices, faces)."""
+    r = atoll.erode({"erosion": {"preset": "rain", "particles": 0, "iterations": 0,
+                                 "terrain": {"representation": "mesh", "cells": [nx, nx], "cell_size": size / (nx - 1),
+                                             "initial": "plain"}}})
+    return r.mesh_vertices.copy(), r.mesh_faces.copy()
+
+
+def test_any_closed_mesh_erodes_in_place_keeping_its_topology(tmp_path):
+    vertices, faces = _box()
+    lift = vertices.copy()
+    lift[:, 2] += 100.0  # anywhere in space
+    r = atoll.erode({"erosion": {"preset": "rain", "particles": 80, "iterations": 2, "water_level": -1000.0,
+                                 "particle": {"radius": 1.5}, "terrain": {"representation": "mesh"}}},
+                    mesh=(lift, faces))
+    assert r.representation == "mesh" and r.mesh_based
+    assert r.mesh_vertices.shape == lift.shape and np.array_equal(r.mesh_faces, faces)
+    assert r.report["contacts"] > 0 and r.report["detached"] > 0 and r.report["balanced"]
+    moved = np.linalg.norm(r.mesh_vertices - lift, axis=1)
+    assert moved.max() > 0 and (moved <= r.vertex_erosion + r.vertex_deposition + 1e-3).all()
+    assert moved.max() < 8.0  # small drops on a 20 m x 20 m x 17 m box: pits, no runaway vertex
+    # Rain falls on the top and runs down the walls: the floor (lowest vertices, away from the
+    # walls' reach) does not move.
+    lo, hi = lift[:, :2].min(axis=0) + 2.0, lift[:, :2].max(axis=0) - 2.0
+    floor = (lift[:, 2] < lift[:, 2].min() + 1e-3) & (lift[:, :2] > lo).all(axis=1) & (lift[:, :2] < hi).all(axis=1)
+    assert floor.sum() > 100 and moved[floor].max() == 0.0
+    paths = atoll.write_erosion_outputs(r, tmp_path, "box")
+    assert set(paths) == {"ply"}
+    header = open(paths["ply"], "rb").read(600)
+    assert b"property float erosion" in header and b"property float deposition" in header
+
+
+def test_bad_meshes_are_named():
+    vertices, faces = _box()
+    with pytest.raises(ValueError, match="inside out"):
+        atoll.erode({"erosion": {"preset": "rain", "terrain": {"representation": "mesh"}}}, mesh=(vertices, faces[:, ::-1]))
+    with pytest.raises(ValueError, match="not a vertex"):
+        atoll.erode({"erosion": {"preset": "rain", "terrain": {"representation": "mesh"}}},
+                    mesh=(vertices, faces + len(vertices)))
+    bad = vertices.copy()
+    bad[3, 1] = np.nan
+    with pytest.raises(ValueError, match="NaN"):
+        atoll.erode({"erosion": {"preset": "rain", "terrain": {"representation": "mesh"}}}, mesh=(bad, faces))

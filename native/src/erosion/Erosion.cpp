@@ -92,7 +92,7 @@ ParticleOutcome trace(const terrain::ErodibleTerrain& ground, const ErosionParam
     const double tau = shearStress(speed, radius, pp.shearExponent);
     const double epsilon = erosionRate(pp.erosionFactor, tau, pp.criticalShear, ground.hardness(hit->point));
     // The terrain is frozen during the iteration: discount what this particle already took nearby.
-    double available = ground.matterNear(hit->point, radius);
+    double available = ground.matterNear(hit->point, radius, hit->normal);
     // (its recent contacts only: a particle moves on, older ones are far behind)
     const std::size_t recent = out.changes.size() > 32 ? out.changes.size() - 32 : 0;
     for (std::size_t k = recent; k < out.changes.size(); ++k) {
@@ -281,6 +281,7 @@ ErosionReport erode(terrain::ErodibleTerrain& ground, const ErosionParams& P, co
     }
     applied.assign(changes.size(), 0.0);
     applyChanges(ground, changes, applied);
+    ground.changesApplied();
     for (std::size_t c = 0; c < changes.size(); ++c) {
       report.notApplied += (changes[c]->deposited - changes[c]->detached) - applied[c];
     }

@@ -13,6 +13,7 @@
 #include "atoll/erosion/InitialTerrains.h"
 #include "atoll/io/ErosionParamsJson.h"
 #include "atoll/io/JsonFields.h"
+#include "atoll/io/Ply.h"
 #include "atoll/io/Presets.h"
 #include "atoll/io/SceneFile.h"
 #include "atoll/io/Vdb.h"
@@ -22,6 +23,7 @@
 #include "atoll/terrain/HeightFieldTerrain.h"
 #include "atoll/terrain/ImplicitTerrain.h"
 #include "atoll/terrain/LayeredTerrain.h"
+#include "atoll/terrain/MeshTerrain.h"
 
 namespace Atoll::erosion {
 namespace {
@@ -83,6 +85,7 @@ struct Built {
   terrain::DensityVoxels* densityVoxels = nullptr;
   terrain::BinaryVoxels* binaryVoxels = nullptr;
   terrain::ImplicitTerrain* implicit = nullptr;
+  terrain::MeshTerrain* mesh = nullptr;
   std::optional<Grid<float>> heights;  // the initial heights, when the terrain came from a height field
   Grid3Geometry voxels;                // sampling of volumetric results
 };
@@ -108,12 +111,33 @@ VoxelBlock voxelise(const Grid<float>& h, double voxel, int nz, double bottom) {
   return b;
 }
 
-Built buildTerrain(const json& t, const std::string& sceneText, const Grid<float>* given, std::uint64_t seed,
-                   double waterLevel) {
+// A triangle-mesh terrain; the ground is sampled for flows on ~128 columns along its longer side.
+void buildMeshTerrain(Built& b, mesh::TriangleMesh m) {
+  auto mt = std::make_unique<terrain::MeshTerrain>(std::move(m));
+  const Box3 box = mt->bounds();
+  const double step = std::max(box.max.x - box.min.x, box.max.y - box.min.y) / 128.0;
+  b.voxels = {std::max(2, static_cast<int>(std::ceil((box.max.x - box.min.x) / step))),
+              std::max(2, static_cast<int>(std::ceil((box.max.y - box.min.y) / step))), 2, box.min, step};
+  b.mesh = mt.get();
+  b.ground = std::move(mt);
+}
+
+Built buildTerrain(const json& t, const std::string& sceneText, const Grid<float>* given,
+                   const mesh::TriangleMesh* givenMesh, std::uint64_t seed, double waterLevel) {
   const std::string p = "erosion.terrain";
-  allowKeys(t, p, {"representation", "cells", "cell_size", "initial", "sand_thickness", "headroom"});
+  allowKeys(t, p, {"representation", "cells", "cell_size", "initial", "sand_thickness", "headroom", "mesh"});
   Built b;
   b.representation = t.contains("representation") ? text(t["representation"], p + ".representation") : "height_field";
+  if (b.representation == "mesh" && (givenMesh || t.contains("mesh"))) {
+    if (givenMesh) {
+      buildMeshTerrain(b, *givenMesh);
+    } else {
+      const io::PlyMesh ply = io::readPly(text(t["mesh"], p + ".mesh"));
+      if (ply.verticesPerFace != 3) throw InputError(p + ".mesh", "the PLY file must hold triangles");
+      buildMeshTerrain(b, mesh::TriangleMesh{ply.positions, ply.faceIndices});
+    }
+    return b;
+  }
   const std::string initial = t.contains("initial") ? text(t["initial"], p + ".initial") : "mountains";
   std::vector<int> cells;
   ifPresent(t, "cells", [&](const json& v) {
@@ -193,6 +217,12 @@ Built buildTerrain(const json& t, const std::string& sceneText, const Grid<float
     b.ground = std::move(bv);
     return b;
   }
+  if (b.representation == "mesh") {  // the solid under the initial heights
+    const Grid<float>& h = *b.heights;
+    const auto [lo, hi] = std::minmax_element(h.values().begin(), h.values().end());
+    buildMeshTerrain(b, mesh::heightFieldSolid(h, *lo - std::max(0.5 * (*hi - *lo), 20.0 * h.geometry().cellSize.x)));
+    return b;
+  }
   if (b.representation == "implicit") {
     terrain::Sdf base;
     Box3 box;
@@ -214,7 +244,7 @@ Built buildTerrain(const json& t, const std::string& sceneText, const Grid<float
     return b;
   }
   throw InputError(p + ".representation", "'" + b.representation +
-                                             "' is not one of height_field, layered, density_voxels, binary_voxels, implicit");
+                                             "' is not one of height_field, layered, density_voxels, binary_voxels, implicit, mesh");
 }
 
 // Height of the ground under (x, y): marches down the terrain's column.
@@ -492,7 +522,8 @@ std::string resolveErosionScene(const std::string& sceneJson) {
   return merged.dump(2);
 }
 
-ErosionOutcome runErosionScene(const std::string& sceneJson, const Grid<float>* givenHeight, JobControl* job) {
+ErosionOutcome runErosionScene(const std::string& sceneJson, const Grid<float>* givenHeight, JobControl* job,
+                               const mesh::TriangleMesh* givenMesh) {
   const json scene = parseJsonText(sceneJson);
   const json merged = resolve(scene);
   ErosionParams params;
@@ -503,7 +534,8 @@ ErosionOutcome runErosionScene(const std::string& sceneJson, const Grid<float>* 
   out.preset = merged.value("name", "");
   out.conservesMatter = merged.value("conserves_matter", true);
   out.sceneJson = merged.dump(2);
-  Built b = buildTerrain(merged.value("terrain", json::object()), sceneJson, givenHeight, params.seed, params.waterLevel);
+  Built b = buildTerrain(merged.value("terrain", json::object()), sceneJson, givenHeight, givenMesh, params.seed,
+                         params.waterLevel);
   out.representation = b.representation;
   reportProgress(job, 0.02);
   const std::unique_ptr<Emitter> emitter = buildEmitter(merged.value("emitter", json::object()), *b.ground, params.waterLevel);
@@ -546,7 +578,11 @@ ErosionOutcome runErosionScene(const std::string& sceneJson, const Grid<float>* 
   } else if (b.implicit) {
     out.density = b.implicit->sampleDensity(b.voxels);
   }
-  if (out.height) {
+  if (b.mesh) {
+    out.mesh = b.mesh->mesh();
+    out.vertexErosion = b.mesh->vertexErosion();
+    out.vertexDeposition = b.mesh->vertexDeposition();
+  } else if (out.height) {
     out.mesh = mesh::heightFieldMesh(*out.height);
   } else {
     out.mesh = io::densityIsosurface(*out.density, 0.5);

@@ -183,7 +183,7 @@ double BinaryVoxels::applyChange(const Vec3& center, double radius, double volum
 
 namespace Atoll::terrain {
 
-double BinaryVoxels::matterNear(const Vec3& center, double radius) const {
+double BinaryVoxels::matterNear(const Vec3& center, double radius, const Vec3& /*normal*/) const {
   return lattice_.sumInBall(occupancy_.data(), center, radius) * lattice_.voxelVolume();  // occupancy is 0 or 1
 }
 

@@ -197,7 +197,7 @@ double DensityVoxels::matterVolume() const {
 
 namespace Atoll::terrain {
 
-double DensityVoxels::matterNear(const Vec3& center, double radius) const {
+double DensityVoxels::matterNear(const Vec3& center, double radius, const Vec3& /*normal*/) const {
   return lattice_.sumInBall(density_.data(), center, radius) * lattice_.voxelVolume();
 }
 

@@ -91,7 +91,10 @@ LoadState load() {
                   resolve(handle, "rtcReleaseGeometry", a.releaseGeometry, why) &&
                   resolve(handle, "rtcSetNewGeometryBuffer", a.setNewGeometryBuffer, why) &&
                   resolve(handle, "rtcCommitGeometry", a.commitGeometry, why) &&
-                  resolve(handle, "rtcOccluded1", a.occluded1, why);
+                  resolve(handle, "rtcOccluded1", a.occluded1, why) &&
+                  resolve(handle, "rtcIntersect1", a.intersect1, why) &&
+                  resolve(handle, "rtcUpdateGeometryBuffer", a.updateGeometryBuffer, why) &&
+                  resolve(handle, "rtcSetGeometryBuildQuality", a.setGeometryBuildQuality, why);
   if (!ok) {
     // The handle stays open on purpose: unloading a library we may have run code from is riskier.
     s.error = "the Embree library '" + a.libraryPath + "' is unusable: " + why;

@@ -29,6 +29,9 @@ struct EmbreeApi {
   decltype(&::rtcSetNewGeometryBuffer) setNewGeometryBuffer = nullptr;
   decltype(&::rtcCommitGeometry) commitGeometry = nullptr;
   decltype(&::rtcOccluded1) occluded1 = nullptr;
+  decltype(&::rtcIntersect1) intersect1 = nullptr;
+  decltype(&::rtcUpdateGeometryBuffer) updateGeometryBuffer = nullptr;
+  decltype(&::rtcSetGeometryBuildQuality) setGeometryBuildQuality = nullptr;
   std::string libraryPath;  ///< the file that was loaded (as found by the dynamic loader)
 };
 

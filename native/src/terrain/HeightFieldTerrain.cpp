@@ -262,7 +262,7 @@ double HeightFieldTerrain::matterVolume() const {
 
 namespace Atoll::terrain {
 
-double HeightFieldTerrain::matterNear(const Vec3& center, double radius) const {
+double HeightFieldTerrain::matterNear(const Vec3& center, double radius, const Vec3& /*normal*/) const {
   thread_local std::vector<KernelCell> cells;
   if (!surface_.kernel(center, radius, cells)) return 0.0;
   const float* h = surface_.grid().data();

@@ -260,7 +260,7 @@ Grid<float> LayeredTerrain::materialThicknessGrid(int material) const {
 
 namespace Atoll::terrain {
 
-double LayeredTerrain::matterNear(const Vec3& center, double radius) const {
+double LayeredTerrain::matterNear(const Vec3& center, double radius, const Vec3& /*normal*/) const {
   thread_local std::vector<KernelCell> cells;
   if (!surface_.kernel(center, radius, cells)) return 0.0;
   const float* top = surface_.grid().data();

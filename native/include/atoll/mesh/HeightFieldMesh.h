@@ -21,6 +21,13 @@ struct TriangleMesh {
 ///         size, or more vertices than 32-bit indices can address.
 TriangleMesh heightFieldMesh(const Grid<float>& height);
 
+/// @brief A closed solid under a height field: the surface of heightFieldMesh (vertices 0 ..
+/// nx*ny - 1), the same grid at z = bottom facing down (vertices nx*ny ..), and walls along the
+/// four borders facing out. Every edge is shared by two triangles in opposite directions.
+/// @throws InputError as heightFieldMesh, or if the grid has fewer than 2 x 2 samples, or
+///         bottom is not finite or not below every sample.
+TriangleMesh heightFieldSolid(const Grid<float>& height, double bottom);
+
 /// @brief Quad connectivity of an nx*ny height field: 4 indices per cell, (i,j), (i+1,j),
 /// (i+1,j+1), (i,j+1) with vertex index j*nx+i, counter-clockwise seen from +Z for positive
 /// cell sizes; cells in row-major order.

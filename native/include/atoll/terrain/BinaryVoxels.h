@@ -71,7 +71,7 @@ public:
   /// @throws InputError on a non-finite centre or volume or a non-positive radius.
   double applyChange(const Vec3& center, double radius, double volume) override;
   /// @brief Matter within the change kernel around `center` [m^3] (see ErodibleTerrain).
-  double matterNear(const Vec3& center, double radius) const override;
+  double matterNear(const Vec3& center, double radius, const Vec3& normal) const override;
   /// @brief radius + one voxel along every axis (the ball's centre snaps to a quarter voxel).
   Vec3 changeReach(double radius) const override { return Vec3(radius + lattice_.geometry().voxelSize); }
   /// @brief Ground voxels * voxelVolume [m^3].

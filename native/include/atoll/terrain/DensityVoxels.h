@@ -62,7 +62,7 @@ public:
   /// @throws InputError on a non-finite centre or volume or a non-positive radius.
   double applyChange(const Vec3& center, double radius, double volume) override;
   /// @brief Matter within the change kernel around `center` [m^3] (see ErodibleTerrain).
-  double matterNear(const Vec3& center, double radius) const override;
+  double matterNear(const Vec3& center, double radius, const Vec3& normal) const override;
   /// @brief radius + one voxel along X and Y (the ball's centre snaps to a quarter voxel);
   /// unbounded along Z (excess density moves up its column).
   Vec3 changeReach(double radius) const override {

@@ -43,8 +43,11 @@ public:
   virtual double hardness(const Vec3& /*p*/) const { return 1.0; }
   /// @brief Matter a change at `center` within `radius` could remove right now [m^3]: the
   /// simulation detaches no more than this at a contact (eq. 5.5 takes "the material contained
-  /// in the half sphere"). Default: unlimited.
-  virtual double matterNear(const Vec3& /*center*/, double /*radius*/) const { return std::numeric_limits<double>::infinity(); }
+  /// in the half sphere"). `normal`: the ground's outward unit normal there (the contact's).
+  /// Default: unlimited.
+  virtual double matterNear(const Vec3& /*center*/, double /*radius*/, const Vec3& /*normal*/) const {
+    return std::numeric_limits<double>::infinity();
+  }
   /// @brief Adds (volume > 0, deposition) or removes (volume < 0, detachment) matter around
   /// `center` within `radius`, with the representation's kernel (eq. 5.11, 5.12, 5.13, 5.15, 5.16).
   /// @return the volume actually added (negative: removed) [m^3]; it equals `volume` unless the
@@ -56,6 +59,9 @@ public:
   /// axis where the reach is finite. Infinite along every axis (the default): changes share
   /// state and are applied one at a time.
   virtual Vec3 changeReach(double /*radius*/) const { return Vec3(std::numeric_limits<double>::infinity()); }
+  /// @brief Called once after each batch of changes, before queries resume (e.g. to refit a
+  /// ray-tracing BVH). Default: nothing.
+  virtual void changesApplied() {}
   /// @brief Total volume of ground matter [m^3] (for the mass balance of a run).
   virtual double matterVolume() const = 0;
   /// @brief Short name for reports ("height field", "density voxels", ...).

@@ -171,7 +171,7 @@ public:
   /// @throws InputError on a non-finite centre or volume or a non-positive radius.
   double applyChange(const Vec3& center, double radius, double volume) override;
   /// @brief Matter within the change kernel around `center` [m^3] (see ErodibleTerrain).
-  double matterNear(const Vec3& center, double radius) const override;
+  double matterNear(const Vec3& center, double radius, const Vec3& normal) const override;
   /// @brief max(radius, a cell's diagonal) along X and Y (the kernel's samples, or the four
   /// around the centre); unbounded along Z (a change moves whole columns).
   Vec3 changeReach(double radius) const override {
