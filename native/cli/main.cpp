@@ -63,6 +63,7 @@ std::vector<std::string> writeErosion(const Atoll::erosion::ErosionOutcome& o, c
     std::vector<std::pair<std::string, const Atoll::Grid3<float>*>> grids{{"density", &*o.density}};
     if (o.voxelErosion) grids.emplace_back("erosion", &*o.voxelErosion);
     if (o.voxelDeposition) grids.emplace_back("deposition", &*o.voxelDeposition);
+    if (o.voxelMaterial) grids.emplace_back("material", &*o.voxelMaterial);
     Atoll::io::writeDensityVdb(paths.back(), grids);
   }
   Atoll::io::PlyMesh mesh;

@@ -113,6 +113,7 @@ py::dict erode(const std::string& sceneJson, const std::optional<FloatArray>& he
   d["density"] = toNumpy3(std::move(o.density));
   d["voxel_erosion"] = toNumpy3(std::move(o.voxelErosion));
   d["voxel_deposition"] = toNumpy3(std::move(o.voxelDeposition));
+  d["voxel_material"] = toNumpy3(std::move(o.voxelMaterial));
   const std::size_t nv = o.mesh.positions.size() / 3, nt = o.mesh.triangles.size() / 3;
   py::array_t<float> vertices({nv, std::size_t(3)});
   std::copy(o.mesh.positions.begin(), o.mesh.positions.end(), vertices.mutable_data());
@@ -169,18 +170,20 @@ void bindErosion(py::module_& m) {
       [](const py::array_t<float, py::array::c_style | py::array::forcecast>& density,
          const std::optional<py::array_t<float, py::array::c_style | py::array::forcecast>>& erosionGrid,
          const std::optional<py::array_t<float, py::array::c_style | py::array::forcecast>>& depositionGrid,
-         std::tuple<double, double, double> origin, double voxel, const std::string& path) {
+         std::tuple<double, double, double> origin, double voxel, const std::string& path,
+         const std::optional<py::array_t<float, py::array::c_style | py::array::forcecast>>& materialGrid) {
         std::vector<std::pair<std::string, Grid3<float>>> grids;
         grids.emplace_back("density", grid3FromNumpy(density, "density", origin, voxel));
         if (erosionGrid) grids.emplace_back("erosion", grid3FromNumpy(*erosionGrid, "erosion", origin, voxel));
         if (depositionGrid) grids.emplace_back("deposition", grid3FromNumpy(*depositionGrid, "deposition", origin, voxel));
+        if (materialGrid) grids.emplace_back("material", grid3FromNumpy(*materialGrid, "material", origin, voxel));
         std::vector<std::pair<std::string, const Grid3<float>*>> named;
         for (const auto& [name, grid] : grids) named.emplace_back(name, &grid);
         py::gil_scoped_release release;
         io::writeDensityVdb(path, named);
       },
       py::arg("density"), py::arg("erosion"), py::arg("deposition"), py::arg("origin"), py::arg("voxel_size"), py::arg("path"),
-      "Writes density (and erosion/deposition) voxels as sparse VDB float grids");
+      py::arg("material") = py::none(), "Writes density (and erosion/deposition/material) voxels as sparse VDB float grids");
   m.def(
       "write_height_exr",
       [](const std::string& path, const std::vector<std::pair<std::string, py::array_t<float, py::array::c_style | py::array::forcecast>>>& channels,

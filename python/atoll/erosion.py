@@ -44,6 +44,7 @@ class ErosionResult:
     density: np.ndarray = None
     voxel_erosion: np.ndarray = None
     voxel_deposition: np.ndarray = None
+    voxel_material: np.ndarray = None  #: hardness per voxel (1 = reference rock), when the terrain has one
     voxel_origin: tuple = None
     voxel_size: float = None
     mesh_vertices: np.ndarray = None
@@ -103,7 +104,8 @@ def erode(scene, height=None, origin=None, cell_size=None, job=None, threads=0, 
 
 def write_erosion_outputs(result, folder, stem="eroded"):
     """Height-based results: <stem>.exr (height, erosion, deposition) and <stem>.ply; volumetric
-    results: <stem>.vdb (grids density, erosion, deposition) and <stem>.ply; mesh results:
+    results: <stem>.vdb (grids density, erosion, deposition, and material where the terrain has
+    one) and <stem>.ply; mesh results:
     <stem>.ply with per-vertex erosion and deposition [m]. Returns the paths."""
     folder = os.fspath(folder)
     os.makedirs(folder, exist_ok=True)
@@ -116,7 +118,8 @@ def write_erosion_outputs(result, folder, stem="eroded"):
     elif result.density is not None:
         paths["vdb"] = base + ".vdb"
         _atoll.write_density_vdb(
-            result.density, result.voxel_erosion, result.voxel_deposition, result.voxel_origin, result.voxel_size, paths["vdb"]
+            result.density, result.voxel_erosion, result.voxel_deposition, result.voxel_origin, result.voxel_size, paths["vdb"],
+            result.voxel_material,
         )
     paths["ply"] = base + ".ply"
     attributes = {}

@@ -212,6 +212,13 @@ def test_outputs(tmp_path):
     paths = atoll.write_erosion_outputs(vox, tmp_path, "coast")
     names = {g["name"] for g in atoll.vdb_summary(paths["vdb"])}
     assert {"density", "erosion", "deposition"} <= names
+    # Terrains of several materials export them: the karst's limestone (4), its soft layer (0.25),
+    # and the reference material (1) of whatever settles in the water above the block.
+    karst = run("karst", particles=20, iterations=1, terrain={"cells": [24, 24, 12], "cell_size": 8.0})
+    assert set(np.unique(karst.voxel_material)) == {0.25, 1.0, 4.0}
+    paths = atoll.write_erosion_outputs(karst, tmp_path, "karst")
+    grids = {g["name"]: g for g in atoll.vdb_summary(paths["vdb"])}
+    assert {"density", "material"} <= set(grids)
     assert b"element face" in open(paths["ply"], "rb").read(400)
 
 

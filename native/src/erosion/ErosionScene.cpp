@@ -573,8 +573,10 @@ ErosionOutcome runErosionScene(const std::string& sceneJson, const Grid<float>* 
     out.density = b.densityVoxels->density();
     out.voxelErosion = b.densityVoxels->erosion();
     out.voxelDeposition = b.densityVoxels->deposition();
+    out.voxelMaterial = b.densityVoxels->hardnessGrid();
   } else if (b.binaryVoxels) {
     out.density = widen(b.binaryVoxels->occupancy());
+    out.voxelMaterial = b.binaryVoxels->hardnessGrid();
   } else if (b.implicit) {
     out.density = b.implicit->sampleDensity(b.voxels);
   }

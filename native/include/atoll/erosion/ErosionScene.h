@@ -28,6 +28,9 @@ struct ErosionOutcome {
   std::optional<Grid3<float>> density;      ///< final density per voxel [0, 1]
   std::optional<Grid3<float>> voxelErosion;     ///< density removed per voxel [0, 1]
   std::optional<Grid3<float>> voxelDeposition;  ///< density added per voxel [0, 1]
+  /// @brief The material per voxel, as its hardness (1 = reference rock, larger = harder), when
+  /// the voxel terrain has one (karst's limestone and soft layer, the wind's rock columns).
+  std::optional<Grid3<float>> voxelMaterial;
   mesh::TriangleMesh mesh;  ///< the final ground surface (height field grid, iso-surface of the density, or the eroded mesh)
   std::vector<float> vertexErosion;     ///< mesh representation: how far each vertex moved in [m]
   std::vector<float> vertexDeposition;  ///< mesh representation: how far each vertex moved out [m]
