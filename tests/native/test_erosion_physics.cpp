@@ -1,6 +1,7 @@
 // Particle erosion against the closed forms of thesis §5.4 (eq. 5.3-5.10) and the mass balance.
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
+#include <tbb/task_arena.h>
 
 #include <cmath>
 #include <numbers>
@@ -8,6 +9,7 @@
 #include "atoll/core/Error.h"
 #include "atoll/core/Random.h"
 #include "atoll/erosion/Erosion.h"
+#include "atoll/erosion/ErosionScene.h"
 #include "atoll/erosion/ParticlePhysics.h"
 
 using namespace Atoll;
@@ -210,4 +212,31 @@ TEST(Erosion, CancelStops) {
   JobControl job;
   job.cancel();
   EXPECT_THROW(erode(ground, p, DropEmitter(10), nullptr, nullptr, &job), Cancelled);
+}
+
+TEST(Erosion, TiledApplicationIsBitIdenticalOnOneAndEightThreads) {
+  // Eight threads on any machine (oversubscribed on small ones): the concurrent tiles interleave
+  // in many ways, the terrain must not notice. One preset per representation that tiles.
+  const char* scenes[] = {
+      R"({"erosion": {"preset": "rain", "particles": 300, "iterations": 2, "terrain": {"cells": [64, 64]}}})",
+      R"({"erosion": {"preset": "rain", "particles": 300, "iterations": 2,
+                      "terrain": {"representation": "layered", "cells": [64, 64]}}})",
+      R"({"erosion": {"preset": "coastal", "particles": 200, "iterations": 2, "terrain": {"cells": [48, 48, 16]}}})",
+      R"({"erosion": {"preset": "karst", "particles": 300, "iterations": 3, "terrain": {"cells": [40, 40, 20]}}})"};
+  for (const char* scene : scenes) {
+    auto run = [&](int threads) {
+      ErosionOutcome o;
+      tbb::global_control workers(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+      tbb::task_arena arena(threads);
+      arena.execute([&] { o = runErosionScene(scene); });
+      return o;
+    };
+    const ErosionOutcome a = run(1), b = run(8);
+    EXPECT_EQ(a.report.detached, b.report.detached) << scene;
+    EXPECT_EQ(a.report.notApplied, b.report.notApplied) << scene;
+    EXPECT_EQ(a.report.volumeAfter, b.report.volumeAfter) << scene;
+    EXPECT_EQ(a.mesh.positions, b.mesh.positions) << scene;
+    if (a.height) EXPECT_EQ(a.height->values(), b.height->values()) << scene;
+    if (a.density) EXPECT_EQ(a.density->values(), b.density->values()) << scene;
+  }
 }
