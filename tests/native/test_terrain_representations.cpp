@@ -551,6 +551,9 @@ TEST(VoxelLattice, CachedBallsEqualBallsBuiltPerCall) {
       EXPECT_NEAR(warm.ballWeightSum(warm.ball(c, r)), sum, 1e-12);
     }
   }
+  // A radius far larger than the grid costs the grid, not the ball: every voxel, at once.
+  ASSERT_TRUE(cold.ball(Vec3(4.0, 7.0, 5.0), 1e5, a));
+  EXPECT_EQ(a.size(), g.count());
   // A ball wholly outside the grid touches nothing; a tiny one the voxel holding its centre.
   EXPECT_FALSE(warm.ball(Vec3(50.0, 50.0, 50.0), 1.0, a));
   ASSERT_TRUE(warm.ball(Vec3(4.01, 7.01, 5.01), 0.01, a));

@@ -23,17 +23,22 @@ constexpr double kMaxCachedVoxels = 60000.0;       // larger balls are built per
 
 }  // namespace
 
-BallStencil makeBallStencil(double radiusVoxels, const Vec3& offset) {
+BallStencil makeBallStencil(double radiusVoxels, const Vec3& offset, const int* lo, const int* hi) {
   BallStencil s;
   const double r = radiusVoxels, r2 = r * r;
-  const int reach = static_cast<int>(std::ceil(r)) + 1;
-  for (int dk = -reach; dk <= reach; ++dk) {
+  const int reach = static_cast<int>(std::min(std::ceil(r) + 1.0, 1e9));
+  int from[3], to[3];
+  for (int axis = 0; axis < 3; ++axis) {
+    from[axis] = lo ? std::max(-reach, lo[axis]) : -reach;
+    to[axis] = hi ? std::min(reach, hi[axis]) : reach;
+  }
+  for (int dk = from[2]; dk <= to[2]; ++dk) {
     const double dz = dk - offset.z;
-    for (int dj = -reach; dj <= reach; ++dj) {
+    for (int dj = from[1]; dj <= to[1]; ++dj) {
       const double dy = dj - offset.y, dyz = dy * dy + dz * dz;
       if (!(dyz < r2)) continue;
-      int di0 = reach + 1, di1 = -reach - 1;
-      for (int di = -reach; di <= reach; ++di) {
+      int di0 = to[0] + 1, di1 = from[0] - 1;
+      for (int di = from[0]; di <= to[0]; ++di) {
         const double dx = di - offset.x;
         if (dx * dx + dyz < r2) {
           di0 = std::min(di0, di);
@@ -194,9 +199,11 @@ VoxelBall VoxelLattice::ball(const Vec3& center, double radius) const {
   const int offset = q[0] + kSnap * (q[1] + kSnap * q[2]);
   const double rv = radius * inv_;
   const BallStencil* s = balls_ ? balls_->find(rv, offset) : nullptr;
-  if (!s) {
+  if (!s) {  // built for this call only, and only where the grid is (a huge radius stays cheap)
     thread_local BallStencil local;
-    local = makeBallStencil(rv, BallStencilCache::offsetOf(offset));
+    const int lo[3] = {-std::min(base[0], g_.nx), -std::min(base[1], g_.ny), -std::min(base[2], g_.nz)};
+    const int hi[3] = {g_.nx - 1 - std::max(base[0], -1), g_.ny - 1 - std::max(base[1], -1), g_.nz - 1 - std::max(base[2], -1)};
+    local = makeBallStencil(rv, BallStencilCache::offsetOf(offset), lo, hi);
     s = &local;
   }
   b.i = base[0];

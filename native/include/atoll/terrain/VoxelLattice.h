@@ -34,8 +34,9 @@ struct BallStencil {
   int reach = 0;                ///< largest |offset| of a voxel along any axis [voxels]
 };
 
-/// @brief Builds the stencil of radius `radiusVoxels` around `offset` [voxels].
-BallStencil makeBallStencil(double radiusVoxels, const Vec3& offset);
+/// @brief Builds the stencil of radius `radiusVoxels` around `offset` [voxels]; with `lo` / `hi`
+/// (per axis), only the voxel offsets within [lo, hi] (the part of the ball inside a grid).
+BallStencil makeBallStencil(double radiusVoxels, const Vec3& offset, const int* lo = nullptr, const int* hi = nullptr);
 
 class BallStencilCache;
 
