@@ -320,7 +320,7 @@ def erosion_parameters(for_operator=False):
             items=(('PRESET', "Preset's Representation",
                     "The mesh sampled into the representation the preset names (height field, voxels ...)"),
                    ('MESH', "Mesh Surface",
-                    "The mesh itself: its vertices move along their normals, its topology, UVs and materials "
+                    "The mesh itself: its vertices move in and out of the surface, its topology, UVs and materials "
                     "stay. A closed mesh needs outward normals, an open one must face up")),
             default='PRESET', options=options),
         "resolution": IntProperty(
