@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstddef>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -49,8 +50,13 @@ public:
   float maxHeight() const { return maxHeight_; }
   /// @brief Area a sample stands for, cellSize.x * cellSize.y [m^2].
   double cellArea() const { return cellX_ * cellY_; }
-  /// @brief Diagonal of a cell [m].
-  double cellDiagonal() const { return std::hypot(cellX_, cellY_); }
+  /// @brief How far a change of `radius` on these samples reaches (ErodibleTerrain::changeReach):
+  /// max(radius, a cell's diagonal) along X and Y (the kernel's samples, or the four around the
+  /// centre); unbounded along Z (a change moves whole columns) [m].
+  Vec3 changeReach(double radius) const {
+    const double r = std::max(radius, std::hypot(cellX_, cellY_));
+    return Vec3(r, r, std::numeric_limits<double>::infinity());
+  }
   /// @brief Lower corner of the grid's rectangle (sample (0, 0)) [m].
   double minX() const { return minX_; }
   double minY() const { return minY_; }  ///< see minX
@@ -172,12 +178,8 @@ public:
   double applyChange(const Vec3& center, double radius, double volume) override;
   /// @brief Matter within the change kernel around `center` [m^3] (see ErodibleTerrain).
   double matterNear(const Vec3& center, double radius, const Vec3& normal) const override;
-  /// @brief max(radius, a cell's diagonal) along X and Y (the kernel's samples, or the four
-  /// around the centre); unbounded along Z (a change moves whole columns).
-  Vec3 changeReach(double radius) const override {
-    const double r = std::max(radius, surface_.cellDiagonal());
-    return Vec3(r, r, std::numeric_limits<double>::infinity());
-  }
+  /// @brief See HeightSurface::changeReach.
+  Vec3 changeReach(double radius) const override { return surface_.changeReach(radius); }
   /// @brief sum (h - floorHeight) * cellArea [m^3].
   double matterVolume() const override;
   std::string name() const override { return "height field"; }

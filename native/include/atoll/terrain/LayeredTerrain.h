@@ -80,12 +80,8 @@ public:
   double applyChange(const Vec3& center, double radius, double volume) override;
   /// @brief Matter within the change kernel around `center` [m^3] (see ErodibleTerrain).
   double matterNear(const Vec3& center, double radius, const Vec3& normal) const override;
-  /// @brief max(radius, a cell's diagonal) along X and Y (the kernel's samples, or the four
-  /// around the centre); unbounded along Z (a change moves whole columns).
-  Vec3 changeReach(double radius) const override {
-    const double r = std::max(radius, surface_.cellDiagonal());
-    return Vec3(r, r, std::numeric_limits<double>::infinity());
-  }
+  /// @brief See HeightSurface::changeReach.
+  Vec3 changeReach(double radius) const override { return surface_.changeReach(radius); }
   /// @brief Sum of all layer thicknesses times cellArea [m^3].
   double matterVolume() const override;
   std::string name() const override { return "layered terrain"; }
