@@ -40,29 +40,14 @@ std::optional<GroundHit> DensityVoxels::intersect(const Vec3& a, const Vec3& b) 
   const double inv = 1.0 / lattice_.geometry().voxelSize;
   const double voxels = std::max({std::abs(d.x), std::abs(d.y), std::abs(d.z)}) * inv * (t1 - t0);
   const int steps = std::max(1, static_cast<int>(std::ceil(2.0 * voxels)));
-  const double dt = (t1 - t0) / steps;
   auto gap = [&](double t) { return 0.5 - densityAt(a + d * t); };  // > 0 outside
-  double tPrev = t0;
-  double gPrev = gap(t0);
-  if (gPrev <= 0.0) {
-    const Vec3 p = a + d * t0;
-    return GroundHit{p, normal(p), t0};
-  }
-  for (int s = 1; s <= steps; ++s) {
-    const double t = (s == steps) ? t1 : t0 + dt * s;
-    const double g = gap(t);
-    if (g <= 0.0) {
-      // Refine to 1e-4 voxel along the segment or a density 1e-6 above 0.5.
-      const double length = std::sqrt(glm::dot(d, d));
-      const double tol = length > 0.0 ? 1e-4 * lattice_.geometry().voxelSize / length : 1.0;
-      const double hi = detail::refineEntry(gap, tPrev, t, gPrev, g, tol, 1e-6);
-      const Vec3 p = a + d * hi;
-      return GroundHit{p, normal(p), hi};
-    }
-    tPrev = t;
-    gPrev = g;
-  }
-  return std::nullopt;
+  // Refined to 1e-4 voxel along the segment or a density 1e-6 above 0.5.
+  const double length = std::sqrt(glm::dot(d, d));
+  const double tol = length > 0.0 ? 1e-4 * lattice_.geometry().voxelSize / length : 1.0;
+  const auto t = detail::marchEntry(gap, t0, t1, steps, tol, 1e-6);
+  if (!t) return std::nullopt;
+  const Vec3 p = a + d * *t;
+  return GroundHit{p, normal(p), *t};
 }
 
 Vec3 DensityVoxels::normal(const Vec3& p) const {

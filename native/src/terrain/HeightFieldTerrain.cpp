@@ -105,35 +105,18 @@ std::optional<GroundHit> HeightSurface::intersect(const Vec3& a, const Vec3& b) 
   // Steps of at most half a cell along X and along Y.
   const double cells = std::max(std::abs(d.x) * invCellX_, std::abs(d.y) * invCellY_) * (t1 - t0);
   const int steps = std::max(1, static_cast<int>(std::ceil(2.0 * cells)));
-  const double dt = (t1 - t0) / steps;
-
   auto gap = [&](double t) {
     const Vec3 p = a + d * t;
     return p.z - height(p.x, p.y);
   };
-  double tPrev = t0;
-  double gPrev = gap(t0);
-  if (gPrev <= 0.0) {
-    const Vec3 p = a + d * t0;
-    return GroundHit{p, normal(p), t0};
-  }
-  for (int s = 1; s <= steps; ++s) {
-    const double t = (s == steps) ? t1 : t0 + dt * s;
-    const double g = gap(t);
-    if (g <= 0.0) {
-      // Bracketed: refine down to 1e-4 of the smaller cell edge along the segment or 1e-6 of
-      // it vertically.
-      const double length = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
-      const double cell = std::min(cellX_, cellY_);
-      const double tol = length > 0.0 ? 1e-4 * cell / length : 1.0;
-      const double hi = detail::refineEntry(gap, tPrev, t, gPrev, g, tol, 1e-6 * cell);
-      const Vec3 p = a + d * hi;
-      return GroundHit{p, normal(p), hi};
-    }
-    tPrev = t;
-    gPrev = g;
-  }
-  return std::nullopt;
+  // Refined down to 1e-4 of the smaller cell edge along the segment or 1e-6 of it vertically.
+  const double length = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
+  const double cell = std::min(cellX_, cellY_);
+  const double tol = length > 0.0 ? 1e-4 * cell / length : 1.0;
+  const auto t = detail::marchEntry(gap, t0, t1, steps, tol, 1e-6 * cell);
+  if (!t) return std::nullopt;
+  const Vec3 p = a + d * *t;
+  return GroundHit{p, normal(p), *t};
 }
 
 Vec3 HeightSurface::normal(const Vec3& p) const {

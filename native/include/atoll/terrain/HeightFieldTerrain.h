@@ -130,6 +130,25 @@ double refineEntry(const Gap& gap, double lo, double hi, double gLo, double gHi,
   }
   return hi;
 }
+
+/// @brief First entry into the ground along t in [t0, t1], marched in `steps` equal steps
+/// (gap > 0 outside) and refined in the bracketing step with refineEntry(tTol, gapTol).
+/// Returns t0 if gap(t0) <= 0 already; nothing if the ground is never entered.
+template <class Gap>
+std::optional<double> marchEntry(const Gap& gap, double t0, double t1, int steps, double tTol, double gapTol) {
+  double tPrev = t0;
+  double gPrev = gap(t0);
+  if (gPrev <= 0.0) return t0;
+  const double dt = (t1 - t0) / steps;
+  for (int s = 1; s <= steps; ++s) {
+    const double t = (s == steps) ? t1 : t0 + dt * s;
+    const double g = gap(t);
+    if (g <= 0.0) return refineEntry(gap, tPrev, t, gPrev, g, tTol, gapTol);
+    tPrev = t;
+    gPrev = g;
+  }
+  return std::nullopt;
+}
 }  // namespace detail
 
 /// @brief Throws InputError(field, ...) unless the grid has at least 2 x 2 samples, a positive
