@@ -56,3 +56,40 @@ def world_vertices(obj):
     co = co.reshape(-1, 3).astype(np.float64)
     m = np.array(obj.matrix_world)
     return co @ m[:3, :3].T + m[:3, 3]
+
+
+class LayoutRecorder:
+    """A stand-in for bpy's UILayout that records what a panel or operator draws (labels,
+    operators, properties) and checks that each exists, icons included."""
+
+    def __init__(self, log):
+        self.log = log
+        self.alert = False
+        self.active = True
+        self.scale_y = 1.0
+        self.use_property_split = False
+        self.use_property_decorate = True
+
+    def _child(self, *args, **kwargs):
+        return LayoutRecorder(self.log)
+
+    box = column = row = _child
+
+    @staticmethod
+    def _icon(icon):
+        icons = bpy.types.UILayout.bl_rna.functions["label"].parameters["icon"].enum_items.keys()
+        assert icon in icons, icon
+
+    def label(self, text="", icon='NONE'):
+        self._icon(icon)
+        self.log.append(("label", text))
+
+    def operator(self, idname, text=None, icon='NONE'):
+        self._icon(icon)
+        module, name = idname.split(".")
+        assert hasattr(getattr(bpy.ops, module), name), idname
+        self.log.append(("operator", idname))
+
+    def prop(self, owner, name, text=None):
+        assert name in owner.bl_rna.properties, name
+        self.log.append(("prop", name))

@@ -10,7 +10,7 @@ import pytest
 import addon
 from addon import scene_build, sketch
 from addon.ui import ops, panel, pref, props
-from gp_tools import mesh_attribute, positions, set_positions
+from gp_tools import LayoutRecorder, mesh_attribute, positions, set_positions
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
@@ -57,37 +57,9 @@ def test_preferences_are_missing_when_registered_directly():
     assert pref.use_worker_process() is False
 
 
-class _Recorder:
-    """A stand-in for bpy's UILayout that records what a panel draws."""
-
-    def __init__(self, log):
-        self.log = log
-        self.alert = False
-        self.scale_y = 1.0
-        self.use_property_split = False
-        self.use_property_decorate = True
-
-    def _child(self, *args, **kwargs):
-        return _Recorder(self.log)
-
-    box = column = row = _child
-
-    def label(self, text="", icon='NONE'):
-        self.log.append(("label", text))
-
-    def operator(self, idname, text=None, icon='NONE'):
-        module, name = idname.split(".")
-        assert hasattr(getattr(bpy.ops, module), name), idname
-        self.log.append(("operator", idname))
-
-    def prop(self, owner, name, text=None):
-        assert name in owner.bl_rna.properties, name
-        self.log.append(("prop", name))
-
-
 def _draw(panel_class, context):
     log = []
-    fake = type("FakePanel", (), {"layout": _Recorder(log), "section": getattr(panel_class, "section", "")})()
+    fake = type("FakePanel", (), {"layout": LayoutRecorder(log), "section": getattr(panel_class, "section", "")})()
     panel_class.draw(fake, context)
     return log
 
@@ -119,7 +91,7 @@ def test_panel_explains_a_missing_engine(monkeypatch):
 
 def test_redo_panel_shows_every_parameter():
     log = []
-    fake = type("FakeOperator", (), {"layout": _Recorder(log)})()
+    fake = type("FakeOperator", (), {"layout": LayoutRecorder(log)})()
     for name in props.PARAMETER_NAMES:
         setattr(fake, name, None)
     fake.bl_rna = bpy.ops.atoll.island_from_sketch.get_rna_type()

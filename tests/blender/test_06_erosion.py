@@ -10,7 +10,7 @@ import pytest
 
 from addon import erosion_build, erosion_job, scene_build, sketch
 from addon.ui import ops, panel, props
-from gp_tools import mesh_attribute, world_vertices
+from gp_tools import LayoutRecorder, mesh_attribute, world_vertices
 
 RES = 64
 RAIN = {"preset": "rain", "particles": 200, "iterations": 2}
@@ -417,7 +417,7 @@ def test_exec_takes_the_sidebar_values_and_preset_values(small_island, atoll):
 def test_the_panel_draws_the_erosion(small_island):
     assert bpy.ops.atoll.erode(particles=10, iterations=1) == {'FINISHED'}
     log = []
-    fake = type("FakePanel", (), {"layout": _Recorder(log)})()
+    fake = type("FakePanel", (), {"layout": LayoutRecorder(log)})()
     panel.ATOLL_PT_erosion.draw(fake, bpy.context)
     assert ("operator", "atoll.erode") in log
     drawn = {name for kind, name in log if kind == "prop"}
@@ -430,40 +430,6 @@ def test_the_panel_draws_the_erosion(small_island):
     panel.ATOLL_PT_erosion.draw(fake, bpy.context)
     assert {"flow_width", "flow_speed", "flow_vertical_width"} <= {name for kind, name in log if kind == "prop"}
     assert ("operator", "atoll.add_currents_layer") in log
-
-
-class _Recorder:
-    def __init__(self, log):
-        self.log = log
-        self.alert = False
-        self.active = True
-        self.scale_y = 1.0
-        self.use_property_split = False
-        self.use_property_decorate = True
-
-    def _child(self, *args, **kwargs):
-        return _Recorder(self.log)
-
-    box = column = row = _child
-
-    @staticmethod
-    def _icon(icon):
-        icons = bpy.types.UILayout.bl_rna.functions["label"].parameters["icon"].enum_items.keys()
-        assert icon in icons, icon
-
-    def label(self, text="", icon='NONE'):
-        self._icon(icon)
-        self.log.append(("label", text))
-
-    def operator(self, idname, text=None, icon='NONE'):
-        self._icon(icon)
-        module, name = idname.split(".")
-        assert hasattr(getattr(bpy.ops, module), name), idname
-        self.log.append(("operator", idname))
-
-    def prop(self, owner, name, text=None):
-        assert name in owner.bl_rna.properties, name
-        self.log.append(("prop", name))
 
 
 def test_poll_needs_a_mesh(sketch_object):
