@@ -22,11 +22,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-# Engine limits (validateErosionParams in native/src/erosion/Erosion.cpp), checked here too
-# so that an absurd count is refused before a thread starts.
-MAX_PARTICLES_PER_ITERATION = 100_000_000
-MAX_ITERATIONS = 1_000_000
-MAX_PARTICLES_PER_RUN = 2_000_000_000
+# Engine limits (atoll.LIMITS, from native/include/atoll/core/Limits.h), checked here too so that
+# an absurd count is refused before a thread starts; a test keeps them equal to the engine's.
+MAX_PARTICLES_PER_ITERATION = 1_000_000
+MAX_ITERATIONS = 10_000
+MAX_PARTICLES_PER_RUN = 10_000_000
 
 # Operator/sidebar particle parameters -> keys of the preset's erosion.particle section.
 PARTICLE_KEYS = (("particle_radius", "radius"), ("particle_density", "density"), ("restitution", "restitution"),

@@ -7,6 +7,7 @@ find_package(glm REQUIRED CONFIG)
 find_package(nlohmann_json REQUIRED CONFIG)
 find_package(CLI11 REQUIRED CONFIG)
 find_package(PNG REQUIRED)
+find_package(ZLIB REQUIRED)  # io/Vdb.cpp inflates ZIP chunks to check them before OpenVDB reads a grid
 
 set(ATOLL_WARNINGS -Wall -Wextra -Wpedantic)
 if(ATOLL_WERROR)
@@ -39,7 +40,7 @@ target_include_directories(atoll_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inclu
 target_compile_options(atoll_engine PRIVATE ${ATOLL_WARNINGS})
 target_link_libraries(atoll_engine
   PUBLIC TBB::tbb nlohmann_json::nlohmann_json glm::glm
-  PRIVATE OpenVDB::openvdb OpenEXR::OpenEXR PNG::PNG ${CMAKE_DL_LIBS})
+  PRIVATE OpenVDB::openvdb OpenEXR::OpenEXR PNG::PNG ZLIB::ZLIB ${CMAKE_DL_LIBS})
 # Embree is opened at run time with dlopen (see src/terrain/EmbreeLibrary.cpp) so that
 # the rtc* symbols of Blender's own Embree can never be interposed; only its headers are used.
 target_include_directories(atoll_engine PRIVATE ${EMBREE_INCLUDE_DIRS})

@@ -264,10 +264,10 @@ def erosion_parameters(for_operator=False):
             items=PRESET_ITEMS, default=_default_preset(), options=options, **preset_kwargs),
         "particles": IntProperty(
             name="Particles", description="Particles emitted per iteration (#P)",
-            default=d["particles"], min=0, soft_min=1, soft_max=100000, options=options),
+            default=d["particles"], min=0, max=1000000, soft_min=1, soft_max=100000, options=options),
         "iterations": IntProperty(
             name="Iterations", description="Iterations (#N); the terrain changes after each",
-            default=d["iterations"], min=0, soft_min=1, soft_max=1000, options=options),
+            default=d["iterations"], min=0, max=10000, soft_min=1, soft_max=1000, options=options),
         "particle_radius": FloatProperty(
             name="Particle Radius", description="Radius R of the ball each particle erodes and deposits in (m)",
             default=d["particle_radius"], min=0.0, soft_max=200.0, subtype='DISTANCE', options=options),

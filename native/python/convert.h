@@ -8,6 +8,7 @@
 
 #include "atoll/core/Error.h"
 #include "atoll/core/Grid.h"
+#include "atoll/core/Limits.h"
 
 namespace Atoll::python {
 
@@ -30,6 +31,12 @@ Grid<T> fromNumpy(const py::array_t<T, py::array::c_style | py::array::forcecast
   g.ny = static_cast<int>(a.shape(0));
   g.nx = static_cast<int>(a.shape(1));
   if (g.nx < 2 || g.ny < 2) throw InputError(name, "must be at least 2x2");
+  if (double(g.nx) * g.ny > limits::kMaxGridSamples || g.nx > limits::kMaxGridSide || g.ny > limits::kMaxGridSide)
+    throw InputError(name, "is " + std::to_string(a.shape(1)) + " x " + std::to_string(a.shape(0)) + "; at most " +
+                               std::to_string(limits::kMaxGridSide) + " per side");
+  limits::requirePoint(Vec2{origin.first, origin.second}, "origin");
+  limits::requireLength(cell.first, "cell_size[0]");
+  limits::requireLength(cell.second, "cell_size[1]");
   g.origin = {origin.first, origin.second};
   g.cellSize = {cell.first, cell.second};
   if (!(g.cellSize.x > 0) || !(g.cellSize.y > 0)) throw InputError("cell_size", "must be positive");

@@ -1,6 +1,6 @@
 // Bindings of particle erosion: scene in, numpy grids and a mass balance out.
 #include <pybind11/stl.h>
-#include <tbb/global_control.h>
+#include <tbb/task_arena.h>
 
 #include <map>
 #include <optional>
@@ -9,6 +9,7 @@
 #include "atoll/io/Presets.h"
 #include "atoll/io/Exr.h"
 #include "atoll/io/Ply.h"
+#include "atoll/io/StagedFiles.h"
 #include "atoll/io/Vdb.h"
 #include "convert.h"
 
@@ -81,9 +82,9 @@ py::dict erode(const std::string& sceneJson, const std::optional<FloatArray>& he
   erosion::ErosionOutcome o;
   {
     py::gil_scoped_release release;
-    std::optional<tbb::global_control> limit;
-    if (threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
-    o = erosion::runErosionScene(sceneJson, given ? &*given : nullptr, job, givenMesh ? &*givenMesh : nullptr);
+    // An arena of its own: the thread count applies to this call only, not to concurrent ones.
+    tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+    arena.execute([&] { o = erosion::runErosionScene(sceneJson, given ? &*given : nullptr, job, givenMesh ? &*givenMesh : nullptr); });
   }
   py::dict d;
   d["preset"] = o.preset;
@@ -180,7 +181,7 @@ void bindErosion(py::module_& m) {
         std::vector<std::pair<std::string, const Grid3<float>*>> named;
         for (const auto& [name, grid] : grids) named.emplace_back(name, &grid);
         py::gil_scoped_release release;
-        io::writeDensityVdb(path, named);
+        io::writeAtomically(path, [&](const std::string& temporary) { io::writeDensityVdb(temporary, named); });
       },
       py::arg("density"), py::arg("erosion"), py::arg("deposition"), py::arg("origin"), py::arg("voxel_size"), py::arg("path"),
       py::arg("material") = py::none(), "Writes density (and erosion/deposition/material) voxels as sparse VDB float grids");
@@ -193,7 +194,7 @@ void bindErosion(py::module_& m) {
         std::vector<io::ExrChannel> named;
         for (std::size_t k = 0; k < grids.size(); ++k) named.push_back({channels[k].first, &grids[k], nullptr});
         py::gil_scoped_release release;
-        io::writeExr(path, named);
+        io::writeAtomically(path, [&](const std::string& temporary) { io::writeExr(temporary, named); });
       },
       py::arg("path"), py::arg("channels"), py::arg("origin"), py::arg("cell_size"),
       "Writes named (ny, nx) float grids as the FLOAT channels of an EXR (north up)");
@@ -211,7 +212,7 @@ void bindErosion(py::module_& m) {
         for (const auto& [name, values] : attributes)
           mesh.floatProperties.emplace_back(name, std::vector<float>(values.data(), values.data() + values.size()));
         py::gil_scoped_release release;
-        io::writePly(path, mesh);
+        io::writeAtomically(path, [&](const std::string& temporary) { io::writePly(temporary, mesh); });
       },
       py::arg("path"), py::arg("vertices"), py::arg("faces"), py::arg("attributes") = std::map<std::string, FloatArray>{},
       "Writes a triangle mesh as binary PLY, with optional per-vertex float attributes {name: (n,) array}");

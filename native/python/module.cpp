@@ -2,6 +2,7 @@
 #include <pybind11/pybind11.h>
 
 #include "atoll/core/Error.h"
+#include "atoll/core/Limits.h"
 #include "atoll/core/Progress.h"
 
 namespace py = pybind11;
@@ -23,6 +24,27 @@ PYBIND11_MODULE(_atoll, m) {
       .def("cancel", &Atoll::JobControl::cancel)
       .def_property_readonly("cancelled", &Atoll::JobControl::cancelled)
       .def_property_readonly("progress", &Atoll::JobControl::progress);
+
+  namespace limits = Atoll::limits;
+  py::dict limitsDict;
+  limitsDict["world_extent"] = limits::kWorldExtent;
+  limitsDict["max_length"] = limits::kMaxLength;
+  limitsDict["grid_side"] = limits::kMaxGridSide;
+  limitsDict["grid_samples"] = static_cast<long long>(limits::kMaxGridSamples);
+  limitsDict["stroke_points"] = limits::kMaxStrokePoints;
+  limitsDict["curve_samples"] = static_cast<long long>(limits::kMaxCurveSamples);
+  limitsDict["json_depth"] = limits::kMaxJsonDepth;
+  limitsDict["document_bytes"] = limits::kMaxDocumentBytes;
+  limitsDict["particles_per_iteration"] = limits::kMaxParticlesPerIteration;
+  limitsDict["iterations"] = limits::kMaxIterations;
+  limitsDict["particles"] = static_cast<long long>(limits::kMaxParticles);
+  limitsDict["particle_steps"] = limits::kMaxParticleSteps;
+  limitsDict["voxels"] = static_cast<long long>(limits::kMaxVoxels);
+  limitsDict["fluid_cells_per_side"] = limits::kMaxFluidCellsPerSide;
+  limitsDict["fluid_cells"] = static_cast<long long>(limits::kMaxFluidCells);
+  limitsDict["fluid_steps"] = limits::kMaxFluidSteps;
+  limitsDict["mesh_triangles"] = static_cast<long long>(limits::kMaxMeshTriangles);
+  m.attr("LIMITS") = limitsDict;
 
   Atoll::python::bindIsland(m);
   Atoll::python::bindTerrain(m);

@@ -1,6 +1,7 @@
 // Bindings of terrain-wide tools: VDB export (OpenVDB) and sky exposure (Embree).
 #include <pybind11/stl.h>
 
+#include "atoll/io/StagedFiles.h"
 #include "atoll/io/Vdb.h"
 #include "atoll/terrain/SkyExposure.h"
 #include "convert.h"
@@ -14,7 +15,7 @@ void bindTerrain(py::module_& m) {
          std::pair<double, double> cell, const std::string& path, double voxelSize, double bottom) {
         const Grid<float> h = fromNumpy<float>(height, "height", origin, cell);
         py::gil_scoped_release release;
-        io::writeHeightFieldVdb(path, h, voxelSize, bottom);
+        io::writeAtomically(path, [&](const std::string& temporary) { io::writeHeightFieldVdb(temporary, h, voxelSize, bottom); });
       },
       py::arg("height"), py::arg("origin"), py::arg("cell_size"), py::arg("path"), py::arg("voxel_size"),
       py::arg("bottom"), "Writes the ground under a height field as a VDB 'density' grid");

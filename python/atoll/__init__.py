@@ -4,7 +4,7 @@ The engine is native (``_atoll``); this package is its Python face: plain data i
 (scene dicts, numpy arrays), numpy arrays and files out. See docs/python-api.md.
 """
 
-from ._atoll import Cancelled, Job
+from ._atoll import LIMITS, Cancelled, Job
 from .erosion import EROSION_PRESETS, ErosionResult, erode, erosion_preset, resolve_erosion, write_erosion_outputs
 from .island import Island, generate_island, heightfield_mesh, write_outputs
 from .regions import REGION_COLOURS, REGION_IDS, REGIONS, RESISTANCE_BANDS, RING_REGIONS
@@ -19,6 +19,7 @@ __all__ = [
     "ErosionResult",
     "Island",
     "Job",
+    "LIMITS",
     "REGIONS",
     "REGION_COLOURS",
     "REGION_IDS",

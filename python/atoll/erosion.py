@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _atoll
+from .files import staged_files
 from .scene import _to_json
 
 #: Names of the built-in erosion presets (Table 5.1 of the thesis and §5.6.8's "multi").
@@ -108,22 +109,22 @@ def write_erosion_outputs(result, folder, stem="eroded"):
     one) and <stem>.ply; mesh results:
     <stem>.ply with per-vertex erosion and deposition [m]. Returns the paths."""
     folder = os.fspath(folder)
-    os.makedirs(folder, exist_ok=True)
     base = os.path.join(folder, stem)
     paths = {}
-    if result.height_based:
-        paths["exr"] = base + ".exr"
-        channels = [("height", result.height), ("erosion", result.erosion), ("deposition", result.deposition)]
-        _atoll.write_height_exr(paths["exr"], channels, result.origin, result.cell_size)
-    elif result.density is not None:
-        paths["vdb"] = base + ".vdb"
-        _atoll.write_density_vdb(
-            result.density, result.voxel_erosion, result.voxel_deposition, result.voxel_origin, result.voxel_size, paths["vdb"],
-            result.voxel_material,
-        )
-    paths["ply"] = base + ".ply"
-    attributes = {}
-    if result.mesh_based:
-        attributes = {"erosion": result.vertex_erosion, "deposition": result.vertex_deposition}
-    _atoll.write_mesh_ply(paths["ply"], result.mesh_vertices, result.mesh_faces, attributes)
+    with staged_files(folder) as out:
+        if result.height_based:
+            paths["exr"] = base + ".exr"
+            channels = [("height", result.height), ("erosion", result.erosion), ("deposition", result.deposition)]
+            _atoll.write_height_exr(out.stage(stem + ".exr"), channels, result.origin, result.cell_size)
+        elif result.density is not None:
+            paths["vdb"] = base + ".vdb"
+            _atoll.write_density_vdb(
+                result.density, result.voxel_erosion, result.voxel_deposition, result.voxel_origin, result.voxel_size,
+                out.stage(stem + ".vdb"), result.voxel_material,
+            )
+        paths["ply"] = base + ".ply"
+        attributes = {}
+        if result.mesh_based:
+            attributes = {"erosion": result.vertex_erosion, "deposition": result.vertex_deposition}
+        _atoll.write_mesh_ply(out.stage(stem + ".ply"), result.mesh_vertices, result.mesh_faces, attributes)
     return paths

@@ -5,6 +5,7 @@ import math
 import os
 
 from . import _atoll
+from .files import staged_files
 
 #: Raised for any bad scene value; a ValueError whose message starts with the field path.
 SceneError = _atoll.InputError
@@ -62,17 +63,23 @@ def load_scene(path):
     """Reads and validates a scene file; returns it as a dict with every field written."""
     path = os.fspath(path)
     try:
-        with open(path, encoding="utf-8") as f:
-            text = f.read()
+        with open(path, "rb") as f:
+            data = f.read()  # bytes: the engine names the line and column of a bad byte
     except OSError as err:
         raise OSError(f"cannot read scene file '{path}': {err.strerror}") from None
-    scene = json.loads(_atoll.normalize_scene_json(text))
+    scene = json.loads(_atoll.normalize_scene_json(data))
     validate_scene(scene)
     return scene
 
 
 def save_scene(scene, path):
-    """Writes a scene dict as a scene file (every field written)."""
-    with open(os.fspath(path), "w", encoding="utf-8") as f:
-        f.write(_atoll.normalize_scene_json(_to_json(scene)))
-        f.write("\n")
+    """Writes a scene dict as a scene file (every field written).
+
+    The scene is validated before the file is touched, and written under a temporary name that
+    replaces the file only when complete: a bad scene or a failed write leaves it as it was.
+    """
+    text = _atoll.normalize_scene_json(_to_json(scene)) + "\n"
+    path = os.fspath(path)
+    with staged_files(os.path.dirname(os.path.abspath(path))) as out:
+        with open(out.stage(os.path.basename(path)), "w", encoding="utf-8") as f:
+            f.write(text)

@@ -136,7 +136,7 @@ def test_rerunning_does_not_pile_up(small_island):
 def test_the_job_can_be_cancelled(small_island, atoll):
     before = _snapshot()
     values = props.erosion_values(bpy.context.scene.atoll_erosion)
-    values.update(particles=200000, iterations=1000)
+    values.update(particles=100000, iterations=100)
     plan = erosion_build.plan_erosion(bpy.context, small_island, values, atoll)
     job = erosion_job.ErosionJob(plan.inputs, atoll).start()
     done, progress = job.poll()
@@ -184,7 +184,7 @@ def _modal_operator(island_obj, atoll, **changes):
 
 def test_modal_escape_cancels_and_leaves_the_scene(small_island, atoll):
     before = _snapshot()
-    fake = _modal_operator(small_island, atoll, particles=200000, iterations=1000)
+    fake = _modal_operator(small_island, atoll, particles=100000, iterations=100)
     assert ops.ATOLL_OT_erode.modal(fake, bpy.context, _event('MOUSEMOVE')) == {'PASS_THROUGH'}
     assert ops.ATOLL_OT_erode.modal(fake, bpy.context, _event('TIMER')) == {'RUNNING_MODAL'}
     assert ops.ATOLL_OT_erode.modal(fake, bpy.context, _event('ESC', 'PRESS')) == {'CANCELLED'}
@@ -245,13 +245,18 @@ BAD = [
     (_nan_vertex, {}, r"non-finite.*vertex"),
     (None, {"particles": 0}, r"Particles per iteration is 0"),
     (None, {"iterations": 0}, r"Iterations is 0"),
-    (None, {"particles": 1_000_000_000}, r"at most 100,000,000"),
-    (None, {"particles": 50_000_000, "iterations": 1000}, r"at most 2,000,000,000"),
+    (None, {"particles": 1_000_000, "iterations": 11}, r"at most 10,000,000"),
     (None, {"overrides": "{not json"}, r"not valid JSON"),
     (None, {"overrides": json.dumps({"particle": {"restitution": 5}})}, r"erosion\.particle\.restitution"),
     (None, {"flow_source": 'VDB', "vdb_path": "/nonexistent/flow.vdb"}, r"does not exist"),
     (None, {"resolution": 1}, r"Resolution 1"),
 ]
+
+
+def test_the_add_ons_counts_are_the_engines_limits(atoll):
+    assert erosion_job.MAX_PARTICLES_PER_ITERATION == atoll.LIMITS["particles_per_iteration"]
+    assert erosion_job.MAX_ITERATIONS == atoll.LIMITS["iterations"]
+    assert erosion_job.MAX_PARTICLES_PER_RUN == atoll.LIMITS["particles"]
 
 
 @pytest.mark.parametrize("damage, changes, message", BAD,
@@ -520,7 +525,7 @@ def _window_context(island_obj):
 def test_invoke_runs_the_job_modally(small_island, monkeypatch):
     monkeypatch.setattr(ops, "has_event_loop", lambda context: True)
     context, status = _window_context(small_island)
-    fake = _FakeErode(particles=200000, iterations=1000)
+    fake = _FakeErode(particles=100000, iterations=100)
     before = _snapshot()
     assert fake.invoke(context, _event('NOTHING')) == {'RUNNING_MODAL'}
     wm = context.window_manager

@@ -5,5 +5,7 @@ add_executable(atoll_tests ${ATOLL_TEST_SOURCES})
 set_target_properties(atoll_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 target_compile_options(atoll_tests PRIVATE ${ATOLL_WARNINGS})
 target_link_libraries(atoll_tests PRIVATE atoll_engine GTest::gtest GTest::gtest_main ZLIB::ZLIB)
+# Tests that read committed data (e.g. the VDB seeds of tests/fuzz/corpus/vdb) find it here.
+target_compile_definitions(atoll_tests PRIVATE ATOLL_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 include(GoogleTest)
 gtest_discover_tests(atoll_tests DISCOVERY_TIMEOUT 60)

@@ -81,8 +81,8 @@ TEST(MeanderFlow, EqualsTheClosedForm) {
     EXPECT_EQ(table.velocity(Vec3(x, 4.0, -2.0)), Vec3(0.0, std::sin(x), 0.0));
     EXPECT_EQ(scaled.velocity(Vec3(x, 1.0, 9.0)), Vec3(0.0, 3.0 * std::sin(0.2 * x), 0.0));
   }
-  EXPECT_EQ(errorField([] { MeanderFlow(std::nan(""), 1.0); }), "meanderFlow.wavenumber");
-  EXPECT_EQ(errorField([] { MeanderFlow(1.0, INFINITY); }), "meanderFlow.speed");
+  EXPECT_EQ(errorField([] { MeanderFlow(std::nan(""), 1.0); }), "wavenumber");
+  EXPECT_EQ(errorField([] { MeanderFlow(1.0, INFINITY); }), "speed");
 }
 
 TEST(StrokeFlow, StraightStrokeHasTheGaussianProfileAndItsDirection) {
@@ -130,16 +130,16 @@ TEST(StrokeFlow, BadStrokesThrowNamingTheField) {
   ok.points = {Vec3(0.0), Vec3(1.0)};
   FlowStroke one = ok;
   one.points = {Vec3(0.0), Vec3(0.0)};
-  EXPECT_EQ(errorField([&] { StrokeFlow({ok, one}, r); }), "strokeFlow.strokes[1].points");
+  EXPECT_EQ(errorField([&] { StrokeFlow({ok, one}, r); }), "strokes[1].points");
   FlowStroke sig = ok;
   sig.sigma = -1;
-  EXPECT_EQ(errorField([&] { StrokeFlow({sig}, r); }), "strokeFlow.strokes[0].sigma");
+  EXPECT_EQ(errorField([&] { StrokeFlow({sig}, r); }), "strokes[0].width");
   sig.sigma = std::nan("");
-  EXPECT_EQ(errorField([&] { StrokeFlow({sig}, r); }), "strokeFlow.strokes[0].sigma");
+  EXPECT_EQ(errorField([&] { StrokeFlow({sig}, r); }), "strokes[0].width");
   FlowStroke zs = ok;
   zs.verticalSigma = -2;
-  EXPECT_EQ(errorField([&] { StrokeFlow({zs}, r); }), "strokeFlow.strokes[0].verticalSigma");
-  EXPECT_EQ(errorField([&] { StrokeFlow({ok}, Box3{Vec3(0.0), Vec3(0.0)}); }), "strokeFlow.region");
+  EXPECT_EQ(errorField([&] { StrokeFlow({zs}, r); }), "strokes[0].vertical_width");
+  EXPECT_EQ(errorField([&] { StrokeFlow({ok}, Box3{Vec3(0.0), Vec3(0.0)}); }), "region");
   EXPECT_EQ(StrokeFlow({}, r).velocity(Vec3(0.5)), Vec3(0.0));
 }
 
@@ -195,13 +195,13 @@ TEST(GridFlow, TrilinearIsExactOnALinearField) {
   const Vec3 c = clamp.velocity(outside), e = linear(Vec3(1.0, 3.0, 4.0));
   EXPECT_NEAR(glm::length(c - e), 0.0, 1e-12);
 
-  EXPECT_EQ(errorField([] { GridFlow(Grid3<Vec3>()); }), "gridFlow.grid");
+  EXPECT_EQ(errorField([] { GridFlow(Grid3<Vec3>()); }), "grid");
   Grid3<Vec3> bad(g);
   bad(1, 1, 1).y = std::nan("");
-  EXPECT_EQ(errorField([&] { GridFlow{bad}; }), "gridFlow.grid");
+  EXPECT_EQ(errorField([&] { GridFlow{bad}; }), "grid");
   Grid3Geometry badSize = g;
   badSize.voxelSize = 0.0;
-  EXPECT_EQ(errorField([&] { GridFlow(Grid3<Vec3>(badSize)); }), "gridFlow.grid.voxelSize");
+  EXPECT_EQ(errorField([&] { GridFlow(Grid3<Vec3>(badSize)); }), "grid.voxelSize");
 }
 
 TEST(TerrainWindFlow, FlatGroundGivesThePrevailingWind) {
@@ -303,17 +303,17 @@ TEST(TerrainWindFlow, BadParametersThrowNamingTheField) {
   const Grid<float> flat = heightGrid(8, 1.0, {0, 0}, [](double, double) { return 0.0; });
   TerrainWindParams p;
   p.venturi = -1;
-  EXPECT_EQ(errorField([&] { TerrainWindFlow(flat, p); }), "terrainWind.venturi");
+  EXPECT_EQ(errorField([&] { TerrainWindFlow(flat, p); }), "venturi");
   p = {};
   p.scales[1].radius = -5;
-  EXPECT_EQ(errorField([&] { TerrainWindFlow(flat, p); }), "terrainWind.scales[1].radius");
+  EXPECT_EQ(errorField([&] { TerrainWindFlow(flat, p); }), "scales[1].radius");
   p = {};
   p.scales.clear();
-  EXPECT_EQ(errorField([&] { TerrainWindFlow(flat, p); }), "terrainWind.scales");
+  EXPECT_EQ(errorField([&] { TerrainWindFlow(flat, p); }), "scales");
   p = {};
   p.prevailingWind = {std::nan(""), 0};
-  EXPECT_EQ(errorField([&] { TerrainWindFlow(flat, p); }), "terrainWind.prevailingWind");
-  EXPECT_EQ(errorField([&] { TerrainWindFlow(Grid<float>(GridGeometry{0, 0, {}, {1, 1}})); }), "terrainWind.heights");
+  EXPECT_EQ(errorField([&] { TerrainWindFlow(flat, p); }), "speed");
+  EXPECT_EQ(errorField([&] { TerrainWindFlow(Grid<float>(GridGeometry{0, 0, {}, {1, 1}})); }), "heights");
 }
 
 // ------------------------------------------------------------------------------------------------
@@ -401,31 +401,31 @@ TEST(StableFluids, BadParametersThrowNamingTheField) {
   p.grid = cells(8, 8, 8, 1.0);
   StableFluidsParams q = p;
   q.grid.nx = 0;
-  EXPECT_EQ(errorField([&] { StableFluids(q, none); }), "stableFluids.grid");
+  EXPECT_EQ(errorField([&] { StableFluids(q, none); }), "grid");
   q = p;
   q.grid.voxelSize = -1;
-  EXPECT_EQ(errorField([&] { StableFluids(q, none); }), "stableFluids.grid.voxelSize");
+  EXPECT_EQ(errorField([&] { StableFluids(q, none); }), "grid.voxelSize");
   q = p;
   q.inflowVelocity = Vec3(0, 0, 1);
-  EXPECT_EQ(errorField([&] { StableFluids(q, none); }), "stableFluids.inflowVelocity");
+  EXPECT_EQ(errorField([&] { StableFluids(q, none); }), "inflow");
   q = p;
   q.inflowVelocity = Vec3(std::nan(""), 0, 0);
-  EXPECT_EQ(errorField([&] { StableFluids(q, none); }), "stableFluids.inflowVelocity");
+  EXPECT_EQ(errorField([&] { StableFluids(q, none); }), "inflow");
   q = p;
   q.pressureIterations = 0;
-  EXPECT_EQ(errorField([&] { StableFluids(q, none); }), "stableFluids.pressureIterations");
+  EXPECT_EQ(errorField([&] { StableFluids(q, none); }), "pressureIterations");
   q = p;
   q.pressureTolerance = -1.0;
-  EXPECT_EQ(errorField([&] { StableFluids(q, none); }), "stableFluids.pressureTolerance");
+  EXPECT_EQ(errorField([&] { StableFluids(q, none); }), "pressureTolerance");
   q = p;
   q.stepTolerance = std::nan("");
-  EXPECT_EQ(errorField([&] { StableFluids(q, none); }), "stableFluids.stepTolerance");
+  EXPECT_EQ(errorField([&] { StableFluids(q, none); }), "stepTolerance");
   q = p;
   q.steps = -1;
-  EXPECT_EQ(errorField([&] { StableFluids(q, none); }), "stableFluids.steps");
+  EXPECT_EQ(errorField([&] { StableFluids(q, none); }), "steps");
   q = p;
   q.timeStep = std::nan("");
-  EXPECT_EQ(errorField([&] { StableFluids(q, none); }), "stableFluids.timeStep");
+  EXPECT_EQ(errorField([&] { StableFluids(q, none); }), "timeStep");
 }
 
 // ------------------------------------------------------------------------------------------------
@@ -588,52 +588,52 @@ TEST(Emitter, StrokeEmissionsAreUniformInArcLength) {
 TEST(Emitter, BadParametersThrowNamingTheField) {
   RainEmitterParams rain;
   rain.area = {{0, 0}, {0, 1}};
-  EXPECT_EQ(errorField([&] { RainEmitter{rain}; }), "rainEmitter.area");
+  EXPECT_EQ(errorField([&] { RainEmitter{rain}; }), "area");
   rain = {};
   rain.altitude = std::nan("");
-  EXPECT_EQ(errorField([&] { RainEmitter{rain}; }), "rainEmitter.altitude");
+  EXPECT_EQ(errorField([&] { RainEmitter{rain}; }), "altitude");
   rain = {};
   rain.mask = Grid<float>();
-  EXPECT_EQ(errorField([&] { RainEmitter{rain}; }), "rainEmitter.mask");
+  EXPECT_EQ(errorField([&] { RainEmitter{rain}; }), "mask");
   rain.mask = Grid<float>(GridGeometry{2, 2, {0, 0}, {1, 1}}, 0.0f);
-  EXPECT_EQ(errorField([&] { RainEmitter{rain}; }), "rainEmitter.mask");  // all zero
+  EXPECT_EQ(errorField([&] { RainEmitter{rain}; }), "mask");  // all zero
   rain.mask = Grid<float>(GridGeometry{2, 2, {0, 0}, {1, 1}}, -1.0f);
-  EXPECT_EQ(errorField([&] { RainEmitter{rain}; }), "rainEmitter.mask");
+  EXPECT_EQ(errorField([&] { RainEmitter{rain}; }), "mask");
   rain = {};
   rain.maxTries = 0;
-  EXPECT_EQ(errorField([&] { RainEmitter{rain}; }), "rainEmitter.maxTries");
+  EXPECT_EQ(errorField([&] { RainEmitter{rain}; }), "max_tries");
 
   SourceEmitterParams src;
   src.jitterRadius = -1;
-  EXPECT_EQ(errorField([&] { SourceEmitter{src}; }), "sourceEmitter.jitterRadius");
+  EXPECT_EQ(errorField([&] { SourceEmitter{src}; }), "jitter");
   src = {};
   src.position.y = std::nan("");
-  EXPECT_EQ(errorField([&] { SourceEmitter{src}; }), "sourceEmitter.position");
+  EXPECT_EQ(errorField([&] { SourceEmitter{src}; }), "position");
 
   CoastEmitterParams coast;
   coast.band = -1;
-  EXPECT_EQ(errorField([&] { CoastEmitter{coast}; }), "coastEmitter.band");
+  EXPECT_EQ(errorField([&] { CoastEmitter{coast}; }), "band");
   coast = {};
   coast.band = std::nan("");
-  EXPECT_EQ(errorField([&] { CoastEmitter{coast}; }), "coastEmitter.band");
+  EXPECT_EQ(errorField([&] { CoastEmitter{coast}; }), "band");
   coast = {};
   coast.depth = 0;
-  EXPECT_EQ(errorField([&] { CoastEmitter{coast}; }), "coastEmitter.depth");
+  EXPECT_EQ(errorField([&] { CoastEmitter{coast}; }), "depth");
   coast = {};
   coast.waterLevel = INFINITY;
-  EXPECT_EQ(errorField([&] { CoastEmitter{coast}; }), "coastEmitter.waterLevel");
+  EXPECT_EQ(errorField([&] { CoastEmitter{coast}; }), "water_level");
   coast = {};
   coast.probeDirections = 2;
-  EXPECT_EQ(errorField([&] { CoastEmitter{coast}; }), "coastEmitter.probeDirections");
+  EXPECT_EQ(errorField([&] { CoastEmitter{coast}; }), "probeDirections");
 
   SurfaceEmitterParams surface;
   surface.offset = 0;
-  EXPECT_EQ(errorField([&] { SurfaceEmitter{surface}; }), "surfaceEmitter.offset");
+  EXPECT_EQ(errorField([&] { SurfaceEmitter{surface}; }), "offset");
 
   StrokeEmitterParams stroke;
   stroke.points = {Vec3(1.0)};
-  EXPECT_EQ(errorField([&] { StrokeEmitter{stroke}; }), "strokeEmitter.points");
+  EXPECT_EQ(errorField([&] { StrokeEmitter{stroke}; }), "points");
   stroke.points = {Vec3(0.0), Vec3(1.0)};
   stroke.jitterRadius = std::nan("");
-  EXPECT_EQ(errorField([&] { StrokeEmitter{stroke}; }), "strokeEmitter.jitterRadius");
+  EXPECT_EQ(errorField([&] { StrokeEmitter{stroke}; }), "jitter");
 }

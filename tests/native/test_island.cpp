@@ -306,11 +306,11 @@ TEST(IslandErrors, NameTheFieldAndTheProblem) {
 
   s = circularSketch(16);
   s.profile = {{0, 10}, {100, 0}, {50, -5}, {200, -10}};
-  EXPECT_NE(errorOf(s).find("island.profile: goes backwards at point 2"), std::string::npos) << errorOf(s);
+  EXPECT_NE(errorOf(s).find("island.profile.points[2]: goes backwards at point 2"), std::string::npos) << errorOf(s);
 
   s = circularSketch(16);
   s.rings[3].points[7].x = NAN;
-  EXPECT_NE(errorOf(s).find("('reef'): point 7 is not a finite number"), std::string::npos) << errorOf(s);
+  EXPECT_NE(errorOf(s).find("island.rings[3].points[7][0]: must be a finite number, got nan"), std::string::npos) << errorOf(s);
 
   s = circularSketch(16);
   s.grid.nx = 100000;
@@ -322,7 +322,7 @@ TEST(IslandErrors, NameTheFieldAndTheProblem) {
 
   s = circularSketch(16);
   s.rings[0].points.clear();
-  EXPECT_NE(errorOf(s).find("('island')"), std::string::npos) << errorOf(s);
+  EXPECT_NE(errorOf(s).find("island.rings[0].points: ring 'island' needs"), std::string::npos) << errorOf(s);
 
   s = circularSketch(16);
   s.wind.push_back({{{0, 0}}, 10, 10});

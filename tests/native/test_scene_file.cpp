@@ -40,7 +40,7 @@ TEST(SceneFile, ErrorsNameThePath) {
   EXPECT_NE(errorOf("{not json").find("scene: is not valid JSON"), std::string::npos);
   EXPECT_NE(errorOf(R"({"island": {"rings": []}})").find("ring 'island' is missing"), std::string::npos);
   EXPECT_NE(errorOf(R"({"version": 9, "island": {}})").find("version 9 is not supported"), std::string::npos);
-  EXPECT_NE(errorOf(R"({"island": {}, "colour": 1})").find("colour: unknown key"), std::string::npos);
+  EXPECT_NE(errorOf(R"({"island": {}, "colour": 1})").find("colour: unknown section or key"), std::string::npos);
   EXPECT_NE(errorOf(R"({"island": {"rings": [{"region": "moat", "points": []}]}})").find("'moat' is not a ring"),
             std::string::npos);
   EXPECT_NE(errorOf(R"({"island": {"rings": [{"region": "island", "points": [[0, "a"]]}]}})")

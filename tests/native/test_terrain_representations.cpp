@@ -972,11 +972,11 @@ TEST(VoxelVdb, ReadErrorsNameThePathAndGrid) {
   expectIo([&] { Atoll::io::readVdbVectorGrid(path, "density"); }, path, "not a vector grid");
   expectIo([&] { Atoll::io::readVdbFloatGrid(path, "empty"); }, "empty", "no active voxel");
   expectIo([&] { Atoll::io::readVdbVectorGrid(dir.file("missing.vdb"), "velocity"); }, "missing.vdb", "velocity");
-  // A tall tiled volume whose dense box exceeds 2^27 voxels.
+  // A tall tiled volume whose dense box exceeds 2^25 voxels.
   const Grid<float> tall = heightGrid(128, 128, 1.0, {0.0, 0.0}, [](double, double) { return 9000.0; });
   const std::string big = dir.file("tall.vdb");
   Atoll::io::writeHeightFieldVdb(big, tall, 1.0, 0.0);
-  expectInputError([&] { Atoll::io::readVdbFloatGrid(big, "density"); }, "gridName", "2^27");
+  expectInputError([&] { Atoll::io::readVdbFloatGrid(big, "density"); }, "gridName", "at most 33554432");
 }
 
 TEST(VoxelVdb, WriteBadInputsThrow) {

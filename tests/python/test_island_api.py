@@ -127,7 +127,7 @@ def test_errors_name_the_field():
 
     bad = copy.deepcopy(scene)
     bad["island"]["profile"]["points"] = [[0, 10], [500, 0], [100, -5], [900, -50]]
-    assert "island.profile: goes backwards at point 2" in error_of(bad)
+    assert "island.profile.points[2]: goes backwards at point 2" in error_of(bad)
 
     bad = copy.deepcopy(scene)
     bad["island"]["center"] = [9000, 9000]

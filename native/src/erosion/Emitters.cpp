@@ -94,31 +94,31 @@ bool isValidEmission(const Emission& e) { return finite(e.position); }
 // RainEmitter
 
 RainEmitter::RainEmitter(RainEmitterParams params) : params_(std::move(params)) {
-  checkArea(params_.area, "rainEmitter.area");
+  checkArea(params_.area, "area");
   if (params_.altitude && !std::isfinite(*params_.altitude))
-    throw InputError("rainEmitter.altitude", "must be finite, got " + str(*params_.altitude));
-  checkVelocity(params_.initialVelocity, "rainEmitter.initialVelocity");
-  checkTries(params_.maxTries, "rainEmitter.maxTries");
+    throw InputError("altitude", "must be finite, got " + str(*params_.altitude));
+  checkVelocity(params_.initialVelocity, "velocity");
+  checkTries(params_.maxTries, "max_tries");
   if (!params_.mask) return;
 
   const Grid<float>& mask = *params_.mask;
   const GridGeometry& g = mask.geometry();
-  if (g.nx < 1 || g.ny < 1 || mask.size() == 0) throw InputError("rainEmitter.mask", "is empty");
-  if (mask.size() != g.count()) throw InputError("rainEmitter.mask", "sample count does not match nx * ny");
+  if (g.nx < 1 || g.ny < 1 || mask.size() == 0) throw InputError("mask", "is empty");
+  if (mask.size() != g.count()) throw InputError("mask", "sample count does not match nx * ny");
   if (!(g.cellSize.x > 0.0) || !(g.cellSize.y > 0.0) || !std::isfinite(g.cellSize.x) || !std::isfinite(g.cellSize.y))
-    throw InputError("rainEmitter.mask.cellSize", "must be positive and finite");
-  if (!isFinite(g.origin)) throw InputError("rainEmitter.mask.origin", "must be finite");
+    throw InputError("mask.cell_size", "must be positive and finite");
+  if (!isFinite(g.origin)) throw InputError("mask.origin", "must be finite");
   cdf_.resize(mask.size());
   double total = 0.0;
   for (std::size_t n = 0; n < mask.size(); ++n) {
     const float w = mask.values()[n];
-    if (!(w >= 0.0f) || !std::isfinite(w)) throw InputError("rainEmitter.mask", "weights must be >= 0 and finite");
+    if (!(w >= 0.0f) || !std::isfinite(w)) throw InputError("mask", "weights must be >= 0 and finite");
     AreaXY cell;
     if (w > 0.0f && maskCell(mask, params_.area, n, cell))
       total += double(w) * (cell.max.x - cell.min.x) * (cell.max.y - cell.min.y);
     cdf_[n] = total;
   }
-  if (!(total > 0.0)) throw InputError("rainEmitter.mask", "has no positive weight over the area");
+  if (!(total > 0.0)) throw InputError("mask", "has no positive weight over the area");
 }
 
 Emission RainEmitter::emit(const terrain::ErodibleTerrain& terrain, std::uint64_t seed, int iteration, int index) const {
@@ -147,10 +147,10 @@ Emission RainEmitter::emit(const terrain::ErodibleTerrain& terrain, std::uint64_
 // SourceEmitter
 
 SourceEmitter::SourceEmitter(SourceEmitterParams params) : params_(params) {
-  if (!finite(params_.position)) throw InputError("sourceEmitter.position", "must be finite");
-  checkNonNegative(params_.jitterRadius, "sourceEmitter.jitterRadius");
-  checkVelocity(params_.initialVelocity, "sourceEmitter.initialVelocity");
-  checkTries(params_.maxTries, "sourceEmitter.maxTries");
+  if (!finite(params_.position)) throw InputError("position", "must be finite");
+  checkNonNegative(params_.jitterRadius, "jitter");
+  checkVelocity(params_.initialVelocity, "velocity");
+  checkTries(params_.maxTries, "max_tries");
 }
 
 Emission SourceEmitter::emit(const terrain::ErodibleTerrain& terrain, std::uint64_t seed, int iteration, int index) const {
@@ -167,16 +167,16 @@ Emission SourceEmitter::emit(const terrain::ErodibleTerrain& terrain, std::uint6
 // CoastEmitter
 
 CoastEmitter::CoastEmitter(CoastEmitterParams params) : params_(params) {
-  if (params_.area) checkArea(*params_.area, "coastEmitter.area");
-  if (!std::isfinite(params_.waterLevel)) throw InputError("coastEmitter.waterLevel", "must be finite, got " + str(params_.waterLevel));
-  checkPositive(params_.band, "coastEmitter.band");
-  checkPositive(params_.depth, "coastEmitter.depth");
-  checkNonNegative(params_.speed, "coastEmitter.speed");
-  if (params_.velocity) checkVelocity(*params_.velocity, "coastEmitter.velocity");
+  if (params_.area) checkArea(*params_.area, "area");
+  if (!std::isfinite(params_.waterLevel)) throw InputError("water_level", "must be finite, got " + str(params_.waterLevel));
+  checkPositive(params_.band, "band");
+  checkPositive(params_.depth, "depth");
+  checkNonNegative(params_.speed, "speed");
+  if (params_.velocity) checkVelocity(*params_.velocity, "velocity");
   if (params_.probeDirections < 4)
-    throw InputError("coastEmitter.probeDirections", "must be >= 4, got " + std::to_string(params_.probeDirections));
-  if (params_.probeSteps < 1) throw InputError("coastEmitter.probeSteps", "must be >= 1, got " + std::to_string(params_.probeSteps));
-  checkTries(params_.maxTries, "coastEmitter.maxTries");
+    throw InputError("probeDirections", "must be >= 4, got " + std::to_string(params_.probeDirections));
+  if (params_.probeSteps < 1) throw InputError("probeSteps", "must be >= 1, got " + std::to_string(params_.probeSteps));
+  checkTries(params_.maxTries, "max_tries");
 }
 
 Emission CoastEmitter::emit(const terrain::ErodibleTerrain& terrain, std::uint64_t seed, int iteration, int index) const {
@@ -217,12 +217,12 @@ Emission CoastEmitter::emit(const terrain::ErodibleTerrain& terrain, std::uint64
 // SurfaceEmitter
 
 SurfaceEmitter::SurfaceEmitter(SurfaceEmitterParams params) : params_(params) {
-  if (params_.area) checkArea(*params_.area, "surfaceEmitter.area");
-  checkPositive(params_.offset, "surfaceEmitter.offset");
+  if (params_.area) checkArea(*params_.area, "area");
+  checkPositive(params_.offset, "offset");
   if (!std::isfinite(params_.normalSpeed))
-    throw InputError("surfaceEmitter.normalSpeed", "must be finite, got " + str(params_.normalSpeed));
-  checkVelocity(params_.initialVelocity, "surfaceEmitter.initialVelocity");
-  checkTries(params_.maxTries, "surfaceEmitter.maxTries");
+    throw InputError("normal_speed", "must be finite, got " + str(params_.normalSpeed));
+  checkVelocity(params_.initialVelocity, "velocity");
+  checkTries(params_.maxTries, "max_tries");
 }
 
 Emission SurfaceEmitter::emit(const terrain::ErodibleTerrain& terrain, std::uint64_t seed, int iteration, int index) const {
@@ -248,16 +248,16 @@ Emission SurfaceEmitter::emit(const terrain::ErodibleTerrain& terrain, std::uint
 StrokeEmitter::StrokeEmitter(StrokeEmitterParams params) : params_(std::move(params)) {
   std::vector<Vec3> pts;
   for (const Vec3& p : params_.points) {
-    if (!finite(p)) throw InputError("strokeEmitter.points", "contains a non-finite point");
+    if (!finite(p)) throw InputError("points", "contains a non-finite point");
     if (pts.empty() || glm::length(p - pts.back()) > 0.0) pts.push_back(p);
   }
-  if (pts.size() < 2) throw InputError("strokeEmitter.points", "needs at least two distinct points");
+  if (pts.size() < 2) throw InputError("points", "needs at least two distinct points");
   params_.points = std::move(pts);
-  checkNonNegative(params_.jitterRadius, "strokeEmitter.jitterRadius");
+  checkNonNegative(params_.jitterRadius, "jitter");
   if (!std::isfinite(params_.tangentSpeed))
-    throw InputError("strokeEmitter.tangentSpeed", "must be finite, got " + str(params_.tangentSpeed));
-  checkVelocity(params_.initialVelocity, "strokeEmitter.initialVelocity");
-  checkTries(params_.maxTries, "strokeEmitter.maxTries");
+    throw InputError("tangent_speed", "must be finite, got " + str(params_.tangentSpeed));
+  checkVelocity(params_.initialVelocity, "velocity");
+  checkTries(params_.maxTries, "max_tries");
   arc_.assign(params_.points.size(), 0.0);
   for (std::size_t k = 1; k < params_.points.size(); ++k)
     arc_[k] = arc_[k - 1] + glm::length(params_.points[k] - params_.points[k - 1]);

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "atoll/core/Error.h"
+#include "atoll/core/Limits.h"
 #include "atoll/core/Random.h"
 #include "atoll/erosion/ParticlePhysics.h"
 
@@ -193,33 +194,34 @@ void validateErosionParams(const ErosionParams& P) {
   const ParticleParams& pp = P.particle;
   check(pp.radius > 0.0 && pp.radius < 1e6, "erosion.particle.radius", pp.radius, "positive (metres)");
   check(pp.radiusMax >= 0.0 && pp.radiusMax < 1e6, "erosion.particle.radius_max", pp.radiusMax, "0 or a radius in metres");
-  check(pp.density > 0.0, "erosion.particle.density", pp.density, "positive (kg/m^3)");
-  check(pp.grainRadius > 0.0, "erosion.particle.grain_radius", pp.grainRadius, "positive (metres)");
-  check(pp.capacityFactor >= 0.0, "erosion.particle.capacity", pp.capacityFactor, "non-negative");
+  check(pp.density > 0.0 && pp.density <= 1e5, "erosion.particle.density", pp.density, "in (0, 1e5] kg/m^3");
+  check(pp.grainRadius > 0.0 && pp.grainRadius <= 1e3, "erosion.particle.grain_radius", pp.grainRadius, "in (0, 1000] m");
+  check(pp.capacityFactor >= 0.0 && pp.capacityFactor <= 1e6, "erosion.particle.capacity", pp.capacityFactor, "in [0, 1e6]");
   check(pp.initialLoad >= 0.0 && pp.initialLoad <= 1.0, "erosion.particle.initial_load", pp.initialLoad, "in [0, 1]");
   check(pp.restitution >= 0.0 && pp.restitution <= 1.0, "erosion.particle.restitution", pp.restitution, "in [0, 1]");
-  check(pp.erosionFactor >= 0.0, "erosion.particle.erosion", pp.erosionFactor, "non-negative");
-  check(pp.depositionFactor >= 0.0, "erosion.particle.deposition", pp.depositionFactor, "non-negative");
-  check(pp.criticalShear >= 0.0, "erosion.particle.critical_shear", pp.criticalShear, "non-negative");
+  check(pp.erosionFactor >= 0.0 && pp.erosionFactor <= 1e6, "erosion.particle.erosion", pp.erosionFactor, "in [0, 1e6]");
+  check(pp.depositionFactor >= 0.0 && pp.depositionFactor <= 1e6, "erosion.particle.deposition", pp.depositionFactor, "in [0, 1e6]");
+  check(pp.criticalShear >= 0.0 && pp.criticalShear <= 1e9, "erosion.particle.critical_shear", pp.criticalShear, "in [0, 1e9]");
   check(pp.shearExponent >= 0.0 && pp.shearExponent <= 1.0, "erosion.particle.shear_exponent", pp.shearExponent, "in [0, 1]");
   check(pp.flowCoupling >= 0.0 && pp.flowCoupling <= 1.0, "erosion.particle.flow_coupling", pp.flowCoupling, "in [0, 1]");
   for (const auto& [name, m] : {std::pair<const char*, const Medium&>{"air", P.air}, {"water", P.water}}) {
     const std::string f = std::string("erosion.") + name;
-    check(m.density > 0.0, f + ".density", m.density, "positive (kg/m^3)");
-    check(m.viscosity > 0.0, f + ".viscosity", m.viscosity, "positive (Pa s)");
-    check(m.drag >= 0.0, f + ".drag", m.drag, "non-negative (1/s)");
+    check(m.density > 0.0 && m.density <= 1e5, f + ".density", m.density, "in (0, 1e5] kg/m^3");
+    check(m.viscosity > 0.0 && m.viscosity <= 1e6, f + ".viscosity", m.viscosity, "in (0, 1e6] Pa s");
+    check(m.drag >= 0.0 && m.drag <= 1e6, f + ".drag", m.drag, "in [0, 1e6] 1/s");
   }
-  check(P.gravity >= 0.0, "erosion.gravity", P.gravity, "non-negative (m/s^2)");
-  check(std::isfinite(P.waterLevel), "erosion.water_level", P.waterLevel, "finite (metres)");
-  check(P.particlesPerIteration >= 0 && P.particlesPerIteration <= 100000000, "erosion.particles",
-        P.particlesPerIteration, "in [0, 1e8] per iteration");
-  check(P.iterations >= 0 && P.iterations <= 1000000, "erosion.iterations", P.iterations, "in [0, 1e6]");
-  check(double(P.particlesPerIteration) * P.iterations <= 2e9, "erosion.particles", double(P.particlesPerIteration) * P.iterations,
-        "at most 2e9 particles in one run (particles x iterations)");
+  check(P.gravity >= 0.0 && P.gravity <= 1e4, "erosion.gravity", P.gravity, "in [0, 1e4] m/s^2");
+  check(std::abs(P.waterLevel) <= limits::kWorldExtent, "erosion.water_level", P.waterLevel, "within ±1e7 m (the world's extent)");
+  // 0 particles or 0 iterations: the terrain as built, not eroded (a control run).
+  check(P.particlesPerIteration >= 0 && P.particlesPerIteration <= limits::kMaxParticlesPerIteration, "erosion.particles",
+        P.particlesPerIteration, "in [0, 1e6] per iteration");
+  check(P.iterations >= 0 && P.iterations <= limits::kMaxIterations, "erosion.iterations", P.iterations, "in [0, 1e4]");
+  check(double(P.particlesPerIteration) * P.iterations <= limits::kMaxParticles, "erosion.particles",
+        double(P.particlesPerIteration) * P.iterations, "at most 1e7 particles in one run (particles x iterations)");
   check(P.timeStep > 0.0 && P.timeStep <= 100.0, "erosion.time_step", P.timeStep, "in (0, 100] seconds");
-  check(P.maxSteps >= 1 && P.maxSteps <= 10000000, "erosion.max_steps", P.maxSteps, "in [1, 1e7]");
-  check(P.maxBounces >= 1, "erosion.max_bounces", P.maxBounces, "at least 1");
-  check(P.restSpeed >= 0.0, "erosion.rest_speed", P.restSpeed, "non-negative (m/s)");
+  check(P.maxSteps >= 1 && P.maxSteps <= limits::kMaxParticleSteps, "erosion.max_steps", P.maxSteps, "in [1, 1e5]");
+  check(P.maxBounces >= 1 && P.maxBounces <= limits::kMaxParticleSteps, "erosion.max_bounces", P.maxBounces, "in [1, 1e5]");
+  check(P.restSpeed >= 0.0 && P.restSpeed <= 1e5, "erosion.rest_speed", P.restSpeed, "in [0, 1e5] m/s");
   check(P.recordTrajectories >= 0 && P.recordTrajectories <= 100000, "erosion.record_trajectories",
         P.recordTrajectories, "in [0, 1e5]");
 }

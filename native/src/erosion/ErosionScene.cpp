@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "atoll/core/Error.h"
+#include "atoll/core/Limits.h"
 #include "atoll/core/Random.h"
 #include "atoll/erosion/Emitters.h"
 #include "atoll/erosion/FlowFields.h"
@@ -31,18 +32,36 @@ namespace {
 using nlohmann::json;
 using namespace io::json_fields;
 
-constexpr double kMaxVoxels = 134217728.0;  // 2^27
+using limits::kMaxVoxels;
+constexpr double kMaxSpeed = 1e5;              // flow speeds and scales [m/s]
+constexpr double kMaxFluidCellSteps = 2.5e8;  // Stable Fluids work: cells x steps
 
-Vec3 vec3(const json& j, const std::string& path) {
-  if (!j.is_array() || j.size() != 3) throw InputError(path, "must be a triple [x, y, z]");
-  return {number(j[0], path + "[0]"), number(j[1], path + "[1]"), number(j[2], path + "[2]")};
+Vec3 vec3(const json& j, const std::string& path) { return vector3(j, path); }
+std::vector<Vec3> vec3s(const json& j, const std::string& path) { return vectors3(j, path); }
+
+// Memory of one sample or voxel through a run, results and files included [bytes].
+constexpr double kBytesPerSample = 64.0;
+constexpr double kBytesPerVoxel = 40.0;
+constexpr double kBytesPerTriangle = 160.0;  // Embree's scene, the mesh, its per-vertex records
+
+// The length of a polyline [m].
+template <class V>
+double polylineLength(const std::vector<V>& pts) {
+  double l = 0.0;
+  for (std::size_t k = 1; k < pts.size(); ++k) l += glm::length(pts[k] - pts[k - 1]);
+  return l;
 }
 
-std::vector<Vec3> vec3s(const json& j, const std::string& path) {
-  if (!j.is_array()) throw InputError(path, "must be a list of [x, y, z] points");
-  std::vector<Vec3> out;
-  for (std::size_t i = 0; i < j.size(); ++i) out.push_back(vec3(j[i], path + "[" + std::to_string(i) + "]"));
-  return out;
+// Reads a file the scene names at `field`: its errors say which field named it.
+template <class F>
+auto fileAt(const std::string& field, F&& read) -> decltype(read()) {
+  try {
+    return read();
+  } catch (const IoError& e) {
+    throw IoError(field + ": " + e.what());
+  } catch (const InputError& e) {
+    throw InputError(field, e.what());
+  }
 }
 
 // A sub-object whose "kind" changed is replaced, not merged: its old keys belong to the old kind.
@@ -53,10 +72,18 @@ void replaceIfKindChanged(json& target, const json& patch) {
 
 // The preset with the section's overrides applied (RFC 7386 merge patch).
 json resolve(const json& scene) {
+  checkEnvelope(scene, {"island", "erosion"}, io::kSceneVersion);
   const std::string p = "erosion";
   auto it = scene.find("erosion");
-  if (it == scene.end() || !it->is_object()) throw InputError(p, "is missing: the scene needs an \"erosion\" section");
+  if (it == scene.end()) throw InputError(p, "is missing: the scene needs an \"erosion\" section");
+  if (!it->is_object()) throw InputError(p, "must be an object, got " + shown(*it));
   const json& s = *it;
+  for (const char* k : {"terrain", "emitter", "flow"})
+    if (s.contains(k) && !s[k].is_object()) throw InputError(p + "." + k, "must be an object, got " + shown(s[k]));
+  if (s.contains("flow"))
+    for (const char* medium : {"air", "water"})
+      if (s["flow"].contains(medium) && !s["flow"][medium].is_object() && !s["flow"][medium].is_null())
+        throw InputError(p + ".flow." + medium, "must be an object or null, got " + shown(s["flow"][medium]));
   allowKeys(s, p, {"preset", "terrain", "emitter", "flow", "particle", "air", "water", "water_level", "gravity",
                    "particles", "iterations", "time_step", "max_steps", "max_bounces", "rest_speed", "deposit_on_settle", "seed",
                    "record_trajectories"});
@@ -73,6 +100,7 @@ json resolve(const json& scene) {
   for (const char* k : {"terrain", "emitter", "flow"})
     if (s.contains(k)) patch[k] = s[k];
   merged.merge_patch(patch);
+  if (s.contains("flow")) allowKeys(s["flow"], p + ".flow", {"air", "water"});
   return merged;
 }
 
@@ -90,9 +118,11 @@ struct Built {
   Grid3Geometry voxels;                // sampling of volumetric results
 };
 
+// The heights of the scene's island section.
 Grid<float> islandHeights(const std::string& sceneText) {
-  const io::Scene scene = io::parseScene(sceneText);
-  island::IslandFields f = island::generateIsland(scene.island);
+  if (!parseJsonText(sceneText).contains("island"))
+    throw InputError("erosion.terrain.initial", "'island' needs an \"island\" section in the scene");
+  island::IslandFields f = island::generateIsland(io::parseScene(sceneText).island);
   return std::move(f.height);
 }
 
@@ -100,7 +130,11 @@ Grid<float> islandHeights(const std::string& sceneText) {
 VoxelBlock voxelise(const Grid<float>& h, double voxel, int nz, double bottom) {
   const GridGeometry& g = h.geometry();
   Grid3Geometry v{g.nx, g.ny, nz, Vec3(g.origin.x, g.origin.y, bottom), voxel};
-  if (double(v.nx) * v.ny * v.nz > kMaxVoxels) throw InputError("erosion.terrain.cells", "too many voxels (at most 2^27)");
+  if (double(v.nx) * v.ny * v.nz > kMaxVoxels)
+    throw InputError("erosion.terrain.cells", "the terrain needs " + valueText(double(v.nx) * v.ny * v.nz) +
+                                                  " voxels, at most 2^27 (134217728)");
+  limits::requireMemory(double(v.nx) * v.ny * v.nz * kBytesPerVoxel, "erosion.terrain.cells", "a voxel terrain of " +
+                        std::to_string(v.nx) + " x " + std::to_string(v.ny) + " x " + std::to_string(v.nz) + " voxels");
   VoxelBlock b{Grid3<float>(v, 0.0f), Grid3<float>(v, 1.0f)};
   for (int k = 0; k < nz; ++k)
     for (int j = 0; j < g.ny; ++j)
@@ -112,12 +146,27 @@ VoxelBlock voxelise(const Grid<float>& h, double voxel, int nz, double bottom) {
 }
 
 // A triangle-mesh terrain; the ground is sampled for flows on ~128 columns along its longer side.
-void buildMeshTerrain(Built& b, mesh::TriangleMesh m) {
-  auto mt = std::make_unique<terrain::MeshTerrain>(std::move(m));
+void buildMeshTerrain(Built& b, mesh::TriangleMesh m, const std::string& field, const std::string& what = "the mesh") {
+  const double triangles = double(m.triangles.size()) / 3.0;
+  if (triangles > limits::kMaxMeshTriangles)
+    throw InputError(field, what + " has " + valueText(triangles) + " triangles, at most " + valueText(limits::kMaxMeshTriangles));
+  limits::requireMemory(triangles * kBytesPerTriangle, field, "a mesh terrain of " + valueText(triangles) + " triangles");
+  for (std::size_t k = 0; k < m.positions.size(); ++k)
+    if (!(std::abs(m.positions[k]) <= limits::kWorldExtent))
+      throw InputError(field, what + ": vertex " + std::to_string(k / 3) + " has a coordinate " + valueText(m.positions[k]) +
+                                  " outside ±1e+07 m (the world's extent)");
+  std::unique_ptr<terrain::MeshTerrain> mt;
+  try {
+    mt = std::make_unique<terrain::MeshTerrain>(std::move(m));
+  } catch (const InputError& e) {  // the mesh's own complaint, placed at the scene's field
+    if (field == "mesh") throw;
+    throw InputError(field, what + ": " + e.what());
+  }
   const Box3 box = mt->bounds();
   const double step = std::max(box.max.x - box.min.x, box.max.y - box.min.y) / 128.0;
-  b.voxels = {std::max(2, static_cast<int>(std::ceil((box.max.x - box.min.x) / step))),
-              std::max(2, static_cast<int>(std::ceil((box.max.y - box.min.y) / step))), 2, box.min, step};
+  if (!(step > 0.0)) throw InputError(field, what + " has no horizontal extent");
+  b.voxels = {limits::clampedCeil((box.max.x - box.min.x) / step, 2, 129), limits::clampedCeil((box.max.y - box.min.y) / step, 2, 129),
+              2, box.min, step};
   b.mesh = mt.get();
   b.ground = std::move(mt);
 }
@@ -130,23 +179,50 @@ Built buildTerrain(const json& t, const std::string& sceneText, const Grid<float
   b.representation = t.contains("representation") ? text(t["representation"], p + ".representation") : "height_field";
   if (b.representation == "mesh" && (givenMesh || t.contains("mesh"))) {
     if (givenMesh) {
-      buildMeshTerrain(b, *givenMesh);
+      buildMeshTerrain(b, *givenMesh, "mesh");
     } else {
-      const io::PlyMesh ply = io::readPly(text(t["mesh"], p + ".mesh"));
-      if (ply.verticesPerFace != 3) throw InputError(p + ".mesh", "the PLY file must hold triangles");
-      buildMeshTerrain(b, mesh::TriangleMesh{ply.positions, ply.faceIndices});
+      const std::string path = text(t["mesh"], p + ".mesh");
+      const io::PlyMesh ply = fileAt(p + ".mesh", [&] { return io::readPly(path); });
+      if (ply.verticesPerFace != 3) throw InputError(p + ".mesh", "the PLY file '" + path + "' must hold triangles, it holds quads");
+      buildMeshTerrain(b, mesh::TriangleMesh{ply.positions, ply.faceIndices}, p + ".mesh", "the mesh of '" + path + "'");
     }
     return b;
   }
   const std::string initial = t.contains("initial") ? text(t["initial"], p + ".initial") : "mountains";
   std::vector<int> cells;
   ifPresent(t, "cells", [&](const json& v) {
-    if (!v.is_array() || v.size() < 2 || v.size() > 3) throw InputError(p + ".cells", "must be [nx, ny] or [nx, ny, nz]");
-    for (std::size_t k = 0; k < v.size(); ++k) cells.push_back(integer(v[k], p + ".cells[" + std::to_string(k) + "]"));
+    if (!v.is_array() || v.size() < 2 || v.size() > 3)
+      throw InputError(p + ".cells", "must be [nx, ny] or [nx, ny, nz], got " + (v.is_array() ? std::to_string(v.size()) + " values" : shown(v)));
+    for (std::size_t k = 0; k < v.size(); ++k) {
+      const std::string q = p + ".cells[" + std::to_string(k) + "]";
+      cells.push_back(integer(v[k], q));
+      if (cells.back() < 2 || cells.back() > limits::kMaxGridSide)
+        throw InputError(q, "must be in [2, " + std::to_string(limits::kMaxGridSide) + "], got " + std::to_string(cells.back()));
+    }
   });
   if (cells.empty()) cells = {100, 100};
   const double cell = t.contains("cell_size") ? number(t["cell_size"], p + ".cell_size") : 1.0;
+  limits::requireLength(cell, p + ".cell_size");
+  const double extent = *std::max_element(cells.begin(), cells.end()) * cell;
+  if (extent > limits::kWorldExtent)
+    throw InputError(p + ".cell_size", valueText(cell) + " m cells make the terrain " + valueText(extent) +
+                                           " m wide, at most 1e+07 m (the world's extent)");
+  if (double(cells[0]) * cells[1] > limits::kMaxGridSamples)
+    throw InputError(p + ".cells", "the terrain needs " + valueText(double(cells[0]) * cells[1]) + " samples, at most " +
+                                       valueText(limits::kMaxGridSamples));
+  limits::requireMemory(double(cells[0]) * cells[1] * kBytesPerSample, p + ".cells",
+                        "a terrain of " + std::to_string(cells[0]) + " x " + std::to_string(cells[1]) + " samples");
   const bool volumetric = b.representation == "density_voxels" || b.representation == "binary_voxels";
+  // Before the initial heights are made: the least a volumetric or mesh form of them needs.
+  // Heights voxelised keep two voxels below their lowest and four above their highest sample.
+  const double columns = double(cells[0]) * cells[1];
+  const int leastLayers = cells.size() == 3 ? cells[2] : (volumetric ? 8 : 2);
+  if ((volumetric || b.representation == "implicit") && columns * leastLayers > kMaxVoxels)
+    throw InputError(p + ".cells", "a " + b.representation + " terrain of " + std::to_string(cells[0]) + " x " +
+                                       std::to_string(cells[1]) + " columns needs more than 2^27 (134217728) voxels");
+  if (b.representation == "mesh" && 4.0 * columns > limits::kMaxMeshTriangles)
+    throw InputError(p + ".cells", "a mesh terrain of " + std::to_string(cells[0]) + " x " + std::to_string(cells[1]) +
+                                       " samples has more than " + valueText(limits::kMaxMeshTriangles) + " triangles");
 
   // Initial heights (all representations but native voxel blocks).
   bool nativeVoxels = false;
@@ -170,7 +246,7 @@ Built buildTerrain(const json& t, const std::string& sceneText, const Grid<float
   }
   if (b.representation == "layered") {
     const double sand = t.contains("sand_thickness") ? number(t["sand_thickness"], p + ".sand_thickness") : 2.0;
-    if (!(sand >= 0.0)) throw InputError(p + ".sand_thickness", "must be non-negative (metres)");
+    limits::requireLength(sand, p + ".sand_thickness", true);
     const Grid<float>& h = *b.heights;
     const float lowest = *std::min_element(h.values().begin(), h.values().end());
     Grid<float> base(h.geometry(), lowest - 1.0f);
@@ -197,7 +273,7 @@ Built buildTerrain(const json& t, const std::string& sceneText, const Grid<float
     const double voxel = h.geometry().cellSize.x;
     const double bottom = std::min<double>(*lo, waterLevel) - 2.0 * voxel;
     const double top = std::max<double>(*hi, waterLevel) + 0.25 * (*hi - *lo) + 4.0 * voxel;
-    const int nz = cells.size() == 3 ? cells[2] : static_cast<int>(std::ceil((top - bottom) / voxel));
+    const int nz = cells.size() == 3 ? cells[2] : limits::clampedCeil((top - bottom) / voxel, 2, 4096);
     block = voxelise(h, voxel, std::clamp(nz, 2, 4096), bottom);
   }
   if (b.representation == "density_voxels") {
@@ -220,7 +296,12 @@ Built buildTerrain(const json& t, const std::string& sceneText, const Grid<float
   if (b.representation == "mesh") {  // the solid under the initial heights
     const Grid<float>& h = *b.heights;
     const auto [lo, hi] = std::minmax_element(h.values().begin(), h.values().end());
-    buildMeshTerrain(b, mesh::heightFieldSolid(h, *lo - std::max(0.5 * (*hi - *lo), 20.0 * h.geometry().cellSize.x)));
+    const double triangles = 2.0 * (h.nx() - 1.0) * (h.ny() - 1.0) * 2.0 + 4.0 * (h.nx() + h.ny());
+    if (triangles > limits::kMaxMeshTriangles)
+      throw InputError(p + ".cells", "a mesh terrain of " + std::to_string(h.nx()) + " x " + std::to_string(h.ny()) +
+                                         " samples has " + valueText(triangles) + " triangles, at most " +
+                                         valueText(limits::kMaxMeshTriangles));
+    buildMeshTerrain(b, mesh::heightFieldSolid(h, *lo - std::max(0.5 * (*hi - *lo), 20.0 * h.geometry().cellSize.x)), p);
     return b;
   }
   if (b.representation == "implicit") {
@@ -233,8 +314,11 @@ Built buildTerrain(const json& t, const std::string& sceneText, const Grid<float
       base = terrain::Sdf::heightField(h);
       box = {Vec3(g.origin.x, g.origin.y, *lo - std::max(0.5 * (*hi - *lo), 20.0 * g.cellSize.x)),
              Vec3(g.position(g.nx - 1, g.ny - 1).x, g.position(g.nx - 1, g.ny - 1).y, *hi + 0.5 * (*hi - *lo) + 10.0)};
-      b.voxels = {g.nx, g.ny, std::clamp(static_cast<int>(std::ceil((box.max.z - box.min.z) / g.cellSize.x)), 2, 1024),
+      b.voxels = {g.nx, g.ny, limits::clampedCeil((box.max.z - box.min.z) / g.cellSize.x, 2, 1024),
                   box.min, g.cellSize.x};
+      if (double(b.voxels.nx) * b.voxels.ny * b.voxels.nz > kMaxVoxels)
+        throw InputError(p + ".cells", "the implicit terrain's result volume needs " +
+                                           valueText(double(b.voxels.nx) * b.voxels.ny * b.voxels.nz) + " voxels, at most 2^27");
     } else {
       throw InputError(p + ".initial", "'" + initial + "' has no implicit form; use a height-field kind or 'island'");
     }
@@ -254,11 +338,33 @@ double groundHeightAt(const terrain::ErodibleTerrain& g, double x, double y) {
   return hit ? hit->point.z : box.min.z;
 }
 
+// A position [m] within the world's extent.
+double coordinateAt(const json& v, const std::string& path) {
+  const double x = number(v, path);
+  limits::requireCoordinate(x, path);
+  return x;
+}
+
+// A length [m] in (0, kMaxLength], or [0, kMaxLength] when zero is allowed.
+double lengthAt(const json& v, const std::string& path, bool zeroAllowed = false) {
+  const double x = number(v, path);
+  limits::requireLength(x, path, zeroAllowed);
+  return x;
+}
+
+Vec3 positionAt(const json& v, const std::string& path) {
+  const Vec3 x = vec3(v, path);
+  limits::requirePoint(x, path);
+  return x;
+}
+
 AreaXY areaOf(const json& e, const std::string& path, const Box3& box) {
   AreaXY area{{box.min.x, box.min.y}, {box.max.x, box.max.y}};
   ifPresent(e, "area", [&](const json& v) {
-    if (!v.is_array() || v.size() != 2) throw InputError(path + ".area", "must be [[x0, y0], [x1, y1]]");
+    if (!v.is_array() || v.size() != 2) throw InputError(path + ".area", "must be [[x0, y0], [x1, y1]], got " + shown(v));
     area = {point(v[0], path + ".area[0]"), point(v[1], path + ".area[1]")};
+    limits::requirePoint(area.min, path + ".area[0]");
+    limits::requirePoint(area.max, path + ".area[1]");
   });
   return area;
 }
@@ -269,9 +375,9 @@ class AboveGroundSource final : public Emitter {
 public:
   AboveGroundSource(Vec2 xy, double aboveGround, double jitter, Vec3 velocity, double spread)
       : xy_(xy), above_(aboveGround), jitter_(jitter), velocity_(velocity), spread_(spread) {
-    if (!(spread_ >= 0.0) || !std::isfinite(spread_)) throw InputError("erosion.emitter.spread", "must be a non-negative speed (m/s)");
-    if (!std::isfinite(above_)) throw InputError("erosion.emitter.above_ground", "must be a finite height (metres)");
-    if (!(jitter_ >= 0.0) || !std::isfinite(jitter_)) throw InputError("erosion.emitter.jitter", "must be a non-negative radius (metres)");
+    limits::requireRange(spread_, 0.0, 1e5, "erosion.emitter.spread");
+    limits::requireCoordinate(above_, "erosion.emitter.above_ground");
+    limits::requireLength(jitter_, "erosion.emitter.jitter", true);
   }
   Emission emit(const terrain::ErodibleTerrain& g, std::uint64_t seed, int iteration, int index) const override {
     RandomStream r(seed, static_cast<std::uint64_t>(iteration), static_cast<std::uint64_t>(index) ^ 0xab0e9c0u);
@@ -305,8 +411,11 @@ std::unique_ptr<Emitter> buildEmitter(const json& e, const terrain::ErodibleTerr
     allowKeys(e, p, {"kind", "area", "altitude", "height_above_water", "velocity"});
     RainEmitterParams r;
     r.area = areaOf(e, p, box);
-    ifPresent(e, "altitude", [&](const json& v) { r.altitude = number(v, p + ".altitude"); });
-    ifPresent(e, "height_above_water", [&](const json& v) { r.altitude = waterLevel + number(v, p + ".height_above_water"); });
+    ifPresent(e, "altitude", [&](const json& v) { r.altitude = coordinateAt(v, p + ".altitude"); });
+    ifPresent(e, "height_above_water", [&](const json& v) {
+      r.altitude = waterLevel + coordinateAt(v, p + ".height_above_water");
+      limits::requireCoordinate(*r.altitude, p + ".height_above_water");
+    });
     if (!r.altitude) {  // just above the highest ground: drops reach it in a few seconds
       double top = box.min.z;
       for (int j = 0; j < 32; ++j)
@@ -316,7 +425,7 @@ std::unique_ptr<Emitter> buildEmitter(const json& e, const terrain::ErodibleTerr
       r.altitude = std::min(box.max.z - 1e-6, top + 0.05 * (box.max.z - box.min.z) + 1.0);
     }
     ifPresent(e, "velocity", [&](const json& v) { r.initialVelocity = vec3(v, p + ".velocity"); });
-    return std::make_unique<RainEmitter>(std::move(r));
+    return within(p, [&] { return std::unique_ptr<Emitter>(std::make_unique<RainEmitter>(std::move(r))); });
   }
   if (kind == "source") {
     allowKeys(e, p, {"kind", "position", "above_ground", "jitter", "velocity", "spread"});
@@ -325,47 +434,49 @@ std::unique_ptr<Emitter> buildEmitter(const json& e, const terrain::ErodibleTerr
     const json& pos = e["position"];
     if (pos.is_array() && pos.size() == 2) {
       const Vec2 xy = point(pos, p + ".position");
+      limits::requirePoint(xy, p + ".position");
       s.position = Vec3(xy.x, xy.y, groundHeightAt(g, xy.x, xy.y));
     } else {
-      s.position = vec3(pos, p + ".position");
+      s.position = positionAt(pos, p + ".position");
     }
-    ifPresent(e, "jitter", [&](const json& v) { s.jitterRadius = number(v, p + ".jitter"); });
+    ifPresent(e, "jitter", [&](const json& v) { s.jitterRadius = lengthAt(v, p + ".jitter", true); });
     ifPresent(e, "velocity", [&](const json& v) { s.initialVelocity = vec3(v, p + ".velocity"); });
     if (e.contains("above_ground"))
-      return std::make_unique<AboveGroundSource>(Vec2{s.position.x, s.position.y}, number(e["above_ground"], p + ".above_ground"),
+      return std::make_unique<AboveGroundSource>(Vec2{s.position.x, s.position.y}, coordinateAt(e["above_ground"], p + ".above_ground"),
                                                  s.jitterRadius, s.initialVelocity,
                                                  e.contains("spread") ? number(e["spread"], p + ".spread") : 0.0);
-    return std::make_unique<SourceEmitter>(s);
+    return within(p, [&] { return std::unique_ptr<Emitter>(std::make_unique<SourceEmitter>(s)); });
   }
   if (kind == "coast") {
     allowKeys(e, p, {"kind", "area", "band", "depth", "speed", "velocity"});
     CoastEmitterParams c;
     c.waterLevel = waterLevel;
     if (e.contains("area")) c.area = areaOf(e, p, box);
-    ifPresent(e, "band", [&](const json& v) { c.band = number(v, p + ".band"); });
-    ifPresent(e, "depth", [&](const json& v) { c.depth = number(v, p + ".depth"); });
+    ifPresent(e, "band", [&](const json& v) { c.band = lengthAt(v, p + ".band", true); });
+    ifPresent(e, "depth", [&](const json& v) { c.depth = coordinateAt(v, p + ".depth"); });
     ifPresent(e, "speed", [&](const json& v) { c.speed = number(v, p + ".speed"); });
     ifPresent(e, "velocity", [&](const json& v) { c.velocity = vec3(v, p + ".velocity"); });
-    return std::make_unique<CoastEmitter>(c);
+    return within(p, [&] { return std::unique_ptr<Emitter>(std::make_unique<CoastEmitter>(c)); });
   }
   if (kind == "surface") {
     allowKeys(e, p, {"kind", "area", "offset", "normal_speed", "velocity"});
     SurfaceEmitterParams s;
     if (e.contains("area")) s.area = areaOf(e, p, box);
-    ifPresent(e, "offset", [&](const json& v) { s.offset = number(v, p + ".offset"); });
+    ifPresent(e, "offset", [&](const json& v) { s.offset = coordinateAt(v, p + ".offset"); });
     ifPresent(e, "normal_speed", [&](const json& v) { s.normalSpeed = number(v, p + ".normal_speed"); });
     ifPresent(e, "velocity", [&](const json& v) { s.initialVelocity = vec3(v, p + ".velocity"); });
-    return std::make_unique<SurfaceEmitter>(s);
+    return within(p, [&] { return std::unique_ptr<Emitter>(std::make_unique<SurfaceEmitter>(s)); });
   }
   if (kind == "stroke") {
     allowKeys(e, p, {"kind", "points", "jitter", "tangent_speed", "velocity"});
     StrokeEmitterParams s;
     if (!e.contains("points")) throw InputError(p + ".points", "is missing");
     s.points = vec3s(e["points"], p + ".points");
-    ifPresent(e, "jitter", [&](const json& v) { s.jitterRadius = number(v, p + ".jitter"); });
+    for (std::size_t k = 0; k < s.points.size(); ++k) limits::requirePoint(s.points[k], p + ".points[" + std::to_string(k) + "]");
+    ifPresent(e, "jitter", [&](const json& v) { s.jitterRadius = lengthAt(v, p + ".jitter", true); });
     ifPresent(e, "tangent_speed", [&](const json& v) { s.tangentSpeed = number(v, p + ".tangent_speed"); });
     ifPresent(e, "velocity", [&](const json& v) { s.initialVelocity = vec3(v, p + ".velocity"); });
-    return std::make_unique<StrokeEmitter>(std::move(s));
+    return within(p, [&] { return std::unique_ptr<Emitter>(std::make_unique<StrokeEmitter>(std::move(s))); });
   }
   throw InputError(p + ".kind", "'" + kind + "' is not an emitter (rain, source, coast, surface, stroke)");
 }
@@ -397,7 +508,8 @@ private:
 int refreshInterval(json& f, const std::string& p) {
   if (!f.is_object() || !f.contains("refresh_every")) return 0;
   const int k = integer(f["refresh_every"], p + ".refresh_every");
-  if (k < 0) throw InputError(p + ".refresh_every", "must be 0 (never) or a number of iterations");
+  if (k < 0 || k > limits::kMaxIterations)
+    throw InputError(p + ".refresh_every", "must be 0 (never) or a number of iterations up to 1e4, got " + std::to_string(k));
   f.erase("refresh_every");
   return k;
 }
@@ -417,13 +529,17 @@ std::unique_ptr<FlowField> buildFlow(const json& f, const std::string& p, const 
   }
   if (kind == "meander") {
     allowKeys(f, p, {"kind", "speed", "wavenumber"});
-    return std::make_unique<MeanderFlow>(f.contains("wavenumber") ? number(f["wavenumber"], p + ".wavenumber") : 1.0,
-                                         f.contains("speed") ? number(f["speed"], p + ".speed") : 1.0);
+    const double wavenumber = f.contains("wavenumber") ? number(f["wavenumber"], p + ".wavenumber") : 1.0;
+    const double speed = f.contains("speed") ? number(f["speed"], p + ".speed") : 1.0;
+    limits::requireRange(wavenumber, -1e6, 1e6, p + ".wavenumber");
+    limits::requireRange(speed, -kMaxSpeed, kMaxSpeed, p + ".speed");
+    return std::make_unique<MeanderFlow>(wavenumber, speed);
   }
   if (kind == "strokes") {
     allowKeys(f, p, {"kind", "strokes", "vertical_width"});
     std::vector<FlowStroke> strokes;
-    if (!f.contains("strokes") || !f["strokes"].is_array()) throw InputError(p + ".strokes", "must be a list of strokes");
+    if (!f.contains("strokes")) throw InputError(p + ".strokes", "is missing");
+    if (!f["strokes"].is_array()) throw InputError(p + ".strokes", "must be a list of strokes, got " + shown(f["strokes"]));
     const double vertical = f.contains("vertical_width") ? number(f["vertical_width"], p + ".vertical_width") : 0.0;
     for (std::size_t k = 0; k < f["strokes"].size(); ++k) {
       const std::string sp = p + ".strokes[" + std::to_string(k) + "]";
@@ -432,18 +548,28 @@ std::unique_ptr<FlowField> buildFlow(const json& f, const std::string& p, const 
       FlowStroke fs;
       if (!s.contains("points")) throw InputError(sp + ".points", "is missing");
       fs.points = vec3s(s["points"], sp + ".points");
+      for (std::size_t i = 0; i < fs.points.size(); ++i) limits::requirePoint(fs.points[i], sp + ".points[" + std::to_string(i) + "]");
       ifPresent(s, "width", [&](const json& v) { fs.sigma = number(v, sp + ".width"); });
       ifPresent(s, "speed", [&](const json& v) { fs.speed = number(v, sp + ".speed"); });
+      limits::requireLength(fs.sigma, sp + ".width");
+      limits::requireRange(fs.speed, -kMaxSpeed, kMaxSpeed, sp + ".speed");
+      // The stroke is resampled every quarter width along its length (in the scaled space).
+      const double along = polylineLength(fs.points) * std::max(1.0, vertical > 0.0 ? fs.sigma / vertical : 1.0);
+      if (along / (0.25 * fs.sigma) > limits::kMaxCurveSamples)
+        throw InputError(sp + ".width", valueText(fs.sigma) + " m samples the " + valueText(along) + " m stroke " +
+                                            valueText(along / (0.25 * fs.sigma)) + " times, at most " +
+                                            valueText(limits::kMaxCurveSamples) + " (use a width of at least " +
+                                            valueText(4.0 * along / limits::kMaxCurveSamples) + " m)");
       fs.verticalSigma = vertical;
       std::size_t distinct = fs.points.empty() ? 0 : 1;
       for (std::size_t i = 1; i < fs.points.size(); ++i)
         if (glm::length(fs.points[i] - fs.points[i - 1]) > 1e-9) ++distinct;
       if (distinct < 2) throw InputError(sp + ".points", "a flow stroke needs at least 2 distinct points");
       if (!(fs.sigma > 0.0)) throw InputError(sp + ".width", "must be positive (metres)");
-      if (!(vertical >= 0.0)) throw InputError(p + ".vertical_width", "must be non-negative (metres)");
+      limits::requireLength(vertical, p + ".vertical_width", true);
       strokes.push_back(std::move(fs));
     }
-    return std::make_unique<StrokeFlow>(strokes, b.ground->bounds());
+    return within(p, [&] { return std::unique_ptr<FlowField>(std::make_unique<StrokeFlow>(strokes, b.ground->bounds())); });
   }
   if (kind == "terrain_wind") {
     allowKeys(f, p, {"kind", "direction", "speed", "venturi", "scales"});
@@ -462,15 +588,18 @@ std::unique_ptr<FlowField> buildFlow(const json& f, const std::string& p, const 
       w.scales.clear();
       for (std::size_t k = 0; k < v.size(); ++k) {
         const std::string q = p + ".scales[" + std::to_string(k) + "]";
-        if (!v[k].is_object()) throw InputError(q, "must be an object {radius, weight, deviation}");
+        if (!v[k].is_object()) throw InputError(q, "must be an object {radius, weight, deviation}, got " + shown(v[k]));
         allowKeys(v[k], q, {"radius", "weight", "deviation"});
         for (const char* key : {"radius", "weight", "deviation"})
           if (!v[k].contains(key)) throw InputError(q + "." + key, "is missing");
-        w.scales.push_back({number(v[k]["radius"], q + ".radius"), number(v[k]["weight"], q + ".weight"),
+        w.scales.push_back({lengthAt(v[k]["radius"], q + ".radius"), number(v[k]["weight"], q + ".weight"),
                             number(v[k]["deviation"], q + ".deviation")});
+        limits::requireRange(w.scales.back().weight, 0.0, 1e6, q + ".weight");
+        limits::requireRange(w.scales.back().deviation, 0.0, 1e6, q + ".deviation");
       }
     });
-    return std::make_unique<TerrainWindFlow>(surfaceHeights(b), w);
+    limits::requireRange(speed, -kMaxSpeed, kMaxSpeed, p + ".speed");
+    return within(p, [&] { return std::unique_ptr<FlowField>(std::make_unique<TerrainWindFlow>(surfaceHeights(b), w)); });
   }
   if (kind == "stable_fluids") {
     allowKeys(f, p, {"kind", "inflow", "cells", "steps"});
@@ -480,27 +609,52 @@ std::unique_ptr<FlowField> buildFlow(const json& f, const std::string& p, const 
     int c[3] = {32, 32, 8};
     ifPresent(f, "cells", [&](const json& v) {
       if (!v.is_array() || v.size() != 3) throw InputError(p + ".cells", "must be [nx, ny, nz]");
-      for (int k = 0; k < 3; ++k) c[k] = integer(v[k], p + ".cells[" + std::to_string(k) + "]");
+      for (int k = 0; k < 3; ++k) {
+        const std::string q = p + ".cells[" + std::to_string(k) + "]";
+        c[k] = integer(v[k], q);
+        if (c[k] < 2 || c[k] > limits::kMaxFluidCellsPerSide)
+          throw InputError(q, "must be in [2, " + std::to_string(limits::kMaxFluidCellsPerSide) + "], got " + std::to_string(c[k]));
+      }
     });
+    const double fluidCells = double(c[0]) * c[1] * c[2];
+    if (fluidCells > limits::kMaxFluidCells)
+      throw InputError(p + ".cells", valueText(fluidCells) + " cells, at most " + valueText(limits::kMaxFluidCells));
     ifPresent(f, "steps", [&](const json& v) { s.steps = integer(v, p + ".steps"); });
+    if (s.steps < 1 || s.steps > limits::kMaxFluidSteps)
+      throw InputError(p + ".steps", "must be in [1, " + std::to_string(limits::kMaxFluidSteps) + "], got " + std::to_string(s.steps));
+    if (fluidCells * s.steps > kMaxFluidCellSteps)
+      throw InputError(p + ".steps", std::to_string(s.steps) + " steps on " + valueText(fluidCells) + " cells are " +
+                                         valueText(fluidCells * s.steps) + " cell updates, at most " + valueText(kMaxFluidCellSteps));
     const Box3 box = b.ground->bounds();
     const double top = p.find(".water") != std::string::npos ? std::min(box.max.z, waterLevel) : box.max.z;
     const Vec3 size(box.max.x - box.min.x, box.max.y - box.min.y, top - box.min.z);
     const double voxel = std::max({size.x / c[0], size.y / c[1], size.z / c[2]});
-    s.grid = {std::max(2, static_cast<int>(std::ceil(size.x / voxel))), std::max(2, static_cast<int>(std::ceil(size.y / voxel))),
-              std::max(2, static_cast<int>(std::ceil(size.z / voxel))), box.min + Vec3(0.5 * voxel), voxel};
-    return std::make_unique<GridFlow>(StableFluids(s, *b.ground).run());
+    if (!(voxel > 0.0)) throw InputError(p, "the terrain has no extent below the water level to simulate in");
+    const int cap = limits::kMaxFluidCellsPerSide;
+    s.grid = {limits::clampedCeil(size.x / voxel, 2, cap), limits::clampedCeil(size.y / voxel, 2, cap),
+              limits::clampedCeil(size.z / voxel, 2, cap), box.min + Vec3(0.5 * voxel), voxel};
+    return within(p, [&] { return std::unique_ptr<FlowField>(std::make_unique<GridFlow>(StableFluids(s, *b.ground).run())); });
   }
   if (kind == "vdb") {
     allowKeys(f, p, {"kind", "path", "grid", "scale"});
     if (!f.contains("path")) throw InputError(p + ".path", "is missing");
     const std::string grid = f.contains("grid") ? text(f["grid"], p + ".grid") : "vel";
-    Grid3<Vec3> v = io::readVdbVectorGrid(text(f["path"], p + ".path"), grid);
+    const std::string path = text(f["path"], p + ".path");
+    Grid3<Vec3> v = [&] {
+      try {
+        return io::readVdbVectorGrid(path, grid);
+      } catch (const IoError& e) {  // about the grid the scene names, or about the file
+        const std::string m = e.what();
+        const bool aboutGrid = m.find("no grid named") != std::string::npos || m.find(" values, not a ") != std::string::npos;
+        throw IoError((aboutGrid ? p + ".grid: " : p + ".path: ") + e.what());
+      }
+    }();
     if (f.contains("scale")) {
       const double s = number(f["scale"], p + ".scale");
+      limits::requireRange(s, -kMaxSpeed, kMaxSpeed, p + ".scale");
       for (Vec3& x : v.values()) x *= s;
     }
-    return std::make_unique<GridFlow>(std::move(v));
+    return within(p, [&] { return std::unique_ptr<FlowField>(std::make_unique<GridFlow>(std::move(v))); });
   }
   throw InputError(p + ".kind", "'" + kind + "' is not a flow (none, uniform, meander, strokes, terrain_wind, stable_fluids, vdb)");
 }
@@ -511,9 +665,37 @@ Grid3<float> widen(const Grid3<std::uint8_t>& g) {
   return out;
 }
 
+std::string resolveErosionSceneUnguarded(const std::string& sceneJson);
+ErosionOutcome runErosionSceneUnguarded(const std::string& sceneJson, const Grid<float>* givenHeight, JobControl* job,
+                                        const mesh::TriangleMesh* givenMesh);
+
+// Every nlohmann exception (a type it cannot convert, a missing key) becomes a scene error, and
+// an allocation that still fails despite the estimates becomes one naming the section.
+template <class F>
+auto guarded(F&& f) -> decltype(f()) {
+  try {
+    return f();
+  } catch (const json::exception& e) {
+    std::string m = e.what();
+    if (m.rfind("[json.exception.", 0) == 0 && m.find("] ") != std::string::npos) m = m.substr(m.find("] ") + 2);
+    throw InputError("erosion", "has a value of the wrong kind: " + m);
+  } catch (const std::bad_alloc&) {
+    throw InputError("erosion", "ran out of memory building or running the terrain; use fewer cells, voxels or particles");
+  }
+}
+
 }  // namespace
 
-std::string resolveErosionScene(const std::string& sceneJson) {
+std::string resolveErosionScene(const std::string& sceneJson) { return guarded([&] { return resolveErosionSceneUnguarded(sceneJson); }); }
+
+ErosionOutcome runErosionScene(const std::string& sceneJson, const Grid<float>* givenHeight, JobControl* job,
+                               const mesh::TriangleMesh* givenMesh) {
+  return guarded([&] { return runErosionSceneUnguarded(sceneJson, givenHeight, job, givenMesh); });
+}
+
+namespace {
+
+std::string resolveErosionSceneUnguarded(const std::string& sceneJson) {
   const json scene = parseJsonText(sceneJson);
   const json merged = resolve(scene);
   ErosionParams params;
@@ -522,8 +704,8 @@ std::string resolveErosionScene(const std::string& sceneJson) {
   return merged.dump(2);
 }
 
-ErosionOutcome runErosionScene(const std::string& sceneJson, const Grid<float>* givenHeight, JobControl* job,
-                               const mesh::TriangleMesh* givenMesh) {
+ErosionOutcome runErosionSceneUnguarded(const std::string& sceneJson, const Grid<float>* givenHeight, JobControl* job,
+                                        const mesh::TriangleMesh* givenMesh) {
   const json scene = parseJsonText(sceneJson);
   const json merged = resolve(scene);
   ErosionParams params;
@@ -591,5 +773,7 @@ ErosionOutcome runErosionScene(const std::string& sceneJson, const Grid<float>* 
   }
   return out;
 }
+
+}  // namespace
 
 }  // namespace Atoll::erosion

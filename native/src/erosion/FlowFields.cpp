@@ -12,6 +12,7 @@
 #include <string>
 
 #include "atoll/core/Error.h"
+#include "atoll/core/Limits.h"
 
 namespace Atoll::erosion {
 namespace {
@@ -104,8 +105,8 @@ inline void closestOnSegment(const std::vector<Vec3>& pts, const std::vector<Vec
 // MeanderFlow
 
 MeanderFlow::MeanderFlow(double wavenumber, double speed) : wavenumber_(wavenumber), speed_(speed) {
-  if (!std::isfinite(wavenumber)) throw InputError("meanderFlow.wavenumber", "must be finite, got " + str(wavenumber));
-  if (!std::isfinite(speed)) throw InputError("meanderFlow.speed", "must be finite, got " + str(speed));
+  if (!std::isfinite(wavenumber)) throw InputError("wavenumber", "must be finite, got " + str(wavenumber));
+  if (!std::isfinite(speed)) throw InputError("speed", "must be finite, got " + str(speed));
 }
 
 Vec3 MeanderFlow::velocity(const Vec3& p) const { return Vec3(0.0, speed_ * std::sin(wavenumber_ * p.x), 0.0); }
@@ -124,21 +125,21 @@ FlowStroke planarStroke(const std::vector<Vec2>& points, double height, double s
 }
 
 StrokeFlow::StrokeFlow(const std::vector<FlowStroke>& strokes, const Box3& region, double rasterSpacing) : region_(region) {
-  if (!finite(region.min) || !finite(region.max)) throw InputError("strokeFlow.region", "must be finite");
+  if (!finite(region.min) || !finite(region.max)) throw InputError("region", "must be finite");
   if (!(region.min.x < region.max.x && region.min.y < region.max.y && region.min.z < region.max.z))
-    throw InputError("strokeFlow.region", "min must be below max on every axis");
+    throw InputError("region", "min must be below max on every axis");
   if (!(rasterSpacing >= 0.0) || !std::isfinite(rasterSpacing))
-    throw InputError("strokeFlow.rasterSpacing", "must be >= 0 and finite (0: automatic), got " + str(rasterSpacing));
+    throw InputError("rasterSpacing", "must be >= 0 and finite (0: automatic), got " + str(rasterSpacing));
 
   double narrowest = std::numeric_limits<double>::infinity(), thinnest = narrowest;
   for (std::size_t s = 0; s < strokes.size(); ++s) {
     const FlowStroke& stroke = strokes[s];
-    const std::string field = "strokeFlow.strokes[" + std::to_string(s) + "]";
+    const std::string field = "strokes[" + std::to_string(s) + "]";
     if (!std::isfinite(stroke.speed)) throw InputError(field + ".speed", "must be finite, got " + str(stroke.speed));
     if (!(stroke.sigma > 0.0) || !std::isfinite(stroke.sigma))
-      throw InputError(field + ".sigma", "must be positive and finite, got " + str(stroke.sigma));
+      throw InputError(field + ".width", "must be positive and finite, got " + str(stroke.sigma));
     if (!(stroke.verticalSigma >= 0.0) || !std::isfinite(stroke.verticalSigma))
-      throw InputError(field + ".verticalSigma", "must be >= 0 and finite (0: sigma), got " + str(stroke.verticalSigma));
+      throw InputError(field + ".vertical_width", "must be >= 0 and finite (0: sigma), got " + str(stroke.verticalSigma));
     const double sigmaZ = stroke.verticalSigma > 0.0 ? stroke.verticalSigma : stroke.sigma;
     const double zScale = stroke.sigma / sigmaZ;
     // The curve lives in the scaled space (z * sigma / sigma_z) where the falloff is isotropic.
@@ -176,7 +177,7 @@ StrokeFlow::StrokeFlow(const std::vector<FlowStroke>& strokes, const Box3& regio
       hz *= 1.2599210498948732;
     }
   } else if (nodes(h, hz) > double(1 << 24)) {
-    throw InputError("strokeFlow.rasterSpacing", "gives more than 2^24 raster nodes over the region, got " + str(h));
+    throw InputError("rasterSpacing", "gives more than 2^24 raster nodes over the region, got " + str(h));
   }
   spacing_ = h;
   verticalSpacing_ = hz;
@@ -208,8 +209,8 @@ StrokeFlow::StrokeFlow(const std::vector<FlowStroke>& strokes, const Box3& regio
           const double dz = std::max({std::min(a.z, b.z) - zs, zs - std::max(a.z, b.z), 0.0});
           if (dz > cutoff) continue;
           const double reach = std::sqrt(cutoff * cutoff - dz * dz);  // horizontal reach at this slab
-          const auto first = [&](double v, double o, int n) { return std::clamp(static_cast<int>(std::floor((v - o) / h)), 0, n - 1); };
-          const auto last = [&](double v, double o, int n) { return std::clamp(static_cast<int>(std::ceil((v - o) / h)), 0, n - 1); };
+          const auto first = [&](double v, double o, int n) { return limits::clampedFloor((v - o) / h, 0, n - 1); };
+          const auto last = [&](double v, double o, int n) { return limits::clampedCeil((v - o) / h, 0, n - 1); };
           const int i0 = first(std::min(a.x, b.x) - reach, g.origin.x, g.nx), i1 = last(std::max(a.x, b.x) + reach, g.origin.x, g.nx);
           const int j0 = first(std::min(a.y, b.y) - reach, g.origin.y, g.ny), j1 = last(std::max(a.y, b.y) + reach, g.origin.y, g.ny);
           iMin = std::min(iMin, i0);
@@ -261,10 +262,10 @@ Vec3 StrokeFlow::velocity(const Vec3& p) const {
 // GridFlow
 
 GridFlow::GridFlow(Grid3<Vec3> velocities, OutsideGrid outside) : grid_(std::move(velocities)), outside_(outside) {
-  checkGeometry3(grid_.geometry(), "gridFlow.grid", 1);
-  if (grid_.size() != grid_.geometry().count()) throw InputError("gridFlow.grid", "value count does not match nx * ny * nz");
+  checkGeometry3(grid_.geometry(), "grid", 1);
+  if (grid_.size() != grid_.geometry().count()) throw InputError("grid", "value count does not match nx * ny * nz");
   for (const Vec3& v : grid_.values())
-    if (!finite(v)) throw InputError("gridFlow.grid", "contains a non-finite velocity");
+    if (!finite(v)) throw InputError("grid", "contains a non-finite velocity");
 }
 
 Vec3 GridFlow::velocity(const Vec3& p) const {
@@ -346,16 +347,16 @@ Vec2 gradientAt(const Grid<double>& h, int i, int j) {
 }  // namespace
 
 TerrainWindFlow::TerrainWindFlow(const Grid<float>& heights, const TerrainWindParams& params) {
-  checkHeights(heights, "terrainWind.heights");
-  if (!isFinite(params.prevailingWind)) throw InputError("terrainWind.prevailingWind", "must be finite");
+  checkHeights(heights, "heights");
+  if (!isFinite(params.prevailingWind)) throw InputError("speed", "must be finite");
   if (!(params.venturi >= 0.0) || !std::isfinite(params.venturi))
-    throw InputError("terrainWind.venturi", "must be >= 0 and finite, got " + str(params.venturi));
+    throw InputError("venturi", "must be >= 0 and finite, got " + str(params.venturi));
   if (!std::isfinite(params.referenceHeight))
-    throw InputError("terrainWind.referenceHeight", "must be finite, got " + str(params.referenceHeight));
-  if (params.scales.empty()) throw InputError("terrainWind.scales", "needs at least one scale");
+    throw InputError("referenceHeight", "must be finite, got " + str(params.referenceHeight));
+  if (params.scales.empty()) throw InputError("scales", "needs at least one scale");
   for (std::size_t s = 0; s < params.scales.size(); ++s) {
     const WindScale& sc = params.scales[s];
-    const std::string field = "terrainWind.scales[" + std::to_string(s) + "]";
+    const std::string field = "scales[" + std::to_string(s) + "]";
     if (!(sc.radius > 0.0) || !std::isfinite(sc.radius))
       throw InputError(field + ".radius", "must be positive and finite, got " + str(sc.radius));
     if (!std::isfinite(sc.weight)) throw InputError(field + ".weight", "must be finite, got " + str(sc.weight));
@@ -404,7 +405,7 @@ Vec3 TerrainWindFlow::velocity(const Vec3& p) const {
 }
 
 Grid3<Vec3> TerrainWindFlow::toGrid(const Grid3Geometry& geometry) const {
-  checkGeometry3(geometry, "terrainWind.toGrid.geometry", 1);
+  checkGeometry3(geometry, "toGrid.geometry", 1);
   Grid3<Vec3> out(geometry);
   tbb::parallel_for(tbb::blocked_range<int>(0, geometry.ny), [&](const tbb::blocked_range<int>& rows) {
     for (int j = rows.begin(); j != rows.end(); ++j)
@@ -441,22 +442,22 @@ StableFluids::StableFluids(const StableFluidsParams& params, const terrain::Erod
     : StableFluids(params, [&terrain](const Vec3& p) { return terrain.inside(p); }) {}
 
 StableFluids::StableFluids(const StableFluidsParams& params, const std::function<bool(const Vec3&)>& solid) : params_(params) {
-  checkGeometry3(params.grid, "stableFluids.grid", 2);
-  if (!finite(params.inflowVelocity)) throw InputError("stableFluids.inflowVelocity", "must be finite");
+  checkGeometry3(params.grid, "grid", 2);
+  if (!finite(params.inflowVelocity)) throw InputError("inflow", "must be finite");
   if (params.inflowVelocity.x == 0.0 && params.inflowVelocity.y == 0.0)
-    throw InputError("stableFluids.inflowVelocity", "needs a non-zero horizontal component (it picks the inflow face)");
-  if (params.steps < 0) throw InputError("stableFluids.steps", "must be >= 0, got " + std::to_string(params.steps));
+    throw InputError("inflow", "needs a non-zero horizontal component (it picks the inflow face)");
+  if (params.steps < 0) throw InputError("steps", "must be >= 0, got " + std::to_string(params.steps));
   if (!(params.timeStep >= 0.0) || !std::isfinite(params.timeStep))
-    throw InputError("stableFluids.timeStep", "must be >= 0 and finite (0: automatic), got " + str(params.timeStep));
+    throw InputError("timeStep", "must be >= 0 and finite (0: automatic), got " + str(params.timeStep));
   if (params.pressureIterations < 1)
-    throw InputError("stableFluids.pressureIterations", "must be >= 1, got " + std::to_string(params.pressureIterations));
+    throw InputError("pressureIterations", "must be >= 1, got " + std::to_string(params.pressureIterations));
   if (params.finalPressureIterations < 0)
-    throw InputError("stableFluids.finalPressureIterations", "must be >= 0, got " + std::to_string(params.finalPressureIterations));
+    throw InputError("finalPressureIterations", "must be >= 0, got " + std::to_string(params.finalPressureIterations));
   if (!(params.stepTolerance >= 0.0) || !std::isfinite(params.stepTolerance))
-    throw InputError("stableFluids.stepTolerance", "must be >= 0 and finite, got " + str(params.stepTolerance));
+    throw InputError("stepTolerance", "must be >= 0 and finite, got " + str(params.stepTolerance));
   if (!(params.pressureTolerance >= 0.0) || !std::isfinite(params.pressureTolerance))
-    throw InputError("stableFluids.pressureTolerance", "must be >= 0 and finite, got " + str(params.pressureTolerance));
-  if (!solid) throw InputError("stableFluids.solid", "is empty");
+    throw InputError("pressureTolerance", "must be >= 0 and finite, got " + str(params.pressureTolerance));
+  if (!solid) throw InputError("solid", "is empty");
 
   const Grid3Geometry& g = params.grid;
   dt_ = params.timeStep > 0.0 ? params.timeStep : g.voxelSize / glm::length(params.inflowVelocity);
@@ -696,7 +697,7 @@ void StableFluids::vcycle(std::size_t l) {
 }
 
 void StableFluids::project(int iterations) {
-  if (iterations < 0) throw InputError("stableFluids.project.iterations", "must be >= 0, got " + std::to_string(iterations));
+  if (iterations < 0) throw InputError("project.iterations", "must be >= 0, got " + std::to_string(iterations));
   std::vector<double> pressure(levels_.front().diag.size(), 0.0);
   solvePressure(iterations, params_.pressureTolerance, pressure);
 }

@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "atoll/core/Error.h"
+#include "atoll/core/Limits.h"
 #include "atoll/core/Noise.h"
 
 namespace Atoll::erosion {
@@ -66,10 +67,13 @@ VoxelBlock fillUnder(int nx, int ny, int nz, double voxel, H&& height) {
 double below(double z, double h, double voxel) { return std::clamp((h - z) / voxel + 0.5, 0.0, 1.0); }
 
 void checkSize(int nx, int ny, int nz, double cell) {
-  if (nx < 2 || ny < 2 || nz < 1 || nx > 4096 || ny > 4096 || nz > 4096)
-    throw InputError("erosion.terrain.cells", "each side must be in [2, 4096]");
-  if (double(nx) * ny * nz > 268435456.0) throw InputError("erosion.terrain.cells", "too many voxels (at most 2^28)");
-  if (!(cell > 0.0) || !std::isfinite(cell)) throw InputError("erosion.terrain.cell_size", "must be a positive number of metres");
+  const int side = limits::kMaxGridSide;
+  if (nx < 2 || ny < 2 || nz < 1 || nx > side || ny > side || nz > side)
+    throw InputError("erosion.terrain.cells", "each side must be in [2, " + std::to_string(side) + "], got [" +
+                                                  std::to_string(nx) + ", " + std::to_string(ny) + ", " + std::to_string(nz) + "]");
+  if (double(nx) * ny * nz > limits::kMaxVoxels)
+    throw InputError("erosion.terrain.cells", "too many voxels (" + valueText(double(nx) * ny * nz) + "), at most 2^27");
+  limits::requireLength(cell, "erosion.terrain.cell_size");
 }
 
 }  // namespace

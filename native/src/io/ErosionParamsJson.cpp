@@ -49,7 +49,8 @@ void readErosionParams(const json& s, const std::string& path, erosion::ErosionP
   ifPresent(s, "deposit_on_settle", [&](const json& v) { P.depositOnSettle = boolean(v, path + ".deposit_on_settle"); });
   ifPresent(s, "record_trajectories", [&](const json& v) { P.recordTrajectories = integer(v, path + ".record_trajectories"); });
   ifPresent(s, "seed", [&](const json& v) {
-    if (!v.is_number_integer() || v.get<long long>() < 0) throw InputError(path + ".seed", "must be a non-negative integer");
+    if (!v.is_number_unsigned() && !(v.is_number_integer() && v.get<long long>() >= 0))
+      throw InputError(path + ".seed", "must be a non-negative integer, got " + shown(v));
     P.seed = v.get<std::uint64_t>();
   });
 }

@@ -12,6 +12,7 @@
 #include <set>
 #include <sstream>
 
+#include "WriteBytes.h"
 #include "atoll/core/Error.h"
 
 namespace Atoll::io {
@@ -162,12 +163,7 @@ void writePly(const std::string& path, const PlyMesh& m) {
     }
   }
 
-  errno = 0;
-  std::ofstream file(path, std::ios::binary | std::ios::trunc);
-  if (!file) throw IoError("cannot write PLY file '" + path + "': " + std::strerror(errno ? errno : EIO));
-  file.write(out.data(), static_cast<std::streamsize>(out.size()));
-  file.close();
-  if (!file) throw IoError("cannot write PLY file '" + path + "': " + std::strerror(errno ? errno : EIO));
+  detail::writeBytes(path, out, "PLY");
 }
 
 PlyMesh readPly(const std::string& path) {

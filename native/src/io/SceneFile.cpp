@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "atoll/core/Error.h"
+#include "atoll/core/Limits.h"
 #include "atoll/io/JsonFields.h"
 
 namespace Atoll::io {
@@ -20,10 +21,7 @@ using namespace json_fields;
 void parseCoral(const json& j, island::CoralParams& c) {
   const std::string p = "island.coral";
   allowKeys(j, p, {"enabled", "lagoon_depth", "back_reef_depth", "crest_depth", "photic_depth", "crest_start", "smoothness"});
-  ifPresent(j, "enabled", [&](const json& v) {
-    if (!v.is_boolean()) throw InputError(p + ".enabled", "must be true or false");
-    c.enabled = v.get<bool>();
-  });
+  ifPresent(j, "enabled", [&](const json& v) { c.enabled = boolean(v, p + ".enabled"); });
   ifPresent(j, "lagoon_depth", [&](const json& v) { c.lagoonDepth = number(v, p + ".lagoon_depth"); });
   ifPresent(j, "back_reef_depth", [&](const json& v) { c.backReefDepth = number(v, p + ".back_reef_depth"); });
   ifPresent(j, "crest_depth", [&](const json& v) { c.crestDepth = number(v, p + ".crest_depth"); });
@@ -39,9 +37,15 @@ void parseGrid(const json& j, island::GridSpec& g) {
     if (v.is_number_integer()) {
       g.nx = g.ny = integer(v, p + ".resolution");
     } else {
-      if (!v.is_array() || v.size() != 2) throw InputError(p + ".resolution", "must be an integer or [nx, ny]");
+      if (!v.is_array() || v.size() != 2) throw InputError(p + ".resolution", "must be an integer or [nx, ny], got " + shown(v));
       g.nx = integer(v[0], p + ".resolution[0]");
       g.ny = integer(v[1], p + ".resolution[1]");
+      for (int k = 0; k < 2; ++k) {
+        const int n = k == 0 ? g.nx : g.ny;
+        if (n < 2 || n > limits::kMaxGridSide)
+          throw InputError(p + ".resolution[" + std::to_string(k) + "]",
+                           "must be in [2, " + std::to_string(limits::kMaxGridSide) + "], got " + std::to_string(n));
+      }
     }
   });
   ifPresent(j, "size", [&](const json& v) {
@@ -61,14 +65,16 @@ void parseIsland(const json& j, IslandSketch& s) {
   ifPresent(j, "center", [&](const json& v) { s.center = point(v, p + ".center"); });
 
   auto rings = j.find("rings");
-  if (rings == j.end() || !rings->is_array()) throw InputError(p + ".rings", "is missing: the top-view sketch needs its rings");
+  if (rings == j.end() || rings->is_null()) throw InputError(p + ".rings", "is missing: the top-view sketch needs its rings");
+  if (!rings->is_array()) throw InputError(p + ".rings", "must be a list of rings, got " + shown(*rings));
   std::array<bool, island::kRingCount> seen{};
   for (std::size_t i = 0; i < rings->size(); ++i) {
     const std::string rp = p + ".rings[" + std::to_string(i) + "]";
     const json& r = (*rings)[i];
     allowKeys(r, rp, {"region", "points", "closed"});
     auto region = r.find("region");
-    if (region == r.end() || !region->is_string()) throw InputError(rp + ".region", "is missing (one of island, beach, lagoon, reef, abyss)");
+    if (region == r.end()) throw InputError(rp + ".region", "is missing (one of island, beach, lagoon, reef, abyss)");
+    if (!region->is_string()) throw InputError(rp + ".region", "must be one of island, beach, lagoon, reef, abyss, got " + shown(*region));
     const auto k = island::ringIndex(region->get<std::string>());
     if (!k) throw InputError(rp + ".region", "'" + region->get<std::string>() + "' is not a ring (use island, beach, lagoon, reef or abyss)");
     if (seen[static_cast<std::size_t>(*k)]) throw InputError(rp + ".region", "ring '" + region->get<std::string>() + "' is given twice");
@@ -77,10 +83,10 @@ void parseIsland(const json& j, IslandSketch& s) {
     if (pts == r.end()) throw InputError(rp + ".points", "is missing");
     island::RingStroke& ring = s.rings[static_cast<std::size_t>(*k)];
     ring.points = points(*pts, rp + ".points");
-    ifPresent(r, "closed", [&](const json& v) {
-      if (!v.is_boolean()) throw InputError(rp + ".closed", "must be true or false");
-      ring.closed = v.get<bool>();
-    });
+    // Checked here with the list index the file uses (the sketch orders rings by region).
+    for (std::size_t q = 0; q < ring.points.size(); ++q)
+      limits::requirePoint(ring.points[q], rp + ".points[" + std::to_string(q) + "]");
+    ifPresent(r, "closed", [&](const json& v) { ring.closed = boolean(v, rp + ".closed"); });
   }
   for (int k = 0; k < island::kRingCount; ++k)
     if (!seen[static_cast<std::size_t>(k)])
@@ -93,7 +99,7 @@ void parseIsland(const json& j, IslandSketch& s) {
   s.profile = points((*profile)["points"], p + ".profile.points");
 
   ifPresent(j, "wind", [&](const json& v) {
-    if (!v.is_array()) throw InputError(p + ".wind", "must be a list of strokes");
+    if (!v.is_array()) throw InputError(p + ".wind", "must be a list of strokes, got " + shown(v));
     s.wind.clear();
     for (std::size_t i = 0; i < v.size(); ++i) {
       const std::string wp = p + ".wind[" + std::to_string(i) + "]";
@@ -129,29 +135,30 @@ json optionalPoint(const std::optional<Vec2>& p) { return p ? json{p->x, p->y} :
 
 }  // namespace
 
-Scene parseScene(const std::string& text) {
+static Scene parseSceneUnguarded(const std::string& text) {
   const json j = parseJsonText(text);
-  allowKeys(j, "", {"schema", "version", "seed", "island"});
-  ifPresent(j, "schema", [&](const json& v) {
-    if (!v.is_string() || v.get<std::string>() != "atoll.scene")
-      throw InputError("schema", "must be \"atoll.scene\"");
-  });
-  ifPresent(j, "version", [&](const json& v) {
-    const int version = integer(v, "version");
-    if (version < 1 || version > kSceneVersion)
-      throw InputError("version", "scene version " + std::to_string(version) + " is not supported (this Atoll reads up to " +
-                                      std::to_string(kSceneVersion) + ")");
-  });
+  // Other engines' sections may sit beside the island's; each is read by its own reader.
+  checkEnvelope(j, {"island", "erosion"}, kSceneVersion);
   Scene scene;
   ifPresent(j, "seed", [&](const json& v) {
     if (!v.is_number_unsigned() && !(v.is_number_integer() && v.get<long long>() >= 0))
-      throw InputError("seed", "must be a non-negative integer");
+      throw InputError("seed", "must be a non-negative integer, got " + shown(v));
     scene.seed = v.get<std::uint64_t>();
   });
   auto island = j.find("island");
   if (island == j.end()) throw InputError("island", "is missing");
   parseIsland(*island, scene.island);
   return scene;
+}
+
+Scene parseScene(const std::string& text) {
+  try {
+    return parseSceneUnguarded(text);
+  } catch (const json::exception& e) {  // a value of a kind the reader did not expect
+    std::string m = e.what();
+    if (m.rfind("[json.exception.", 0) == 0 && m.find("] ") != std::string::npos) m = m.substr(m.find("] ") + 2);
+    throw InputError("island", "has a value of the wrong kind: " + m);
+  }
 }
 
 Scene loadScene(const std::string& path) {

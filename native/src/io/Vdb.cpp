@@ -10,7 +10,9 @@
 // (segfault in openvdb::initialize). Default visibility keeps each static a single object; in
 // the Python module the version script still localises everything but PyInit__atoll.
 #pragma GCC visibility push(default)
+#include <openvdb/io/Archive.h>
 #include <openvdb/io/File.h>
+#include <openvdb/io/io.h>
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Dense.h>
 #include <openvdb/tools/VolumeToMesh.h>
@@ -19,14 +21,23 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <zlib.h>
+
 #include <algorithm>
+#include <array>
+#include <bit>
 #include <cmath>
+#include <cstring>
 #include <exception>
+#include <fstream>
+#include <functional>
 #include <limits>
 #include <mutex>
 #include <optional>
 #include <set>
+#include <sstream>
 
+#include "WriteBytes.h"
 #include "atoll/core/Error.h"
 
 namespace Atoll::io {
@@ -114,6 +125,26 @@ void validate(const Grid<float>& height, double voxelSize, double bottom) {
   }
 }
 
+/// The image of a VDB file, as openvdb::io::File would write it (same seekable layout, grid
+/// offsets and compression), built in memory so that writing it can be checked.
+class MemoryArchive : public openvdb::io::Archive {
+public:
+  std::string image(const openvdb::GridPtrVec& grids) const {
+    std::ostringstream os(std::ios_base::out | std::ios_base::binary);
+    openvdb::GridCPtrVec constGrids(grids.begin(), grids.end());
+    openvdb::io::Archive::write(os, constGrids, /*seekable=*/true);
+    return std::move(os).str();
+  }
+};
+
+/// Writes grids ZIP + active-mask compressed (never Blosc) to `path`; a failed or short write
+/// is an IoError naming the path and the reason.
+void writeGridFile(const std::string& path, const openvdb::GridPtrVec& grids) {
+  MemoryArchive archive;
+  archive.setCompression(openvdb::io::COMPRESS_ZIP | openvdb::io::COMPRESS_ACTIVE_MASK);
+  detail::writeBytes(path, archive.image(grids), "VDB");
+}
+
 }  // namespace
 
 void writeHeightFieldVdb(const std::string& path, const Grid<float>& height, double voxelSize, double bottom) {
@@ -196,11 +227,9 @@ void writeHeightFieldVdb(const std::string& path, const Grid<float>& height, dou
     }
     openvdb::tools::prune(tree);
 
-    openvdb::io::File file(path);
-    file.setCompression(openvdb::io::COMPRESS_ZIP | openvdb::io::COMPRESS_ACTIVE_MASK);
-    openvdb::GridPtrVec grids{grid};
-    file.write(grids);
-    file.close();
+    writeGridFile(path, openvdb::GridPtrVec{grid});
+  } catch (const IoError&) {
+    throw;
   } catch (const std::bad_alloc&) {
     throw;
   } catch (const std::exception& e) {
@@ -262,7 +291,7 @@ namespace Atoll::io {
 namespace {
 
 constexpr float kInactiveTolerance = 1e-6f;       // |v| at most this is left inactive
-constexpr double kMaxDenseVoxels = 134217728.0;  // 2^27
+constexpr int64_t kMaxDenseVoxels = int64_t(1) << 25;  // dense reads of VDB grids
 
 std::string fmt(double v) {
   if (std::isnan(v)) return "nan";
@@ -300,33 +329,371 @@ openvdb::CoordBBox indexBox(const Grid3Geometry& g) {
   return openvdb::CoordBBox(openvdb::Coord(0, 0, 0), openvdb::Coord(g.nx - 1, g.ny - 1, g.nz - 1));
 }
 
-void writeGridFile(const std::string& path, const openvdb::GridPtrVec& grids) {
-  openvdb::io::File file(path);
-  file.setCompression(openvdb::io::COMPRESS_ZIP | openvdb::io::COMPRESS_ACTIVE_MASK);
-  file.write(grids);
-  file.close();
+
+// ---- Checked reading -------------------------------------------------------------------------
+// OpenVDB 10 trusts the sizes and counts in a file: a truncated or bit-flipped file makes it
+// allocate what the bytes claim (a string or zip chunk of up to 2^63 bytes, a node per claimed
+// child), loop on a failed stream, or throw from inside RootNode::readTopology after a child
+// node was allocated and before it was linked into the tree (the node, ~0.5 MB, leaks).
+// So the file is read into memory and its layout walked first, for the one grid asked for:
+// header, descriptors, the grid's compression, metadata (skipped), transform, topology and leaf
+// buffers, every size checked against the bytes that are there and every ZIP chunk inflated to
+// exactly the size OpenVDB will expect. Only then does OpenVDB read that grid, from the same
+// bytes in memory (no second open, no memory mapping, no delay-load metadata), and it can then
+// neither throw, nor leak, nor allocate more than the checked topology implies.
+
+constexpr uint32_t kMinFileVersion = openvdb::OPENVDB_FILE_VERSION_NODE_MASK_COMPRESSION;  // 222
+constexpr uint64_t kMaxTreeBytes = uint64_t(1) << 30;  // nodes a checked file may make OpenVDB allocate
+
+struct ValueLayout {
+  std::size_t size = 0;    ///< bytes of one value in memory, tiles, backgrounds, inactive values
+  std::size_t stored = 0;  ///< bytes of one value in node arrays
+  std::size_t half = 0;    ///< bytes of one value in node arrays of a "_HalfFloat" grid
+};
+
+/// What the scan established about the grid to read.
+struct CheckedGrid {
+  std::string treeType;  ///< e.g. "Tree_vec3s_5_4_3" (without the "_HalfFloat" suffix)
+  bool half = false;
+  uint32_t fileVersion = 0, libMajor = 0, libMinor = 0;
+  uint32_t compression = 0;
+  std::size_t transformPos = 0, blockPos = 0;
+};
+
+class VdbScan {
+public:
+  VdbScan(const std::string& data, const std::string& path, const std::string& grid)
+      : d_(data), path_(path), grid_(grid) {}
+
+  [[noreturn]] void fail(const std::string& why) const {
+    throw IoError("cannot read grid '" + grid_ + "' of VDB file '" + path_ + "': " + why);
+  }
+
+  /// Finds grid `grid_` (the first descriptor of that name, as File::readGrid does) and checks
+  /// every byte OpenVDB will read for it; nullopt if there is none. `layoutOf` gives the value
+  /// layout of the tree types the caller reads; a grid of another type is returned unchecked
+  /// (only its type is used, for the caller's type error).
+  std::optional<CheckedGrid> scan(const std::function<std::optional<ValueLayout>(const std::string&)>& layoutOf) {
+    CheckedGrid g;
+    // Header (io::Archive::readHeader).
+    if (d_.size() < 8 || get<int64_t>("magic") != int64_t(openvdb::OPENVDB_MAGIC)) fail("not a VDB file");
+    g.fileVersion = get<uint32_t>("file version");
+    if (g.fileVersion < kMinFileVersion || g.fileVersion > openvdb::OPENVDB_FILE_VERSION) {
+      fail("file format version " + std::to_string(g.fileVersion) + " is not supported (" +
+           std::to_string(kMinFileVersion) + " to " + std::to_string(openvdb::OPENVDB_FILE_VERSION) + ")");
+    }
+    g.libMajor = get<uint32_t>("library version");
+    g.libMinor = get<uint32_t>("library version");
+    if (get<uint8_t>("grid offsets flag") != 1) fail("the file has no grid offsets (written to a stream)");
+    skip(36, "UUID");
+    skipMetadata("file metadata");
+    const int32_t gridCount = get<int32_t>("grid count");
+    if (gridCount < 0) fail("negative grid count");
+    // Descriptors (io::GridDescriptor::read); each is followed by its grid, skipped via endPos.
+    std::optional<std::pair<std::string, bool>> found;  // tree type, half
+    int64_t gridPos = 0, blockPos = 0, endPos = 0;
+    for (int32_t n = 0; n < gridCount && !found; ++n) {
+      const std::string unique = str("grid name");
+      std::string type = str("grid type");
+      const std::string parent = str("instance parent");
+      const int64_t gp = get<int64_t>("grid position"), bp = get<int64_t>("block position"),
+                    ep = get<int64_t>("end position");
+      const int64_t here = int64_t(at_), size = int64_t(d_.size());
+      if (!(gp >= here && gp <= bp && bp <= ep && ep <= size)) {
+        fail("grid " + std::to_string(n) + " claims bytes " + std::to_string(gp) + " to " + std::to_string(ep) +
+             (ep > size ? " beyond the end of the file (" + std::to_string(size) + " bytes): it is truncated"
+                        : ", which is inconsistent"));
+      }
+      const std::string name = unique.substr(0, unique.find('\x1e'));  // GridDescriptor::stripSuffix
+      if (name == grid_) {
+        bool half = false;
+        const std::string suffix = "_HalfFloat";
+        if (type.size() > suffix.size() && type.compare(type.size() - suffix.size(), suffix.size(), suffix) == 0) {
+          type.resize(type.size() - suffix.size());
+          half = true;
+        }
+        if (!parent.empty()) fail("instanced grids are not supported");
+        found = std::make_pair(type, half);
+        gridPos = gp;
+        blockPos = bp;
+        endPos = ep;
+      }
+      at_ = std::size_t(ep);
+    }
+    if (!found) return std::nullopt;
+    g.treeType = found->first;
+    g.half = found->second;
+    const std::optional<ValueLayout> layout = layoutOf(g.treeType);
+    if (!layout) return g;  // a type the caller does not read: its own error names the type
+    value_ = *layout;
+    if (g.half) value_.stored = value_.half;
+    half_ = g.half;
+    // The grid (io::Archive::readGrid).
+    at_ = std::size_t(gridPos);
+    g.compression = get<uint32_t>("compression flags");
+    compression_ = g.compression;
+    if (compression_ & ~uint32_t(openvdb::io::COMPRESS_ZIP | openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK)) {
+      fail("unknown compression flags " + std::to_string(compression_));
+    }
+    skipMetadata("grid metadata");
+    g.transformPos = at_;
+    skipTransform();
+    // Topology (Tree::readTopology, RootNode::readTopology, InternalNode/LeafNode::readTopology).
+    (void)get<int32_t>("buffer count");
+    skip(value_.size, "background value");
+    const uint32_t numTiles = get<uint32_t>("tile count"), numChildren = get<uint32_t>("child count");
+    std::set<std::array<int32_t, 3>> keys;
+    constexpr int32_t kRootChildDim = 4096;  // Internal5 of Internal4 of 8^3 leaves
+    auto key = [&](const char* what) {
+      std::array<int32_t, 3> c{get<int32_t>(what), get<int32_t>(what), get<int32_t>(what)};
+      for (int32_t v : c) {
+        if (v % kRootChildDim != 0) fail(std::string(what) + " (" + std::to_string(v) + ") is not node aligned");
+      }
+      if (!keys.insert(c).second) fail(std::string(what) + " is repeated");
+      return c;
+    };
+    for (uint32_t n = 0; n < numTiles; ++n) {
+      key("root tile origin");
+      skip(value_.size, "root tile value");
+      if (get<uint8_t>("root tile state") > 1) fail("root tile state is not a boolean");
+    }
+    for (uint32_t n = 0; n < numChildren; ++n) {
+      key("root child origin");
+      internal(5, 2);
+    }
+    if (at_ != std::size_t(blockPos)) fail("topology does not end where the voxel data begins");
+    for (uint64_t n = 0; n < leaves_; ++n) {
+      const std::size_t active = mask(64, "leaf value mask");
+      values(512, 64, active);
+    }
+    if (at_ != std::size_t(endPos)) fail("voxel data does not end where the grid ends");
+    g.blockPos = std::size_t(blockPos);
+    return g;
+  }
+
+private:
+  void need(uint64_t n, const char* what) const {
+    if (n > d_.size() - at_) {
+      fail(std::string(what) + " needs " + std::to_string(n) + " bytes at offset " + std::to_string(at_) +
+           ", the file has " + std::to_string(d_.size()) + ": it is truncated or corrupt");
+    }
+  }
+  template <class T>
+  T get(const char* what) {
+    need(sizeof(T), what);
+    T v;
+    std::memcpy(&v, d_.data() + at_, sizeof(T));
+    at_ += sizeof(T);
+    if constexpr (std::endian::native == std::endian::big) static_assert(sizeof(T) == 0, "VDB files are little endian");
+    return v;
+  }
+  void skip(uint64_t n, const char* what) {
+    need(n, what);
+    at_ += std::size_t(n);
+  }
+  std::string str(const char* what) {
+    const uint32_t n = get<uint32_t>(what);
+    need(n, what);
+    std::string s = d_.substr(at_, n);
+    at_ += n;
+    return s;
+  }
+  /// MetaMap::readMeta; the values are skipped by their recorded size (OpenVDB is never given them).
+  void skipMetadata(const char* what) {
+    const uint32_t count = get<uint32_t>(what);
+    for (uint32_t n = 0; n < count; ++n) {
+      (void)str(what);
+      (void)str(what);
+      skip(get<uint32_t>(what), what);
+    }
+  }
+  /// math::Transform::read for the linear maps (the only ones a dense read accepts).
+  void skipTransform() {
+    const std::string type = str("transform type");
+    std::size_t bytes = 0;
+    if (type == "UniformScaleMap" || type == "ScaleMap") bytes = 5 * 24;
+    else if (type == "UniformScaleTranslateMap" || type == "ScaleTranslateMap") bytes = 6 * 24;
+    else if (type == "TranslationMap") bytes = 24;
+    else if (type == "AffineMap" || type == "UnitaryMap") bytes = 128;
+    else fail("transform '" + type + "' is not supported (a linear transform is needed)");
+    need(bytes, "transform");
+    for (std::size_t k = 0; k < bytes; k += 8) {
+      double v;
+      std::memcpy(&v, d_.data() + at_ + k, 8);
+      if (!std::isfinite(v)) fail("transform holds a non-finite number");
+    }
+    at_ += bytes;
+  }
+  /// NodeMask::load of `bytes` bytes; returns the number of bits on.
+  std::size_t mask(std::size_t bytes, const char* what, std::vector<uint64_t>* words = nullptr) {
+    need(bytes, what);
+    std::size_t on = 0;
+    if (words) words->resize(bytes / 8);
+    for (std::size_t k = 0; k < bytes; k += 8) {
+      uint64_t w;
+      std::memcpy(&w, d_.data() + at_ + k, 8);
+      on += std::size_t(std::popcount(w));
+      if (words) (*words)[k / 8] = w;
+    }
+    at_ += bytes;
+    return on;
+  }
+  /// io::readCompressedValues of `count` values of a node whose value mask has `active` bits on.
+  void values(std::size_t count, std::size_t maskBytes, std::size_t active) {
+    const int8_t meta = get<int8_t>("node value metadata");
+    if (meta < 0 || meta > 6) fail("node value metadata " + std::to_string(int(meta)) + " is unknown");
+    if (meta == 2 || meta == 4 || meta == 5) skip(value_.size, "inactive value");
+    if (meta == 5) skip(value_.size, "inactive value");
+    if (meta == 3 || meta == 4 || meta == 5) skip(maskBytes, "selection mask");
+    const bool maskCompressed = compression_ & openvdb::io::COMPRESS_ACTIVE_MASK;
+    const std::size_t stored = (maskCompressed && meta != 6) ? active : count;
+    const uint64_t bytes = uint64_t(stored) * value_.stored;
+    if (half_ && stored == 0) return;  // io::HalfReader reads nothing at all for no values
+    if (!(compression_ & (openvdb::io::COMPRESS_ZIP | openvdb::io::COMPRESS_BLOSC))) {
+      skip(bytes, "node values");
+      return;
+    }
+    if (compression_ & openvdb::io::COMPRESS_BLOSC) {
+      bloscChunk(bytes);
+      return;
+    }
+    const int64_t zipped = get<int64_t>("zip chunk size");
+    if (zipped <= 0) {
+      if (zipped == std::numeric_limits<int64_t>::min() || uint64_t(-zipped) != bytes) {
+        fail("an uncompressed chunk of " + std::to_string(zipped) + " bytes, " + std::to_string(bytes) + " expected");
+      }
+      skip(bytes, "node values");
+      return;
+    }
+    need(uint64_t(zipped), "zip chunk");
+    scratch_.resize(std::max<std::size_t>(bytes, 1));
+    uLongf out = uLongf(bytes);
+    const int status = uncompress(reinterpret_cast<Bytef*>(scratch_.data()), &out,
+                                  reinterpret_cast<const Bytef*>(d_.data() + at_), uLong(zipped));
+    if (status != Z_OK || out != bytes) fail("a zip chunk does not inflate to the " + std::to_string(bytes) + " bytes expected");
+    at_ += std::size_t(zipped);
+  }
+  /// io::bloscFromStream: a chunk whose Blosc header (16 bytes: version, flags, type size, then
+  /// little-endian uncompressed, block and compressed sizes) must promise exactly the bytes the
+  /// node needs and span exactly the chunk. The payload is left to Blosc when OpenVDB reads the
+  /// grid, after the whole topology has been checked and is owned by the grid (nothing leaks).
+  void bloscChunk(uint64_t bytes) {
+    const int64_t chunk = get<int64_t>("blosc chunk size");
+    if (chunk <= 0) {
+      if (chunk == std::numeric_limits<int64_t>::min() || uint64_t(-chunk) != bytes)
+        fail("an uncompressed chunk of " + std::to_string(chunk) + " bytes, " + std::to_string(bytes) + " expected");
+      skip(bytes, "node values");
+      return;
+    }
+    need(uint64_t(chunk), "blosc chunk");
+    if (chunk < 16) fail("a blosc chunk of " + std::to_string(chunk) + " bytes is shorter than its header");
+    uint32_t uncompressed = 0, compressed = 0;
+    std::memcpy(&uncompressed, d_.data() + at_ + 4, 4);
+    std::memcpy(&compressed, d_.data() + at_ + 12, 4);
+    if (uncompressed != bytes || compressed != uint64_t(chunk))
+      fail("a blosc chunk promises " + std::to_string(uncompressed) + " bytes in " + std::to_string(compressed) + ", " +
+           std::to_string(bytes) + " in " + std::to_string(chunk) + " expected");
+    at_ += std::size_t(chunk);
+  }
+
+  /// InternalNode<..., log2>::readTopology at tree level `level` (2: below the root, 1: above leaves).
+  void internal(int log2, int level) {
+    const std::size_t n = std::size_t(1) << (3 * log2), maskBytes = n / 8;
+    nodeBytes_ += n * std::max<std::size_t>(8, value_.size) + 2 * maskBytes;
+    if (nodeBytes_ > kMaxTreeBytes) fail("the tree would take more than 1 GiB of memory");
+    std::vector<uint64_t> child, value;
+    mask(maskBytes, "child mask", &child);
+    const std::size_t active = mask(maskBytes, "value mask", &value);
+    for (std::size_t k = 0; k < child.size(); ++k) {
+      if (child[k] & value[k]) fail("a node's child and value masks overlap");
+    }
+    values(n, maskBytes, active);
+    for (std::size_t k = 0; k < child.size(); ++k) {
+      for (int b = 0; b < 64; ++b) {
+        if (!((child[k] >> b) & 1u)) continue;
+        if (level == 2) {
+          internal(4, 1);
+        } else {
+          nodeBytes_ += 512 * value_.size + 64;
+          if (nodeBytes_ > kMaxTreeBytes) fail("the tree would take more than 1 GiB of memory");
+          mask(64, "leaf value mask");
+          ++leaves_;
+        }
+      }
+    }
+  }
+
+  const std::string& d_;
+  const std::string& path_;
+  const std::string& grid_;
+  std::size_t at_ = 0;
+  uint32_t compression_ = 0;
+  bool half_ = false;
+  ValueLayout value_;
+  uint64_t leaves_ = 0, nodeBytes_ = 0;
+  std::string scratch_;
+};
+
+std::string readWholeFile(const std::string& path, const std::string& grid) {
+  errno = 0;
+  std::ifstream file(path, std::ios::binary);
+  if (!file) {
+    throw IoError("cannot read grid '" + grid + "' of VDB file '" + path + "': " + std::strerror(errno ? errno : ENOENT));
+  }
+  std::ostringstream ss;
+  ss << file.rdbuf();
+  if (file.bad() || ss.fail()) {
+    if (ss.str().empty()) throw IoError("cannot read grid '" + grid + "' of VDB file '" + path + "': the file is empty or unreadable");
+    throw IoError("cannot read grid '" + grid + "' of VDB file '" + path + "': read error");
+  }
+  return std::move(ss).str();
 }
 
-/// Reads grid `name` of the file, or throws IoError naming the path and the grid.
+/// Value layouts of the tree types the dense readers accept.
+std::optional<ValueLayout> layoutOf(const std::string& treeType) {
+  if (treeType == "Tree_float_5_4_3") return ValueLayout{4, 4, 2};
+  if (treeType == "Tree_double_5_4_3") return ValueLayout{8, 8, 2};
+  if (treeType == "Tree_vec3s_5_4_3") return ValueLayout{12, 12, 6};
+  if (treeType == "Tree_vec3d_5_4_3") return ValueLayout{24, 24, 6};
+  return std::nullopt;
+}
+
+/// Reads grid `name` of the file after checking its bytes (see above), or throws IoError naming
+/// the path and the grid. A grid of another type than float, double, vec3s or vec3d comes back
+/// empty of voxels (only its type is read), for the caller's type error.
 openvdb::GridBase::Ptr readNamedGrid(const std::string& path, const std::string& name) {
   ensureOpenVdb();
+  std::string data = readWholeFile(path, name);
+  VdbScan scan(data, path, name);
+  const std::optional<CheckedGrid> g = scan.scan(layoutOf);
+  if (!g) throw IoError("VDB file '" + path + "' has no grid named '" + name + "'");
+  if (!openvdb::GridBase::isRegistered(g->treeType)) {
+    scan.fail("grid type '" + g->treeType + "' is unknown");
+  }
+  openvdb::GridBase::Ptr grid = openvdb::GridBase::createGrid(g->treeType);
+  if (!layoutOf(g->treeType)) return grid;
   try {
-    openvdb::io::File file(path);
-    file.open(false);
-    if (!file.hasGrid(name)) {
-      file.close();
-      throw IoError("VDB file '" + path + "' has no grid named '" + name + "'");
-    }
-    openvdb::GridBase::Ptr grid = file.readGrid(name);
-    file.close();
-    return grid;
+    grid->setName(name);
+    grid->setSaveFloatAsHalf(g->half);
+    std::istringstream is(std::move(data), std::ios_base::in | std::ios_base::binary);
+    openvdb::io::setVersion(is, openvdb::VersionId(g->libMajor, g->libMinor), g->fileVersion);
+    openvdb::io::setDataCompression(is, g->compression);
+    openvdb::io::setHalfFloat(is, g->half);
+    openvdb::io::setGridClass(is, openvdb::GRID_UNKNOWN);
+    is.seekg(std::streamoff(g->transformPos));
+    grid->readTransform(is);
+    grid->readTopology(is);
+    is.seekg(std::streamoff(g->blockPos));
+    grid->readBuffers(is);
+    if (!is) scan.fail("stream error while reading the checked grid");
   } catch (const IoError&) {
     throw;
   } catch (const std::bad_alloc&) {
     throw;
   } catch (const std::exception& e) {
-    throw IoError("cannot read grid '" + name + "' of VDB file '" + path + "': " + e.what());
+    scan.fail(e.what());
   }
+  return grid;
 }
 
 /// The dense geometry of a grid's active bounding box; checks the box and the transform.
@@ -337,13 +704,25 @@ std::pair<Grid3Geometry, openvdb::CoordBBox> denseBox(const GridT& grid, const s
   if (box.empty() || grid.activeVoxelCount() == 0) {
     throw IoError("grid '" + name + "' of VDB file '" + path + "' has no active voxel");
   }
-  const openvdb::Coord dim = box.dim();
-  const double voxels = double(dim.x()) * double(dim.y()) * double(dim.z());
-  if (voxels > kMaxDenseVoxels) {
-    throw InputError("gridName", "grid '" + name + "' of VDB file '" + path + "' spans " + std::to_string(dim.x()) +
-                                     " x " + std::to_string(dim.y()) + " x " + std::to_string(dim.z()) +
-                                     " voxels, more than 2^27 as a dense grid");
+  // OpenVDB's dense copy splits the box at (min + max) / 2 in 32-bit arithmetic (CoordBBox's TBB
+  // splitting constructor), which overflows for coordinates of 2^30 or more.
+  constexpr int32_t kMaxIndex = int32_t(1) << 30;
+  for (int a = 0; a < 3; ++a) {
+    if (box.min()[a] <= -kMaxIndex || box.max()[a] >= kMaxIndex) {
+      throw IoError("grid '" + name + "' of VDB file '" + path + "' has active voxels at index " +
+                    std::to_string(box.min()[a] <= -kMaxIndex ? box.min()[a] : box.max()[a]) +
+                    ", beyond the +-2^30 a dense read supports");
+    }
   }
+  // Extents in 64 bits: a box spanning the whole index range overflows Coord arithmetic.
+  const int64_t dx = int64_t(box.max().x()) - box.min().x() + 1, dy = int64_t(box.max().y()) - box.min().y() + 1,
+                dz = int64_t(box.max().z()) - box.min().z() + 1;
+  if (double(dx) * double(dy) * double(dz) > double(kMaxDenseVoxels)) {
+    throw InputError("gridName", "VDB grid '" + name + "' of '" + path + "' spans " + std::to_string(dx) + "x" +
+                                     std::to_string(dy) + "x" + std::to_string(dz) + " voxels; at most " +
+                                     std::to_string(kMaxDenseVoxels) + " can be read densely");
+  }
+  const openvdb::Coord dim(static_cast<int32_t>(dx), static_cast<int32_t>(dy), static_cast<int32_t>(dz));
   const openvdb::math::Transform& xf = grid.transform();
   const openvdb::Vec3d o = xf.indexToWorld(openvdb::Vec3d(0.0));
   const openvdb::Vec3d ex = xf.indexToWorld(openvdb::Vec3d(1, 0, 0)) - o;
@@ -369,6 +748,9 @@ std::pair<Grid3Geometry, openvdb::CoordBBox> denseBox(const GridT& grid, const s
   return {g, box};
 }
 
+bool finiteValue(float v) { return std::isfinite(v); }
+bool finiteValue(const Vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+
 template <class GridT, class OutT, class Convert>
 Grid3<OutT> readDense(const openvdb::GridBase::Ptr& base, const std::string& path, const std::string& name,
                       Convert convert) {
@@ -379,7 +761,13 @@ Grid3<OutT> readDense(const openvdb::GridBase::Ptr& base, const std::string& pat
   openvdb::tools::copyToDense(*grid, dense);
   Grid3<OutT> out(g);
   const ValueT* src = dense.data();
-  for (std::size_t n = 0; n < out.size(); ++n) out.values()[n] = convert(src[n]);
+  for (std::size_t n = 0; n < out.size(); ++n) {
+    out.values()[n] = convert(src[n]);
+    if (!finiteValue(out.values()[n])) {
+      throw IoError("grid '" + name + "' of VDB file '" + path + "' holds a non-finite value at voxel " +
+                    voxelName(g, n));
+    }
+  }
   return out;
 }
 
@@ -420,6 +808,8 @@ void writeDensityVdb(const std::string& path, const std::vector<std::pair<std::s
       out.push_back(vdb);
     }
     writeGridFile(path, out);
+  } catch (const IoError&) {
+    throw;
   } catch (const std::bad_alloc&) {
     throw;
   } catch (const std::exception& e) {
@@ -454,6 +844,8 @@ void writeVectorVdb(const std::string& path, const std::string& gridName, const 
     vdb->tree().topologyUnion(mask);
     openvdb::tools::prune(vdb->tree());
     writeGridFile(path, openvdb::GridPtrVec{vdb});
+  } catch (const IoError&) {
+    throw;
   } catch (const std::bad_alloc&) {
     throw;
   } catch (const std::exception& e) {

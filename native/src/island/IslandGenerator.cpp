@@ -7,8 +7,10 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <new>
 
 #include "atoll/core/Error.h"
+#include "atoll/core/Limits.h"
 #include "atoll/core/PiecewiseLinear.h"
 #include "atoll/island/CoralReef.h"
 #include "atoll/island/RadialLayout.h"
@@ -17,27 +19,23 @@
 namespace Atoll::island {
 namespace {
 
-constexpr int kMaxResolution = 16384;
-constexpr double kMaxSamples = 268435456.0;  // 2^28 samples: ~5 GB of fields
+// Memory of one sample through a whole run: the four fields, the wind raster, the files'
+// buffers (EXR channels, PNG, the PLY's vertices and quads) [bytes].
+constexpr double kIslandBytesPerSample = 96.0;
 constexpr int kWarpIterations = 6;  // fixed-point steps of the inverse warp, at most
 
 void requireFinite(double v, const std::string& field) {
   if (!std::isfinite(v)) throw InputError(field, "must be a finite number, got " + valueText(v));
 }
 
-void requireRange(double v, double lo, double hi, const std::string& field) {
-  requireFinite(v, field);
-  if (v < lo || v > hi) throw InputError(field, "must be in [" + valueText(lo) + ", " + valueText(hi) + "], got " + valueText(v));
-}
-
 // The profile as z(r): r measured from its first point, outwards in the drawing's direction.
 // Tiny backward wobbles of a hand-drawn stroke (< 0.5% of its extent) are dropped.
 PiecewiseLinear radialProfile(const std::vector<Vec2>& profile) {
-  const std::string field = "island.profile";
+  const std::string field = "island.profile.points";
   if (profile.size() < 2)
     throw InputError(field, "needs at least 2 points, it has " + std::to_string(profile.size()));
   for (std::size_t i = 0; i < profile.size(); ++i)
-    if (!isFinite(profile[i])) throw InputError(field, "point " + std::to_string(i) + " is not a finite number");
+    if (!isFinite(profile[i])) throw InputError(field + "[" + std::to_string(i) + "]", "is not a finite point");
   const double s0 = profile.front().x;
   const double direction = profile.back().x >= s0 ? 1.0 : -1.0;
   const double extent = std::abs(profile.back().x - s0);
@@ -47,7 +45,7 @@ PiecewiseLinear radialProfile(const std::vector<Vec2>& profile) {
     const double r = direction * (profile[i].x - s0);
     if (r <= rs.back()) {
       if (rs.back() - r > 0.005 * extent)
-        throw InputError(field, "goes backwards at point " + std::to_string(i) + " (from " + valueText(rs.back()) +
+        throw InputError(field + "[" + std::to_string(i) + "]", "goes backwards at point " + std::to_string(i) + " (from " + valueText(rs.back()) +
                                     " m to " + valueText(r) + " m from the centre); draw it outwards only");
       continue;
     }
@@ -95,8 +93,19 @@ Vec2 islandCenter(const IslandSketch& s) {
   std::vector<Vec2> ring;
   for (const Vec2& p : s.rings[0].points)
     if (isFinite(p)) ring.push_back(p);
-  if (ring.size() < 3) throw InputError("island.rings[0] ('island')", "ring needs at least 3 points");
+  if (ring.size() < 3) throw InputError("island.rings[0].points", "ring 'island' needs at least 3 points");
   return RadialLayout::centroid(ring);
+}
+
+// The rings around the centre; a centre the artist gave that the rings do not surround is named
+// as the field to fix.
+RadialLayout layoutOf(const IslandSketch& s) {
+  try {
+    return RadialLayout::fromRings(s.rings, islandCenter(s));
+  } catch (const InputError& e) {
+    if (s.center && e.detail().find("the island centre") != std::string::npos) throw InputError("island.center", e.what());
+    throw;
+  }
 }
 
 GridGeometry gridFor(const IslandSketch& s, const RadialLayout& layout) {
@@ -109,29 +118,46 @@ GridGeometry gridFor(const IslandSketch& s, const RadialLayout& layout) {
   geo.ny = g.ny;
   geo.cellSize = {size.x / g.nx, size.y / g.ny};
   geo.origin = c - size * 0.5 + geo.cellSize * 0.5;
+  // Derived from the rings when no size is given: checked like a given one.
+  if (!g.size) {
+    limits::requireLength(size.x, "island.grid.size (derived from the abyss ring)");
+    limits::requireLength(size.y, "island.grid.size (derived from the abyss ring)");
+  }
+  if (!(geo.cellSize.x >= 1e-6 && geo.cellSize.y >= 1e-6))
+    throw InputError(g.size ? "island.grid.size" : "island.rings",
+                     "gives cells of " + valueText(std::min(geo.cellSize.x, geo.cellSize.y)) + " m; at least 1e-06 m");
   return geo;
 }
 
 }  // namespace
 
 void validateSketch(const IslandSketch& s) {
+  using namespace limits;
   const GridSpec& g = s.grid;
-  if (g.nx < 2 || g.ny < 2 || g.nx > kMaxResolution || g.ny > kMaxResolution)
-    throw InputError("island.grid.resolution", "each side must be in [2, " + std::to_string(kMaxResolution) +
+  if (g.nx < 2 || g.ny < 2 || g.nx > kMaxGridSide || g.ny > kMaxGridSide)
+    throw InputError("island.grid.resolution", "each side must be in [2, " + std::to_string(kMaxGridSide) +
                                                    "], got [" + std::to_string(g.nx) + ", " + std::to_string(g.ny) + "]");
-  if (double(g.nx) * double(g.ny) > kMaxSamples)
-    throw InputError("island.grid.resolution", "too many samples (" + valueText(double(g.nx) * g.ny) + "), at most " +
-                                                   valueText(kMaxSamples));
+  const double samples = double(g.nx) * double(g.ny);
+  if (samples > kMaxGridSamples)
+    throw InputError("island.grid.resolution", "too many samples (" + valueText(samples) + "), at most " +
+                                                   valueText(kMaxGridSamples));
+  requireMemory(samples * kIslandBytesPerSample, "island.grid.resolution",
+                "an island of " + std::to_string(g.nx) + " x " + std::to_string(g.ny) + " samples");
   if (g.size) {
-    requireFinite(g.size->x, "island.grid.size[0]");
-    requireFinite(g.size->y, "island.grid.size[1]");
-    if (g.size->x <= 0 || g.size->y <= 0 || g.size->x > 1e7 || g.size->y > 1e7)
-      throw InputError("island.grid.size", "must be positive and at most 10000 km, got [" + valueText(g.size->x) + ", " +
-                                               valueText(g.size->y) + "]");
+    requireLength(g.size->x, "island.grid.size[0]");
+    requireLength(g.size->y, "island.grid.size[1]");
   }
-  if (g.center && !isFinite(*g.center)) throw InputError("island.grid.center", "is not a finite point");
-  if (s.center && !isFinite(*s.center)) throw InputError("island.center", "is not a finite point");
-  requireFinite(s.waterLevel, "island.water_level");
+  if (g.center) requirePoint(*g.center, "island.grid.center");
+  if (s.center) requirePoint(*s.center, "island.center");
+  requireCoordinate(s.waterLevel, "island.water_level");
+  for (std::size_t k = 0; k < s.rings.size(); ++k) {
+    const std::string field = "island.rings[" + std::to_string(k) + "].points";
+    requireStrokeSize(s.rings[k].points.size(), field);
+    for (std::size_t i = 0; i < s.rings[k].points.size(); ++i)
+      requirePoint(s.rings[k].points[i], field + "[" + std::to_string(i) + "]");
+  }
+  requireStrokeSize(s.profile.size(), "island.profile.points");
+  for (std::size_t i = 0; i < s.profile.size(); ++i) requirePoint(s.profile[i], "island.profile.points[" + std::to_string(i) + "]");
   requireRange(s.subsidence, 0.0, 1.0, "island.subsidence");
   for (std::size_t b = 0; b < s.resistance.size(); ++b)
     requireRange(s.resistance[b], 0.0, 1.0, "island.resistance." + std::string(kResistanceBands[b]));
@@ -149,28 +175,50 @@ void validateSketch(const IslandSketch& s) {
   for (std::size_t w = 0; w < s.wind.size(); ++w) {
     const std::string field = "island.wind[" + std::to_string(w) + "]";
     const WindStroke& ws = s.wind[w];
-    requireFinite(ws.width, field + ".width");
-    if (ws.width <= 0.0) throw InputError(field + ".width", "must be positive, got " + valueText(ws.width));
-    requireFinite(ws.strength, field + ".strength");
-    for (std::size_t i = 0; i < ws.points.size(); ++i)
-      if (!isFinite(ws.points[i]))
-        throw InputError(field, "point " + std::to_string(i) + " is not a finite number");
+    requireLength(ws.width, field + ".width");
+    requireRange(ws.strength, -kMaxLength, kMaxLength, field + ".strength");
+    requireStrokeSize(ws.points.size(), field + ".points");
+    double along = 0.0;
+    for (std::size_t i = 0; i < ws.points.size(); ++i) {
+      requirePoint(ws.points[i], field + ".points[" + std::to_string(i) + "]");
+      if (i > 0) along += length(ws.points[i] - ws.points[i - 1]);
+    }
     std::size_t distinct = ws.points.empty() ? 0 : 1;
     for (std::size_t i = 1; i < ws.points.size(); ++i)
       if (length2(ws.points[i] - ws.points[i - 1]) > 1e-18) ++distinct;
-    if (distinct < 2) throw InputError(field, "a wind stroke needs at least 2 distinct points");
+    if (distinct < 2) throw InputError(field + ".points", "a wind stroke needs at least 2 distinct points");
+    // The stroke is resampled every quarter width along its length.
+    if (along / (0.25 * ws.width) > kMaxCurveSamples)
+      throw InputError(field + ".width", valueText(ws.width) + " m samples the " + valueText(along) + " m stroke " +
+                                             valueText(along / (0.25 * ws.width)) + " times, at most " +
+                                             valueText(kMaxCurveSamples) + " (use a width of at least " +
+                                             valueText(4.0 * along / kMaxCurveSamples) + " m)");
   }
   radialProfile(s.profile);
 }
 
 GridGeometry islandGrid(const IslandSketch& sketch) {
   validateSketch(sketch);
-  return gridFor(sketch, RadialLayout::fromRings(sketch.rings, islandCenter(sketch)));
+  return gridFor(sketch, layoutOf(sketch));
 }
 
+namespace {
+IslandFields generateValidated(const IslandSketch& sketch, JobControl* job);
+}  // namespace
+
 IslandFields generateIsland(const IslandSketch& sketch, JobControl* job) {
+  try {
+    return generateValidated(sketch, job);
+  } catch (const std::bad_alloc&) {  // despite the estimate (validateSketch): the same kind of error
+    throw InputError("island.grid.resolution", "ran out of memory generating " + std::to_string(sketch.grid.nx) + " x " +
+                                                   std::to_string(sketch.grid.ny) + " samples; use a smaller grid");
+  }
+}
+
+namespace {
+IslandFields generateValidated(const IslandSketch& sketch, JobControl* job) {
   validateSketch(sketch);
-  const RadialLayout layout = RadialLayout::fromRings(sketch.rings, islandCenter(sketch));
+  const RadialLayout layout = layoutOf(sketch);
   const PiecewiseLinear hProfile = profileOverXtilde(radialProfile(sketch.profile), layout);
   const PiecewiseLinear rho = resistanceOverXtilde(sketch.resistance);
   const CoralReef reef(sketch.coral, sketch.waterLevel);
@@ -228,5 +276,7 @@ IslandFields generateIsland(const IslandSketch& sketch, JobControl* job) {
   reportProgress(job, 1.0);
   return out;
 }
+
+}  // namespace
 
 }  // namespace Atoll::island

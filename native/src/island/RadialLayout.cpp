@@ -28,14 +28,16 @@ std::string fmtPoint(Vec2 p) { return "(" + fmt(p.x) + ", " + fmt(p.y) + ")"; }
 // The closed polygon of a ring, without a duplicated closing point; validated.
 std::vector<Vec2> closedPolygon(const RingStroke& ring, int k) {
   const std::string field = ringField(k);
+  const std::string pointsField = "island.rings[" + std::to_string(k) + "].points";
+  const std::string name(kRingNames[static_cast<std::size_t>(k)]);
   std::vector<Vec2> pts;
   for (std::size_t i = 0; i < ring.points.size(); ++i) {
     const Vec2 p = ring.points[i];
-    if (!isFinite(p)) throw InputError(field, "point " + std::to_string(i) + " is not a finite number");
+    if (!isFinite(p)) throw InputError(pointsField + "[" + std::to_string(i) + "]", "is not a finite point");
     if (pts.empty() || length2(p - pts.back()) > 1e-18) pts.push_back(p);
   }
   if (pts.size() < 3)
-    throw InputError(field, "ring needs at least 3 distinct points, it has " + std::to_string(pts.size()));
+    throw InputError(pointsField, "ring '" + name + "' needs at least 3 distinct points, it has " + std::to_string(pts.size()));
   double perimeter = 0.0;
   std::vector<double> segs;
   for (std::size_t i = 0; i + 1 < pts.size(); ++i) {
@@ -51,7 +53,7 @@ std::vector<Vec2> closedPolygon(const RingStroke& ring, int k) {
       throw InputError(field, "ring is open: its ends are " + fmt(gap) + " m apart (close the stroke or join its ends)");
   }
   if (gap <= 1e-9) pts.pop_back();
-  if (pts.size() < 3) throw InputError(field, "ring needs at least 3 distinct points");
+  if (pts.size() < 3) throw InputError(pointsField, "ring '" + name + "' needs at least 3 distinct points");
   return pts;
 }
 

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <limits>
 
+#include "atoll/core/Limits.h"
+
 namespace Atoll::island {
 namespace {
 
@@ -39,7 +41,8 @@ WindField::WindField(const std::vector<WindStroke>& strokes, const GridGeometry&
   double minSigma = std::numeric_limits<double>::infinity();
   double reach = 0.0;
   for (const WindStroke& s : strokes) {
-    Curve c{sampleCatmullRom(s.points, s.width * 0.25), s.width, s.strength};
+    Curve c{sampleCatmullRom(s.points, s.width * 0.25, "island.wind[" + std::to_string(curves_.size()) + "]"), s.width,
+            s.strength};
     curves_.push_back(std::move(c));
     minSigma = std::min(minSigma, s.width);
     reach += std::abs(s.strength);
@@ -51,8 +54,7 @@ WindField::WindField(const std::vector<WindStroke>& strokes, const GridGeometry&
   const Vec2 hi = extent.position(extent.nx - 1, extent.ny - 1) + Vec2{reach, reach};
   const double wantSpacing = minSigma / 6.0;
   auto samples = [&](double span, int outputSamples) {
-    const int fine = static_cast<int>(std::ceil(span / wantSpacing)) + 1;
-    return std::clamp(fine, 2, std::max(2, outputSamples + 1));
+    return limits::clampedCeil(span / wantSpacing + 1.0, 2, std::max(2, outputSamples + 1));
   };
   GridGeometry g;
   g.nx = samples(hi.x - lo.x, extent.nx);
@@ -72,8 +74,8 @@ WindField::WindField(const std::vector<WindStroke>& strokes, const GridGeometry&
           const Vec2 a = c.samples.points[k], b = c.samples.points[k + 1];
           if (y < std::min(a.y, b.y) - cutoff || y > std::max(a.y, b.y) + cutoff) continue;
           const double x0 = std::min(a.x, b.x) - cutoff, x1 = std::max(a.x, b.x) + cutoff;
-          const int i0 = std::max(0, static_cast<int>(std::floor((x0 - g.origin.x) / g.cellSize.x)));
-          const int i1 = std::min(g.nx - 1, static_cast<int>(std::ceil((x1 - g.origin.x) / g.cellSize.x)));
+          const int i0 = limits::clampedFloor((x0 - g.origin.x) / g.cellSize.x, 0, g.nx - 1);
+          const int i1 = limits::clampedCeil((x1 - g.origin.x) / g.cellSize.x, 0, g.nx - 1);
           for (int i = i0; i <= i1; ++i)
             closestOnSegment(c.samples, k, {g.origin.x + i * g.cellSize.x, y}, best[static_cast<std::size_t>(i)]);
         }
@@ -101,8 +103,8 @@ Vec2 WindField::displacement(Vec2 p) const {
   const GridGeometry& g = raster_.geometry();
   const double u = std::clamp((p.x - g.origin.x) / g.cellSize.x, 0.0, g.nx - 1.0);
   const double v = std::clamp((p.y - g.origin.y) / g.cellSize.y, 0.0, g.ny - 1.0);
-  const int i0 = std::min(static_cast<int>(u), g.nx - 2);
-  const int j0 = std::min(static_cast<int>(v), g.ny - 2);
+  const int i0 = limits::clampedFloor(u, 0, g.nx - 2);
+  const int j0 = limits::clampedFloor(v, 0, g.ny - 2);
   const double fu = u - i0, fv = v - j0;
   const Vec2 a = raster_(i0, j0) * (1 - fu) + raster_(i0 + 1, j0) * fu;
   const Vec2 b = raster_(i0, j0 + 1) * (1 - fu) + raster_(i0 + 1, j0 + 1) * fu;

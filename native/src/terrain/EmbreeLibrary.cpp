@@ -14,7 +14,21 @@ namespace Atoll::terrain::detail {
 namespace {
 
 constexpr const char* kSoname = "libembree3.so.3";
+// AddressSanitizer cannot run a library opened with RTLD_DEEPBIND (it aborts the dlopen:
+// google/sanitizers#611), so the sanitizer build (ATOLL_SANITIZE) opens Embree without it; it
+// never runs inside Blender, where DEEPBIND keeps Blender's Embree symbols out.
+#if defined(__SANITIZE_ADDRESS__)
+#define ATOLL_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define ATOLL_ASAN 1
+#endif
+#endif
+#ifdef ATOLL_ASAN
+constexpr int kOpenFlags = RTLD_NOW | RTLD_LOCAL;
+#else
 constexpr int kOpenFlags = RTLD_NOW | RTLD_LOCAL | RTLD_DEEPBIND;
+#endif
 
 struct LoadState {
   EmbreeApi api;

@@ -10,6 +10,7 @@
 
 #include "EmbreeScene.h"
 #include "atoll/core/Error.h"
+#include "atoll/core/Limits.h"
 #include "atoll/terrain/HeightFieldTerrain.h"
 
 namespace Atoll::terrain {
@@ -146,9 +147,9 @@ void MeshTerrain::rebuildBuckets() {
   bucketStart_.assign(nb + 1, 0);
   for (std::size_t v = 0; v < nv; ++v) {
     const Vec3 f = (positions_[v] - bucketOrigin_) / bucketSize_;
-    const int i = std::clamp(static_cast<int>(std::floor(f.x)), 0, bucketsX_ - 1);
-    const int j = std::clamp(static_cast<int>(std::floor(f.y)), 0, bucketsY_ - 1);
-    const int k = std::clamp(static_cast<int>(std::floor(f.z)), 0, bucketsZ_ - 1);
+    const int i = limits::clampedFloor(f.x, 0, bucketsX_ - 1);
+    const int j = limits::clampedFloor(f.y, 0, bucketsY_ - 1);
+    const int k = limits::clampedFloor(f.z, 0, bucketsZ_ - 1);
     of[v] = static_cast<std::uint32_t>((std::size_t(k) * bucketsY_ + j) * bucketsX_ + i);
     ++bucketStart_[of[v] + 1];
   }

@@ -5,8 +5,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <string>
 #include <vector>
 
+#include "atoll/core/Error.h"
 #include "atoll/core/Vec2.h"
 #include "atoll/core/Vec3.h"
 
@@ -22,6 +24,10 @@ struct CurveSamples {
 
 /// @brief A plane curve's samples.
 using SampledCurve = CurveSamples<Vec2>;
+
+/// @brief Most samples one curve can ever be given (twice limits::kMaxCurveSamples: the spline
+/// may be longer than the control polygon the callers measure).
+inline constexpr double kCurveSampleCap = 2e6;
 
 namespace detail {
 inline double norm(Vec2 v) { return length(v); }
@@ -63,7 +69,12 @@ CurveSamples<V> sampleCentripetalCatmullRom(const std::vector<V>& pts, double sp
   for (std::size_t k = 1; k < dense.size(); ++k) arc[k] = arc[k - 1] + detail::norm(dense[k] - dense[k - 1]);
   CurveSamples<V> out;
   out.length = arc.back();
-  const int count = std::max(2, static_cast<int>(std::ceil(out.length / spacing)) + 1);
+  // Callers bound the sample count (limits::kMaxCurveSamples) with the field's name before
+  // sampling; this keeps a NaN or huge ratio from ever reaching an int.
+  const double wanted = out.length / spacing;
+  if (!(wanted <= kCurveSampleCap))
+    throw InputError("curve", "needs " + valueText(wanted) + " samples, at most " + valueText(kCurveSampleCap));
+  const int count = std::max(2, static_cast<int>(std::ceil(wanted)) + 1);
   std::size_t seg = 0;
   for (int s = 0; s < count; ++s) {
     const double target = out.length * s / (count - 1);
@@ -84,7 +95,8 @@ CurveSamples<V> sampleCentripetalCatmullRom(const std::vector<V>& pts, double sp
 }
 
 /// @brief The plane spline through hand-drawn points: consecutive duplicates are ignored;
-/// throws InputError unless two distinct points remain and `spacing` [m] is positive.
-SampledCurve sampleCatmullRom(const std::vector<Vec2>& controls, double spacing);
+/// throws InputError(field) unless two distinct points remain, `spacing` [m] is positive and
+/// the curve needs at most limits::kMaxCurveSamples samples.
+SampledCurve sampleCatmullRom(const std::vector<Vec2>& controls, double spacing, const std::string& field = "curve");
 
 }  // namespace Atoll

@@ -12,13 +12,28 @@ class InputError : public std::invalid_argument {
 public:
   /// @param field dotted path of the bad input (e.g. "island.rings[2]").
   InputError(std::string field, const std::string& what)
-      : std::invalid_argument(field + ": " + what), field_(std::move(field)) {}
+      : std::invalid_argument(field + ": " + what), field_(std::move(field)), detail_(what) {}
   /// @brief Dotted path of the bad input.
   const std::string& field() const noexcept { return field_; }
+  /// @brief What is wrong with it (the message without the field).
+  const std::string& detail() const noexcept { return detail_; }
 
 private:
   std::string field_;
+  std::string detail_;
 };
+
+/// @brief Runs f(); an InputError it throws gets `prefix` in front of its field. Engine objects
+/// name their fields as the scene section does ("area", "strokes[0].width"); the reader that
+/// knows where the section sits places them at their JSON path ("erosion.emitter.area").
+template <class F>
+auto within(const std::string& prefix, F&& f) -> decltype(f()) {
+  try {
+    return f();
+  } catch (const InputError& e) {
+    throw InputError(prefix + (e.field().empty() || e.field()[0] == '[' ? "" : ".") + e.field(), e.detail());
+  }
+}
 
 /// @brief A file could not be read or written; maps to Python's OSError.
 class IoError : public std::runtime_error {

@@ -15,7 +15,9 @@ struct IslandFilePaths {
   std::string scene;  ///< the scene JSON that produced them (empty if not written)
 };
 
-/// @brief Writes <dir>/<stem>.exr, .png and .ply (creating dir). Throws IoError on failure.
-IslandFilePaths writeIslandFiles(const island::IslandFields& island, const std::string& dir, const std::string& stem);
+/// @brief Writes <dir>/<stem>.exr, .png and .ply (creating dir), and <stem>.scene.json when
+/// `sceneJson` is given, atomically: all of them or none (StagedFiles). Throws IoError on failure.
+IslandFilePaths writeIslandFiles(const island::IslandFields& island, const std::string& dir, const std::string& stem,
+                                 const std::string* sceneJson = nullptr);
 
 }  // namespace Atoll::io

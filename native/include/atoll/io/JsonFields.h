@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "atoll/core/Vec2.h"
+#include "atoll/core/Vec3.h"
 
 namespace Atoll::io::json_fields {
 
@@ -17,6 +18,9 @@ using nlohmann::json;
 json parseJsonText(const std::string& text);
 /// @brief Throws InputError unless `obj` is an object whose keys are all in `keys`.
 void allowKeys(const json& obj, const std::string& path, std::initializer_list<const char*> keys);
+/// @brief What an error message shows of a bad value: its JSON type, and for a scalar its value
+/// ("number 1e+308", "string \"wide\"", "boolean true", "object", "array", "null").
+std::string shown(const json& j);
 /// @brief A finite number.
 double number(const json& j, const std::string& path);
 /// @brief An integer that fits in int.
@@ -25,10 +29,22 @@ int integer(const json& j, const std::string& path);
 bool boolean(const json& j, const std::string& path);
 /// @brief A string.
 std::string text(const json& j, const std::string& path);
-/// @brief A pair [x, y].
+/// @brief A number within ±limits::kMaxLength (a coordinate, length or velocity component).
+double component(const json& j, const std::string& path);
+/// @brief A pair [x, y] of components.
 Vec2 point(const json& j, const std::string& path);
-/// @brief A list of [x, y] pairs.
+/// @brief A list of [x, y] pairs, at most limits::kMaxStrokePoints.
 std::vector<Vec2> points(const json& j, const std::string& path);
+/// @brief A triple [x, y, z] of components.
+Vec3 vector3(const json& j, const std::string& path);
+/// @brief A list of [x, y, z] triples, at most limits::kMaxStrokePoints.
+std::vector<Vec3> vectors3(const json& j, const std::string& path);
+/// @brief An object (the section or sub-object at `path`); names the type it got otherwise.
+const json& object(const json& j, const std::string& path);
+
+/// @brief Checks a document's envelope: an object whose keys are schema ("atoll.scene"),
+/// version (1 .. maxVersion), seed (a non-negative integer) and the sections named.
+void checkEnvelope(const json& document, std::initializer_list<const char*> sections, int maxVersion);
 
 /// @brief Calls f(value) when obj has `key` and it is not null.
 template <class F>

@@ -27,7 +27,9 @@ struct PlyMesh {
 /// @throws InputError if positions is not a multiple of 3 or has non-finite values,
 ///         verticesPerFace is not 3 or 4, an index is out of range, a property has the wrong
 ///         length, or a property name is empty, contains white space, or repeats.
-/// @throws IoError if the file cannot be written (message names the path and the reason).
+/// @throws IoError if the file cannot be written or the write is short (the path is a
+///         directory, the disk is full, EFBIG; message names the path and the reason). The
+///         file is written in place (callers wanting atomic replacement rename a temporary).
 void writePly(const std::string& path, const PlyMesh& mesh);
 
 /// @brief Reads a binary little-endian PLY file with the layout writePly writes (vertex

@@ -27,7 +27,10 @@ namespace Atoll::io {
 /// @throws InputError if the grid is empty, a height or the cell size is not finite, the cell
 ///         size is not positive, voxelSize is not positive and finite, bottom is not finite,
 ///         or the volume would need more than 2^30 voxel columns.
-/// @throws IoError if the file cannot be written (message names the path and the reason).
+/// @throws IoError if the file cannot be written or the write is short (the path is a
+///         directory, the disk is full, EFBIG; message names the path and the reason). The
+///         file is written in place: callers wanting atomic replacement write to a temporary
+///         name and rename.
 void writeHeightFieldVdb(const std::string& path, const Grid<float>& height, double voxelSize,
                          double bottom);
 
@@ -65,7 +68,7 @@ VdbSummary readVdbSummary(const std::string& path);
 /// @throws InputError if the list is empty, a name is empty or repeated, a grid pointer is null,
 ///         a grid is empty, its voxel size is not positive and finite, its origin not finite,
 ///         or a value is not finite (message names the grid and the bad value).
-/// @throws IoError if the file cannot be written (message names the path and the reason).
+/// @throws IoError if the file cannot be written or the write is short (as writeHeightFieldVdb).
 void writeDensityVdb(const std::string& path,
                      const std::vector<std::pair<std::string, const Grid3<float>*>>& grids);
 
@@ -73,7 +76,7 @@ void writeDensityVdb(const std::string& path,
 /// it reads back with the same box; values rounded to float), placed like writeDensityVdb.
 /// @throws InputError if the name is empty, the grid empty, its voxel size not positive and
 ///         finite, its origin or a value not finite.
-/// @throws IoError if the file cannot be written.
+/// @throws IoError if the file cannot be written or the write is short (as writeHeightFieldVdb).
 void writeVectorVdb(const std::string& path, const std::string& gridName, const Grid3<Vec3>& grid);
 
 /// @brief Reads the Vec3SGrid or Vec3DGrid `gridName` of a VDB file into a dense grid covering
@@ -81,10 +84,20 @@ void writeVectorVdb(const std::string& path, const std::string& gridName, const 
 /// geometry's origin is the world position of the box's first voxel and voxelSize the
 /// transform's scale; the transform must be an axis-aligned uniform scale plus translation.
 /// Vector values are returned as stored (no change of space).
-/// @throws IoError if the file cannot be read, has no grid of that name, the grid is not a
-///         vector grid, has no active voxel or has a rotated, sheared or non-uniform transform
-///         (messages name the path and the grid).
-/// @throws InputError if the dense box would exceed 2^27 voxels.
+///
+/// The file is checked before OpenVDB reads anything of it: it is read into memory and the
+/// layout of the grid (header, grid descriptors, metadata sizes, transform, topology, leaf
+/// buffers) is walked with every size checked against the bytes present and every ZIP chunk
+/// inflated to the size expected; OpenVDB then reads the grid from those bytes. A truncated or
+/// corrupt file is thus an IoError, never an allocation of what the file claims or a leak.
+/// Supported: file format 222 to 224 (OpenVDB 3 and later) with grid offsets, ZIP, active-mask
+/// or no compression (not Blosc), float/half storage, linear transforms, standard 5-4-3 trees.
+/// @throws IoError if the file cannot be read, is truncated or corrupt, has no grid of that name,
+///         the grid is not a vector grid, has no active voxel, holds a non-finite value, has
+///         active voxels at index coordinates beyond +-2^30, or has a rotated, sheared or
+///         non-uniform transform (messages name the path and the grid).
+/// @throws InputError (field "gridName") if the active box spans more than 2^25 (33554432)
+///         voxels, before the dense copy is allocated; the message gives the extent.
 Grid3<Vec3> readVdbVectorGrid(const std::string& path, const std::string& gridName);
 
 /// @brief Reads the FloatGrid or DoubleGrid `gridName` into a dense grid covering its active
