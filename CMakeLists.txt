@@ -24,9 +24,37 @@ option(ATOLL_WERROR "Treat warnings as errors" OFF)
 option(ATOLL_BUILD_TESTS "Build the native tests" ON)
 option(ATOLL_BUILD_BENCHMARKS "Build the benchmarks" ON)
 option(ATOLL_BUILD_PYTHON "Build the _atoll Python module" ON)
+option(ATOLL_SANITIZE "Compile and link everything with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(ATOLL_FUZZ "Build the libFuzzer targets tests/fuzz/fuzz_*.cpp (clang; needs ATOLL_SANITIZE)" OFF)
+
+# Sanitizer build (scripts/build_sanitized.sh, docs/robustness.md): everything, the engine, the
+# CLI, the tests and the fuzz targets, carries ASan + UBSan; any UB report aborts.
+if(ATOLL_SANITIZE)
+  set(ATOLL_SANITIZER_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=undefined
+      -fno-omit-frame-pointer -g -O1)
+  add_compile_options(${ATOLL_SANITIZER_FLAGS})
+  if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    # Third-party headers excused from single checks (each entry says why).
+    add_compile_options(-fsanitize-ignorelist=${CMAKE_SOURCE_DIR}/tests/sanitizer-ignorelist.txt)
+  endif()
+  add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined)
+endif()
+if(ATOLL_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "ATOLL_FUZZ needs clang (libFuzzer); configure with CXX=clang++")
+  endif()
+  if(NOT ATOLL_SANITIZE)
+    # The engine carries libFuzzer's coverage instrumentation; the sanitizer runtimes supply its
+    # hooks to the executables that are not fuzz targets (CLI, tests).
+    message(FATAL_ERROR "ATOLL_FUZZ needs ATOLL_SANITIZE=ON")
+  endif()
+endif()
 
 add_subdirectory(native)
 if(ATOLL_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests/native)
+endif()
+if(ATOLL_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

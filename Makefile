@@ -1,5 +1,5 @@
 # Convenience targets; every one does its own setup.
-.PHONY: all build test demo bench extension clean
+.PHONY: all build test fuzz demo bench extension clean
 
 all: build
 
@@ -8,6 +8,10 @@ build:
 
 test:
 	bash scripts/test.sh
+
+# The long fuzzing run: an hour per target under ASan + UBSan (docs/robustness.md).
+fuzz:
+	bash scripts/setup.sh && bash scripts/fuzz.sh 3600
 
 demo:
 	bash scripts/demo.sh
@@ -19,4 +23,4 @@ extension: build
 	.venv/bin/python scripts/build_extension.py
 
 clean:
-	rm -rf build dist output
+	rm -rf build build-san dist output

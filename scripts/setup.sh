@@ -10,6 +10,7 @@ DEBIAN_PACKAGES=(
   libopenvdb-dev libboost-iostreams-dev libopenexr-dev libembree-dev libglm-dev libtbb-dev
   pybind11-dev nlohmann-json3-dev libcli11-dev libgtest-dev libbenchmark-dev libpng-dev zlib1g-dev
   python3-venv patchelf zip
+  clang libclang-rt-14-dev llvm
   libx11-6 libxrender1 libxxf86vm1 libxfixes3 libxi6 libxkbcommon0 libsm6 libice6 libgl1 libegl1 libgomp1
 )
 
