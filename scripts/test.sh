@@ -22,6 +22,11 @@ if [ "${ATOLL_SKIP_SANITIZED:-0}" != "1" ]; then
   ASAN_OPTIONS="${ASAN_OPTIONS:-halt_on_error=1:abort_on_error=1:print_stacktrace=1:detect_leaks=1:intercept_tls_get_addr=0}" \
   UBSAN_OPTIONS="${UBSAN_OPTIONS:-halt_on_error=1:print_stacktrace=1}" \
     ctest --test-dir "${ATOLL_SAN_BUILD_DIR:-build-san}" --output-on-failure -j 2
+  echo "== the bad-input corpus through the sanitizer build's CLI"
+  ASAN_OPTIONS="${ASAN_OPTIONS:-halt_on_error=1:abort_on_error=1:print_stacktrace=1:detect_leaks=1:intercept_tls_get_addr=0}" \
+  UBSAN_OPTIONS="${UBSAN_OPTIONS:-halt_on_error=1:print_stacktrace=1}" \
+  ATOLL_CLI="${ATOLL_SAN_BUILD_DIR:-build-san}/bin/atoll" ATOLL_SKIP_PYTHON_API=1 ATOLL_BAD_INPUT_TIME_LIMIT=20 \
+  ATOLL_BAD_INPUT_MEMORY_GB=0 .venv/bin/python -m pytest tests/python/test_bad_inputs.py -q -p no:cacheprovider -k test_cli_refuses
   echo "== fuzzing, 20 s per target (scripts/fuzz.sh)"
   bash scripts/fuzz.sh 20
 fi
