@@ -79,6 +79,7 @@ def save_scene(scene, path):
     replaces the file only when complete: a bad scene or a failed write leaves it as it was.
     """
     text = _atoll.normalize_scene_json(_to_json(scene)) + "\n"
+    _atoll.island_grid(text)  # every value, not only the syntax
     path = os.fspath(path)
     with staged_files(os.path.dirname(os.path.abspath(path))) as out:
         with open(out.stage(os.path.basename(path)), "w", encoding="utf-8") as f:
