@@ -2,7 +2,7 @@
 /// @brief libFuzzer target: whole erosion runs (erosion::runErosionScene), capped to little
 /// work. The scene is resolved first (resolveErosionScene: preset + overrides, validated); the
 /// caps are then written into the input's erosion section as overrides, from the resolved
-/// values: at most 20 particles, 2 iterations, 48 terrain cells per axis, Stable Fluids of at
+/// values: at most 20 particles, 2 iterations, 20 ground contacts each, 48 terrain cells per axis, Stable Fluids of at
 /// most 16 cells per axis and 4 steps, an island of at most 48 x 48 samples. Terrains of kind
 /// "mesh" with a "mesh" path and flows of kind "vdb" are left: they read files and fail cleanly
 /// when the path does not exist.
@@ -19,7 +19,7 @@ namespace {
 using json = nlohmann::json;
 
 constexpr long kMaxParticles = 20, kMaxIterations = 2, kMaxTerrainCells = 48, kMaxFluidCells = 16,
-               kMaxFluidSteps = 4, kMaxSteps = 1000, kMaxTrajectories = 2, kMaxIslandSamples = 48;
+               kMaxFluidSteps = 4, kMaxSteps = 1000, kMaxBounces = 20, kMaxTrajectories = 2, kMaxIslandSamples = 48;
 
 long capped(const json& j, const char* key, long fallback, long cap) {
   const auto it = j.find(key);
@@ -45,6 +45,9 @@ std::string cappedScene(const json& input, const json& resolved) {
   e["particles"] = capped(params, "particles", kMaxParticles, kMaxParticles);
   e["iterations"] = capped(params, "iterations", kMaxIterations, kMaxIterations);
   e["max_steps"] = capped(params, "max_steps", kMaxSteps, kMaxSteps);
+  // A particle's ball can cover the whole capped terrain (a 5 m radius on 0.2 m voxels): its
+  // contacts then cost the terrain's voxels each, so their number is capped too.
+  e["max_bounces"] = capped(params, "max_bounces", kMaxBounces, kMaxBounces);
   e["record_trajectories"] = capped(params, "record_trajectories", 0, kMaxTrajectories);
 
   const json terrain = resolved.value("terrain", json::object());

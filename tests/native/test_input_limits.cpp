@@ -136,6 +136,14 @@ TEST(DocumentLimits, NumbersNoDoubleHoldsAndDuplicateKeysAreRefusedWithTheirPosi
             "island.water_level: is given twice");
   EXPECT_EQ(refusal([] { io::parseScene(R"({"island": {"rings": [{"region": "island", "region": "beach"}]}})"); }),
             "island.rings[0].region: is given twice");
+  // A list longer than any stroke is refused while it is read, before the rest is parsed.
+  std::string ring = R"({"island": {"rings": [{"region": "island", "points": [)";
+  for (int k = 0; k < 100001; ++k) ring += "[1, 2],";
+  ring += "[1, 2]]}]}}";
+  double seconds = 0.0;
+  EXPECT_EQ(refusal([&] { io::parseScene(ring); }, &seconds),
+            "island.rings[0].points: has 100001 or more elements, at most 100000 (the most points of a stroke)");
+  EXPECT_LT(seconds, 1.0);
   const std::string big(limits::kMaxDocumentBytes + 1, ' ');
   EXPECT_TRUE(startsWith(refusal([&] { io::parseScene(big); }), "scene: is 67108865 bytes long, at most 67108864"));
 }
@@ -179,6 +187,10 @@ TEST(ErosionLimits, RunsBeyondTheLimitsAreRefusedBeforeTheyStart) {
   EXPECT_TRUE(startsWith(erosionRefusal(rain({{"terrain", {{"cell_size", 1e308}}}})), "erosion.terrain.cell_size: "));
   EXPECT_TRUE(startsWith(erosionRefusal(rain({{"terrain", {{"cell_size", 1e6}}}})), "erosion.terrain.cell_size: 1e+06 m cells"));
   EXPECT_TRUE(startsWith(erosionRefusal(rain({{"terrain", {{"cells", {100000, 100000}}}}})), "erosion.terrain.cells[0]: must be in [2, 8192]"));
+
+  // A radius covering the whole terrain makes every contact cost every voxel.
+  json wind = {{"erosion", {{"preset", "wind"}, {"particles", 100000}, {"iterations", 10}, {"particle", {{"radius", 5.0}}}}}};
+  EXPECT_TRUE(startsWith(erosionRefusal(wind), "erosion.particle.radius: 2e+08 ground contacts at most")) << erosionRefusal(wind);
 
   json fluids = {{"erosion", {{"preset", "underwater"}, {"terrain", {{"cells", {24, 24}}}}}}};
   fluids["erosion"]["flow"] = {{"water", {{"kind", "stable_fluids"}, {"inflow", {1, 0, 0}}, {"cells", {2000, 2000, 200}}}}};

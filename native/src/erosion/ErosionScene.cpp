@@ -481,6 +481,35 @@ std::unique_ptr<Emitter> buildEmitter(const json& e, const terrain::ErodibleTerr
   throw InputError(p + ".kind", "'" + kind + "' is not an emitter (rain, source, coast, surface, stroke)");
 }
 
+// The most cells (2D terrains) or voxels the run can change, against limits::kMaxContactWork:
+// every particle using all its ground contacts, each changing the cells of its ball.
+void checkContactWork(const ErosionParams& P, const Built& b) {
+  double cell = 0.0, cells = 0.0;
+  int dims = 0;
+  if ((b.heightField || b.layered) && b.heights) {
+    const GridGeometry& g = b.heights->geometry();
+    cell = std::min(g.cellSize.x, g.cellSize.y);
+    cells = double(g.nx) * g.ny;
+    dims = 2;
+  } else if (b.densityVoxels || b.binaryVoxels) {
+    cell = b.voxels.voxelSize;
+    cells = double(b.voxels.nx) * b.voxels.ny * b.voxels.nz;
+    dims = 3;
+  }
+  if (dims == 0 || !(cell > 0.0)) return;  // meshes and implicit terrains change a bounded set per contact
+  const double radius = std::max(P.particle.radius, P.particle.radiusMax);
+  const double ball = std::min(std::pow(2.0 * radius / cell + 1.0, dims), cells);
+  const double contacts = double(P.particlesPerIteration) * P.iterations * P.maxBounces;
+  if (contacts * ball > limits::kMaxContactWork) {
+    const bool radiusIsTheCause = ball > 1000.0;
+    throw InputError(radiusIsTheCause ? "erosion.particle.radius" : "erosion.particles",
+                     valueText(contacts) + " ground contacts at most (particles x iterations x max_bounces), each changing up to " +
+                         valueText(ball) + " cells (a radius of " + valueText(radius) + " m on " + valueText(cell) +
+                         " m cells), are " + valueText(contacts * ball) + " cell updates, more than " +
+                         valueText(limits::kMaxContactWork) + "; use fewer particles or contacts, or a smaller radius");
+  }
+}
+
 // Heights of the top surface of the terrain as it is now.
 Grid<float> surfaceHeights(const Built& b) {
   if (b.heightField) return b.heightField->heights();
@@ -719,6 +748,7 @@ ErosionOutcome runErosionSceneUnguarded(const std::string& sceneJson, const Grid
   Built b = buildTerrain(merged.value("terrain", json::object()), sceneJson, givenHeight, givenMesh, params.seed,
                          params.waterLevel);
   out.representation = b.representation;
+  checkContactWork(params, b);
   reportProgress(job, 0.02);
   const std::unique_ptr<Emitter> emitter = buildEmitter(merged.value("emitter", json::object()), *b.ground, params.waterLevel);
   json flow = merged.value("flow", json::object());

@@ -107,18 +107,28 @@ public:
         break;
       }
       case json::parse_event_t::value:
-        if (!frames_.empty() && frames_.back().isArray) ++frames_.back().index;
+        countElement();
         break;
       case json::parse_event_t::object_end:
       case json::parse_event_t::array_end:
         frames_.pop_back();
-        if (!frames_.empty() && frames_.back().isArray) ++frames_.back().index;
+        countElement();
         break;
     }
     return true;
   }
 
 private:
+  // No list in a scene is longer than a stroke: a longer one is refused while it is read.
+  void countElement() {
+    if (frames_.empty() || !frames_.back().isArray) return;
+    if (++frames_.back().index > limits::kMaxStrokePoints) {
+      std::string p = path();
+      p.erase(p.rfind('['));
+      throw InputError(p.empty() ? "scene" : p, "has " + std::to_string(limits::kMaxStrokePoints + 1) + " or more elements, at most " +
+                              std::to_string(limits::kMaxStrokePoints) + " (the most points of a stroke)");
+    }
+  }
   struct Frame {
     bool isArray;
     std::size_t index;
@@ -129,9 +139,12 @@ private:
     std::string p;
     for (const Frame& f : frames_) {
       if (f.isArray) {
-        p += "[" + std::to_string(f.index) + "]";
+        p += '[';
+        p += std::to_string(f.index);
+        p += ']';
       } else {
-        p += (p.empty() ? "" : ".") + f.key;
+        if (!p.empty()) p += '.';
+        p += f.key;
       }
     }
     return p;

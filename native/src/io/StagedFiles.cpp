@@ -18,8 +18,7 @@ namespace {
 std::atomic<unsigned> stagedCounter{0};
 }  // namespace
 
-StagedFiles::StagedFiles(std::string folder) : folder_(std::move(folder)) {
-  if (folder_.empty()) folder_ = ".";
+StagedFiles::StagedFiles(std::string folder) : folder_(folder.empty() ? std::string(".") : std::move(folder)) {
   std::error_code ec;
   if (fs::exists(folder_, ec)) {
     if (!fs::is_directory(folder_, ec)) throw IoError("output folder '" + folder_ + "' exists and is not a folder");

@@ -44,6 +44,9 @@ inline constexpr double kMaxFluidCells = 4194304.0;
 inline constexpr int kMaxFluidSteps = 10000;
 /// @brief Triangles of a mesh terrain (2^22).
 inline constexpr double kMaxMeshTriangles = 4194304.0;
+/// @brief Terrain cells (or voxels) an erosion run may change at most: every particle using all
+/// its ground contacts, each changing the cells of its ball (about 100 s on two cores).
+inline constexpr double kMaxContactWork = 1e11;
 /// @brief Share of the machine's physical memory one run may plan to use.
 inline constexpr double kMemoryShare = 0.5;
 
