@@ -16,7 +16,6 @@ namespace Atoll::io::json_fields {
 namespace {
 std::string typeName(const json& j) { return j.type_name(); }
 
-
 // Line and column (from 1) of byte `at` of `text`.
 std::string position(const std::string& text, std::size_t at) {
   std::size_t line = 1, column = 1;
@@ -58,7 +57,7 @@ void scanDocument(const std::string& text) {
       --depth;
     } else if (c == '-' || (c >= '0' && c <= '9')) {
       std::size_t end = k;
-      while (end < text.size() && std::strchr("0123456789+-.eE", text[end]) != nullptr && text[end] != '\0') ++end;
+      while (end < text.size() && text[end] != '\0' && std::strchr("0123456789+-.eE", text[end]) != nullptr) ++end;
       const std::string token = text.substr(k, std::min<std::size_t>(end - k, 64));
       errno = 0;
       const double v = std::strtod(token.c_str(), nullptr);
