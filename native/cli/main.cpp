@@ -139,8 +139,9 @@ int runValidate(const std::string& path) {
     std::printf("%s: valid island (grid %dx%d, cell %.3g m)\n", path.c_str(), grid.nx, grid.ny, grid.cellSize.x);
   }
   if (doc.contains("erosion")) {
-    Atoll::erosion::resolveErosionScene(text);
-    std::printf("%s: valid erosion section\n", path.c_str());
+    const Atoll::erosion::ErosionOutcome o = Atoll::erosion::checkErosionScene(text);
+    std::printf("%s: valid erosion section (preset '%s' on a %s terrain)\n", path.c_str(), o.preset.c_str(),
+                o.representation.c_str());
   }
   return 0;
 }

@@ -426,6 +426,25 @@ def validate_cases(S):
     ]
     for name, doc, path, value in picks:
         add(f"validate/{name}.json", doc, run=["validate"], path=path, value=value, python="validate_scene")
+    # `atoll validate` builds what an erosion run needs (terrain, emitter, flows) without a particle:
+    # what the run would refuse, validate refuses too.
+    E = erosion_base()
+    stroke = {"kind": "strokes", "strokes": [{"points": [[0, 0, 10], [10, 2147483647, 10]], "width": 5}]}
+    erosion_picks = [
+        ("erosion_cells_100000", set_at(E, "erosion.terrain.cells", [100000, 24]), "erosion.terrain.cells[0]", "100000"),
+        ("erosion_cell_size_huge", set_at(E, "erosion.terrain.cell_size", HUGE), "erosion.terrain.cell_size", "1e+308"),
+        ("erosion_source_jitter_negative",
+         set_at(E, "erosion.emitter", {"kind": "source", "position": [5, 5], "jitter": -1}), "erosion.emitter.jitter", "-1"),
+        ("erosion_fluid_cells_2000",
+         set_at(E, "erosion.flow", {"water": {"kind": "stable_fluids", "inflow": [1, 0, 0], "cells": [2000, 2000, 200]}}),
+         "erosion.flow.water.cells[0]", "2000"),
+        ("erosion_air_stroke_far", set_at(E, "erosion.flow", {"air": stroke}), "erosion.flow.air.strokes[0].points[1][1]",
+         "2.14748e+09"),
+        ("erosion_contact_work", set_at(erosion_base("wind", particles=100000, iterations=10), "erosion.particle", {"radius": 5.0}),
+         "erosion.particle.radius", "5"),
+    ]
+    for name, doc, path, value in erosion_picks:
+        add(f"validate/{name}.json", doc, run=["validate"], path=path, value=value, python=None)
 
 
 def erosion_cases(S):

@@ -200,6 +200,20 @@ TEST(ErosionLimits, RunsBeyondTheLimitsAreRefusedBeforeTheyStart) {
   EXPECT_TRUE(startsWith(erosionRefusal(fluids), "erosion.flow.water.steps: must be in [1, 10000]")) << erosionRefusal(fluids);
 }
 
+TEST(ErosionLimits, CheckingASceneFindsWhatARunWouldRefuse) {
+  // Terrain, emitter and flow problems are found without running a particle.
+  json s = {{"erosion", {{"preset", "rain"}, {"terrain", {{"cells", {24, 24}}}}}}};
+  EXPECT_EQ(refusal([&] { erosion::checkErosionScene(s.dump()); }), "no error");
+  s["erosion"]["terrain"]["cells"] = {100000, 24};
+  EXPECT_TRUE(startsWith(refusal([&] { erosion::checkErosionScene(s.dump()); }), "erosion.terrain.cells[0]: "));
+  s["erosion"]["terrain"]["cells"] = {24, 24};
+  s["erosion"]["emitter"] = {{"kind", "source"}, {"position", {5, 5}}, {"jitter", -1}};
+  EXPECT_TRUE(startsWith(refusal([&] { erosion::checkErosionScene(s.dump()); }), "erosion.emitter.jitter: "));
+  const erosion::ErosionOutcome ok = erosion::checkErosionScene(R"({"erosion": {"preset": "karst"}})");
+  EXPECT_EQ(ok.representation, "binary_voxels");
+  EXPECT_EQ(ok.report.particles, 0u);
+}
+
 TEST(ErosionLimits, EngineObjectsErrorsAreNamedAtTheirScenePath) {
   json s = {{"erosion", {{"preset", "rain"}, {"terrain", {{"cells", {24, 24}}}}, {"emitter", {{"kind", "source"}, {"position", {5, 5}}, {"jitter", -1}}}}}};
   EXPECT_TRUE(startsWith(erosionRefusal(s), "erosion.emitter.jitter: ")) << erosionRefusal(s);

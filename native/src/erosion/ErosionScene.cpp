@@ -696,7 +696,7 @@ Grid3<float> widen(const Grid3<std::uint8_t>& g) {
 
 std::string resolveErosionSceneUnguarded(const std::string& sceneJson);
 ErosionOutcome runErosionSceneUnguarded(const std::string& sceneJson, const Grid<float>* givenHeight, JobControl* job,
-                                        const mesh::TriangleMesh* givenMesh);
+                                        const mesh::TriangleMesh* givenMesh, bool runParticles = true);
 
 // Every nlohmann exception (a type it cannot convert, a missing key) becomes a scene error, and
 // an allocation that still fails despite the estimates becomes one naming the section.
@@ -722,6 +722,10 @@ ErosionOutcome runErosionScene(const std::string& sceneJson, const Grid<float>* 
   return guarded([&] { return runErosionSceneUnguarded(sceneJson, givenHeight, job, givenMesh); });
 }
 
+ErosionOutcome checkErosionScene(const std::string& sceneJson) {
+  return guarded([&] { return runErosionSceneUnguarded(sceneJson, nullptr, nullptr, nullptr, false); });
+}
+
 namespace {
 
 std::string resolveErosionSceneUnguarded(const std::string& sceneJson) {
@@ -734,7 +738,7 @@ std::string resolveErosionSceneUnguarded(const std::string& sceneJson) {
 }
 
 ErosionOutcome runErosionSceneUnguarded(const std::string& sceneJson, const Grid<float>* givenHeight, JobControl* job,
-                                        const mesh::TriangleMesh* givenMesh) {
+                                        const mesh::TriangleMesh* givenMesh, bool runParticles) {
   const json scene = parseJsonText(sceneJson);
   const json merged = resolve(scene);
   ErosionParams params;
@@ -758,6 +762,7 @@ ErosionOutcome runErosionSceneUnguarded(const std::string& sceneJson, const Grid
   RefreshedFlow air, water;
   air.reset(buildFlow(airSpec, "erosion.flow.air", b, params.waterLevel));
   water.reset(buildFlow(waterSpec, "erosion.flow.water", b, params.waterLevel));
+  if (!runParticles) return out;  // checked: everything the run needs is built
   int refreshes = 0;
   auto refresh = [&](int iteration) {
     if (iteration == 0) return;

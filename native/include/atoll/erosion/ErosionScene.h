@@ -46,6 +46,12 @@ struct ErosionOutcome {
 ErosionOutcome runErosionScene(const std::string& sceneJson, const Grid<float>* givenHeight = nullptr,
                                JobControl* job = nullptr, const mesh::TriangleMesh* givenMesh = nullptr);
 
+/// @brief Checks everything a run of the scene's erosion section needs without running a
+/// particle: the parameters, the terrain, the emitter and the flows are built (Stable Fluids
+/// simulated, an island generated), so a scene it accepts is one the engine can run. Returns
+/// the preset, representation and resolved scene; throws like runErosionScene.
+ErosionOutcome checkErosionScene(const std::string& sceneJson);
+
 /// @brief The preset merged with the overrides of a scene's erosion section, as JSON text,
 /// validated (for the CLI's and the add-on's "show resolved parameters").
 std::string resolveErosionScene(const std::string& sceneJson);
