@@ -48,7 +48,7 @@ inline void clampedAxis(double x, int n, int& i0, double& f) {
     f = 0.0;
     return;
   }
-  const double c = std::clamp(x, 0.0, n - 1.0);
+  const double c = x >= 0.0 ? std::min(x, n - 1.0) : 0.0;  // NaN too: never an int from NaN
   i0 = std::min(static_cast<int>(c), n - 2);
   f = c - i0;
 }

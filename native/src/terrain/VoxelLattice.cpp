@@ -186,7 +186,7 @@ VoxelBall VoxelLattice::ball(const Vec3& center, double radius) const {
   const Vec3 u = (center - g_.origin) * inv_;
   int base[3], q[3];
   for (int axis = 0; axis < 3; ++axis) {
-    const double v = std::clamp(u[axis], -1e9, 1e9);
+    const double v = u[axis] >= -1e9 ? std::min(u[axis], 1e9) : -1e9;  // NaN too: never an int from NaN
     double whole = std::floor(v);
     double frac = std::nearbyint((v - whole) * kSnap);
     if (frac >= kSnap) {
