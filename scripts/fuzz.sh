@@ -74,10 +74,14 @@ for t in "${TARGETS[@]}"; do
 
   # 2. Fuzzing.
   log="$LOGS/$t.log"
-  count_artifacts() { ls "$art" | grep -vc '^regression-' || true; }
+  # slow-unit-* are inputs libFuzzer found slower than 10 s without reaching the timeout: listed,
+  # not failures (under ASan and a loaded machine a legitimate run can take that long).
+  count_artifacts() { ls "$art" | grep -v '^regression-' | grep -vc '^slow-unit-' || true; }
+  slow_before=$(ls "$art" | grep -c '^slow-unit-' || true)
   before=$(count_artifacts)
   set +e
-  timeout -s KILL $((SECS * 2 + 300)) "$bin" "${COMMON[@]}" "${extra[@]}" -max_total_time="$SECS" \
+  # The watchdog allows a second per corpus file for libFuzzer's first pass over a grown corpus.
+  timeout -s KILL $((SECS * 2 + 300 + $(ls "$work" | wc -l))) "$bin" "${COMMON[@]}" "${extra[@]}" -max_total_time="$SECS" \
     -print_final_stats=1 -artifact_prefix="$art/" "$work" >"$log" 2>&1
   rc=$?
   set -e
@@ -90,6 +94,10 @@ for t in "${TARGETS[@]}"; do
     findings+=("$t: fuzzing found: $(summary "$log"); artifact: ${new:+$art/$new} (log: $log)")
   elif [ "$(count_artifacts)" -gt "$before" ]; then
     findings+=("$t: new artifacts in $art (log: $log)")
+  fi
+  slow_after=$(ls "$art" | grep -c '^slow-unit-' || true)
+  if [ "$slow_after" -gt "$slow_before" ]; then
+    echo "   slow inputs (over 10 s, not a timeout): $((slow_after - slow_before)) new in $art/slow-unit-*"
   fi
 done
 
