@@ -705,8 +705,7 @@ auto guarded(F&& f) -> decltype(f()) {
   try {
     return f();
   } catch (const json::exception& e) {
-    std::string m = e.what();
-    if (m.rfind("[json.exception.", 0) == 0 && m.find("] ") != std::string::npos) m = m.substr(m.find("] ") + 2);
+    const std::string m = plainMessage(e.what());
     throw InputError("erosion", "has a value of the wrong kind: " + m);
   } catch (const std::bad_alloc&) {
     throw InputError("erosion", "ran out of memory building or running the terrain; use fewer cells, voxels or particles");

@@ -68,27 +68,6 @@ void scanDocument(const std::string& text) {
   }
 }
 
-// nlohmann's messages without their "[json.exception.parse_error.101] " prefix.
-std::string plainMessage(const char* what) {
-  std::string m(what);
-  if (m.rfind("[json.exception.", 0) == 0) {
-    const std::size_t close = m.find("] ");
-    if (close != std::string::npos) m = m.substr(close + 2);
-  }
-  // The parser quotes what it last read, which may be any bytes: keep the message printable
-  // and valid UTF-8 (Python decodes it).
-  std::string out;
-  for (unsigned char c : m) {
-    if (c >= 0x20 && c < 0x7f) {
-      out += static_cast<char>(c);
-    } else {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\x%02x", c);
-      out += buf;
-    }
-  }
-  return out;
-}
 
 // The JSON path of the value being parsed, for duplicate keys: object keys and array indices.
 class PathTracker {
@@ -152,6 +131,28 @@ private:
 };
 
 }  // namespace
+
+// nlohmann's messages without their "[json.exception.parse_error.101] " prefix.
+std::string plainMessage(const char* what) {
+  std::string m(what);
+  if (m.rfind("[json.exception.", 0) == 0) {
+    const std::size_t close = m.find("] ");
+    if (close != std::string::npos) m = m.substr(close + 2);
+  }
+  // The parser quotes what it last read, which may be any bytes: keep the message printable
+  // and valid UTF-8 (Python decodes it).
+  std::string out;
+  for (unsigned char c : m) {
+    if (c >= 0x20 && c < 0x7f) {
+      out += static_cast<char>(c);
+    } else {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02x", c);
+      out += buf;
+    }
+  }
+  return out;
+}
 
 // What a message shows of a bad value: a number as %g, a short string quoted, else its type.
 std::string shown(const json& j) {

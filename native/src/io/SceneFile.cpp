@@ -155,8 +155,7 @@ Scene parseScene(const std::string& text) {
   try {
     return parseSceneUnguarded(text);
   } catch (const json::exception& e) {  // a value of a kind the reader did not expect
-    std::string m = e.what();
-    if (m.rfind("[json.exception.", 0) == 0 && m.find("] ") != std::string::npos) m = m.substr(m.find("] ") + 2);
+    const std::string m = plainMessage(e.what());
     throw InputError("island", "has a value of the wrong kind: " + m);
   }
 }

@@ -14,6 +14,8 @@ namespace Atoll::io::json_fields {
 
 using nlohmann::json;
 
+/// @brief An nlohmann exception's message without its "[json.exception.…] " prefix, printable.
+std::string plainMessage(const char* what);
 /// @brief Parses JSON text; InputError("scene", ...) with the parser's message if it is not JSON.
 json parseJsonText(const std::string& text);
 /// @brief Throws InputError unless `obj` is an object whose keys are all in `keys`.
