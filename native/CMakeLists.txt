@@ -1,6 +1,5 @@
-list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB /usr/local/lib/cmake/OpenVDB)
 find_package(TBB REQUIRED CONFIG)
-find_package(OpenVDB REQUIRED)
+include(${CMAKE_SOURCE_DIR}/cmake/AtollOpenVDB.cmake)
 find_package(OpenEXR REQUIRED CONFIG)
 find_package(embree 3 REQUIRED CONFIG)
 find_package(glm REQUIRED CONFIG)
@@ -14,15 +13,6 @@ if(ATOLL_WERROR)
   list(APPEND ATOLL_WARNINGS -Werror)
 endif()
 
-# One folder per layer/engine; each adds its sources by glob so the layout is the build.
-file(GLOB ATOLL_SOURCES CONFIGURE_DEPENDS
-  ${CMAKE_CURRENT_SOURCE_DIR}/src/core/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/src/terrain/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/src/island/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/src/erosion/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/src/mesh/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/src/io/*.cpp)
-
 # Presets are data (presets/erosion/*.json), compiled in so every front end has them.
 file(GLOB ATOLL_PRESET_FILES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/presets/erosion/*.json)
 set(ATOLL_PRESET_ENTRIES "")
@@ -33,17 +23,51 @@ foreach(f ${ATOLL_PRESET_FILES})
   set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${f})
 endforeach()
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/src/io/PresetData.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/PresetData.cpp @ONLY)
-list(APPEND ATOLL_SOURCES ${CMAKE_CURRENT_BINARY_DIR}/generated/PresetData.cpp)
 
-add_library(atoll_engine STATIC ${ATOLL_SOURCES})
-target_include_directories(atoll_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_compile_options(atoll_engine PRIVATE ${ATOLL_WARNINGS})
-target_link_libraries(atoll_engine
-  PUBLIC TBB::tbb nlohmann_json::nlohmann_json glm::glm
-  PRIVATE OpenVDB::openvdb OpenEXR::OpenEXR PNG::PNG ZLIB::ZLIB ${CMAKE_DL_LIBS})
+# One static library per layer, one folder each (docs/architecture.md), linked in one direction:
+#   core -> terrain, flow, mesh -> island, erosion -> io -> pipeline -> bindings, CLI
+# A layer compiles against its own headers and those of the layers it links, and no others:
+# each sees native/include through a folder of its own that holds links to the allowed
+# include/atoll/<layer> folders only, so an upward #include fails to compile
+# (tests/native/layers checks that it does).
+set(ATOLL_LAYER_ROOT ${CMAKE_CURRENT_BINARY_DIR}/layers)
+function(atoll_layer name)
+  cmake_parse_arguments(L "" "" "USES;PRIVATE_LIBS;PUBLIC_LIBS;EXTRA_SOURCES" ${ARGN})
+  file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${name}/*.cpp)
+  add_library(atoll_${name} STATIC ${sources} ${L_EXTRA_SOURCES})
+  set(root ${ATOLL_LAYER_ROOT}/${name})
+  file(MAKE_DIRECTORY ${root}/atoll)
+  if(NOT EXISTS ${root}/atoll/${name})
+    file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR}/include/atoll/${name} ${root}/atoll/${name} SYMBOLIC)
+  endif()
+  target_include_directories(atoll_${name} PUBLIC ${root})
+  target_compile_options(atoll_${name} PRIVATE ${ATOLL_WARNINGS})
+  set(uses)
+  foreach(u ${L_USES})
+    list(APPEND uses atoll_${u})
+  endforeach()
+  target_link_libraries(atoll_${name} PUBLIC ${uses} ${L_PUBLIC_LIBS} PRIVATE ${L_PRIVATE_LIBS})
+  set_property(GLOBAL APPEND PROPERTY ATOLL_LAYERS atoll_${name})
+endfunction()
+
+atoll_layer(core PUBLIC_LIBS TBB::tbb glm::glm)
 # Embree is opened at run time with dlopen (see src/terrain/EmbreeLibrary.cpp) so that
 # the rtc* symbols of Blender's own Embree can never be interposed; only its headers are used.
-target_include_directories(atoll_engine PRIVATE ${EMBREE_INCLUDE_DIRS})
+atoll_layer(terrain USES core PRIVATE_LIBS ${CMAKE_DL_LIBS})
+target_include_directories(atoll_terrain PRIVATE ${EMBREE_INCLUDE_DIRS})
+atoll_layer(flow USES core)
+atoll_layer(mesh USES core PRIVATE_LIBS OpenVDB::openvdb)  # mesh/IsoSurface.cpp: volumeToMesh
+atoll_layer(island USES core)
+atoll_layer(erosion USES core terrain flow mesh)
+atoll_layer(io USES core terrain flow mesh island erosion
+  PUBLIC_LIBS nlohmann_json::nlohmann_json
+  PRIVATE_LIBS OpenVDB::openvdb OpenEXR::OpenEXR PNG::PNG ZLIB::ZLIB  # ZLIB: Vdb.cpp inflates ZIP chunks to check them
+  EXTRA_SOURCES ${CMAKE_CURRENT_BINARY_DIR}/generated/PresetData.cpp)
+atoll_layer(pipeline USES io)
+
+# Everything, for the front ends, the tests and the benchmarks.
+add_library(atoll_engine INTERFACE)
+target_link_libraries(atoll_engine INTERFACE atoll_pipeline)
 
 add_executable(atoll_cli cli/main.cpp)
 set_target_properties(atoll_cli PROPERTIES OUTPUT_NAME atoll RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
@@ -65,13 +89,19 @@ if(ATOLL_BUILD_PYTHON)
   target_link_options(_atoll PRIVATE
     -Wl,--exclude-libs,ALL
     -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/python/exports.map)
-  # The pure-Python package is copied beside the module so build/python is importable.
-  file(GLOB ATOLL_PY_FILES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/python/atoll/*.py)
+  # The pure-Python package (and its typed stubs) is copied beside the module so build/python is
+  # importable; each file is copied again whenever it changes, whether or not _atoll relinks.
+  file(GLOB ATOLL_PY_FILES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/python/atoll/*.py ${CMAKE_SOURCE_DIR}/python/atoll/*.pyi
+       ${CMAKE_SOURCE_DIR}/python/atoll/py.typed)
+  set(ATOLL_PY_COPIES)
   foreach(f ${ATOLL_PY_FILES})
     get_filename_component(n ${f} NAME)
-    add_custom_command(TARGET _atoll POST_BUILD
-      COMMAND ${CMAKE_COMMAND} -E copy_if_different ${f} ${ATOLL_PY_DIR}/${n})
+    add_custom_command(OUTPUT ${ATOLL_PY_DIR}/${n} DEPENDS ${f}
+      COMMAND ${CMAKE_COMMAND} -E copy ${f} ${ATOLL_PY_DIR}/${n} VERBATIM)
+    list(APPEND ATOLL_PY_COPIES ${ATOLL_PY_DIR}/${n})
   endforeach()
+  add_custom_target(atoll_python_package ALL DEPENDS ${ATOLL_PY_COPIES})
+  add_dependencies(_atoll atoll_python_package)
 endif()
 
 if(ATOLL_BUILD_BENCHMARKS)

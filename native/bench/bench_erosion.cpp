@@ -8,7 +8,7 @@
 #include <string>
 
 #include "atoll/erosion/Emitters.h"
-#include "atoll/erosion/ErosionScene.h"
+#include "atoll/pipeline/SceneRun.h"
 #include "atoll/erosion/InitialTerrains.h"
 #include "atoll/terrain/HeightFieldTerrain.h"
 
@@ -22,7 +22,7 @@ void ErosionPreset(benchmark::State& state) {
   const std::string scene = nlohmann::json{{"erosion", {{"preset", name}}}}.dump();
   std::uint64_t steps = 0;
   for (auto _ : state) {
-    const auto outcome = Atoll::erosion::runErosionScene(scene);
+    const auto outcome = Atoll::pipeline::runErosionScene(scene);
     steps += outcome.report.steps;
     benchmark::DoNotOptimize(outcome.report.volumeAfter);
   }
@@ -41,7 +41,7 @@ void ErosionHeightFieldSteps(benchmark::State& state) {
   const std::string text = scene.dump();
   std::uint64_t steps = 0;
   for (auto _ : state) {
-    const auto outcome = Atoll::erosion::runErosionScene(text);
+    const auto outcome = Atoll::pipeline::runErosionScene(text);
     steps += outcome.report.steps;
   }
   state.counters["steps/s"] = benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsRate);
@@ -77,7 +77,7 @@ void ErosionMeshRain(benchmark::State& state) {
   const std::string scene = R"({"erosion": {"preset": "rain", "terrain": {"representation": "mesh"}}})";
   std::uint64_t steps = 0;
   for (auto _ : state) {
-    const auto outcome = Atoll::erosion::runErosionScene(scene);
+    const auto outcome = Atoll::pipeline::runErosionScene(scene);
     steps += outcome.report.steps;
     benchmark::DoNotOptimize(outcome.report.volumeAfter);
   }

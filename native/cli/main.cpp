@@ -4,6 +4,7 @@
 //   atoll validate SCENE.json                             check a scene file and report the first problem
 //   atoll erode [SCENE.json] [--preset NAME] [-o DIR]     erode a terrain (preset's or the scene's) and write it
 //   atoll presets                                          list the erosion presets
+//   atoll run SCENE.json [-o DIR] [--stem NAME]           run every section of a scene in order and write them
 #include <CLI/CLI.hpp>
 #include <tbb/global_control.h>
 
@@ -19,20 +20,18 @@
 
 #include "atoll/core/Error.h"
 #include "atoll/core/Limits.h"
-#include "atoll/erosion/ErosionScene.h"
-#include "atoll/io/Exr.h"
-#include "atoll/io/Ply.h"
-#include "atoll/io/Presets.h"
-#include "atoll/io/Vdb.h"
+#include "atoll/io/ErosionFiles.h"
 #include "atoll/io/IslandFiles.h"
 #include "atoll/io/JsonFields.h"
+#include "atoll/io/Presets.h"
 #include "atoll/io/SceneFile.h"
-#include "atoll/io/StagedFiles.h"
 #include "atoll/island/IslandGenerator.h"
+#include "atoll/pipeline/SceneRun.h"
 
 namespace {
 
 std::string readTextFile(const std::string& path);
+void printErosion(const Atoll::erosion::ErosionOutcome& o, double seconds);
 
 Atoll::io::Scene sceneFrom(const std::string& path) {
   return path.empty() ? Atoll::io::defaultScene() : Atoll::io::parseScene(readTextFile(path));
@@ -52,38 +51,6 @@ int runIsland(const std::string& scenePath, const std::string& outDir, std::opti
   std::printf("  fields : %s\n  preview: %s\n  mesh   : %s\n  scene  : %s\n", paths.exr.c_str(), paths.png.c_str(),
               paths.ply.c_str(), paths.scene.c_str());
   return 0;
-}
-
-// Writes the outcome of an erosion run, all files or none; returns the paths written.
-std::vector<std::string> writeErosion(const Atoll::erosion::ErosionOutcome& o, const std::string& dir, const std::string& stem) {
-  Atoll::io::StagedFiles staged(dir);
-  std::vector<std::string> paths;
-  if (o.height) {
-    paths.push_back(staged.target(stem + ".exr"));
-    Atoll::io::writeExr(staged.stage(stem + ".exr"),
-                        {{"height", &*o.height, nullptr}, {"erosion", &*o.erosion, nullptr}, {"deposition", &*o.deposition, nullptr}});
-  } else if (o.density) {
-    paths.push_back(staged.target(stem + ".vdb"));
-    std::vector<std::pair<std::string, const Atoll::Grid3<float>*>> grids{{"density", &*o.density}};
-    if (o.voxelErosion) grids.emplace_back("erosion", &*o.voxelErosion);
-    if (o.voxelDeposition) grids.emplace_back("deposition", &*o.voxelDeposition);
-    if (o.voxelMaterial) grids.emplace_back("material", &*o.voxelMaterial);
-    Atoll::io::writeDensityVdb(staged.stage(stem + ".vdb"), grids);
-  }
-  Atoll::io::PlyMesh mesh;
-  mesh.positions = o.mesh.positions;
-  mesh.faceIndices = o.mesh.triangles;
-  mesh.verticesPerFace = 3;
-  if (!o.vertexErosion.empty()) {  // the mesh representation: how far each vertex moved [m]
-    mesh.floatProperties.emplace_back("erosion", o.vertexErosion);
-    mesh.floatProperties.emplace_back("deposition", o.vertexDeposition);
-  }
-  paths.push_back(staged.target(stem + ".ply"));
-  Atoll::io::writePly(staged.stage(stem + ".ply"), mesh);
-  paths.push_back(staged.target(stem + ".erosion.json"));
-  Atoll::io::writeTextFile(staged.stage(stem + ".erosion.json"), o.sceneJson + "\n");
-  staged.commit();
-  return paths;
 }
 
 std::string readTextFile(const std::string& path) {
@@ -109,8 +76,17 @@ int runErode(const std::string& scenePath, const std::optional<std::string>& pre
   if (particles) scene["erosion"]["particles"] = *particles;
   if (iterations) scene["erosion"]["iterations"] = *iterations;
   const auto t0 = std::chrono::steady_clock::now();
-  const Atoll::erosion::ErosionOutcome o = Atoll::erosion::runErosionScene(scene.dump());
+  const Atoll::erosion::ErosionOutcome o = Atoll::pipeline::runErosionScene(scene.dump());
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  printErosion(o, s);
+  const std::vector<std::string> written = Atoll::io::writeErosionFiles(o, outDir, o.preset.empty() ? "eroded" : o.preset);
+  for (const std::string& p : written) std::printf("  wrote %s\n", p.c_str());
+  return 0;
+}
+
+// What an erosion run did: its particles and its matter balance.
+void printErosion(const Atoll::erosion::ErosionOutcome& o, double seconds) {
+  const double s = seconds;
   const auto& r = o.report;
   std::printf("erosion '%s' on %s: %llu particles (%llu could not be placed), %llu steps, %llu contacts in %.2f s\n",
               o.preset.c_str(), o.representation.c_str(), (unsigned long long)r.particles,
@@ -119,29 +95,33 @@ int runErode(const std::string& scenePath, const std::optional<std::string>& pre
               r.detached, r.deposited, r.suspended, r.lost, r.notApplied);
   std::printf("  terrain volume %.9g -> %.9g m3 (balance error %.3g m3)%s\n", r.volumeBefore, r.volumeAfter,
               r.terrainBalance(), o.conservesMatter ? "" : "; this preset does not conserve matter by design (corrosion)");
-  const std::vector<std::string> written = writeErosion(o, outDir, o.preset.empty() ? "eroded" : o.preset);
-  for (const std::string& p : written) std::printf("  wrote %s\n", p.c_str());
-  return 0;
 }
 
 // Checks every section of a scene file without running anything.
 int runValidate(const std::string& path) {
+  const Atoll::io::SceneDocument doc = Atoll::io::parseDocument(readTextFile(path));
+  for (const std::string& line : Atoll::pipeline::checkScene(doc)) std::printf("%s: valid %s\n", path.c_str(), line.c_str());
+  return 0;
+}
+
+// Runs every section of a scene file in order (the island, then its erosion) and writes each
+// section's files: <stem>.exr/.png/.ply/.scene.json for the island, <stem>.eroded.* for erosion.
+int runScene(const std::string& path, const std::string& outDir, const std::string& stem) {
   const std::string text = readTextFile(path);
-  const nlohmann::json doc = Atoll::io::json_fields::parseJsonText(text);
-  Atoll::io::json_fields::checkEnvelope(doc, {"island", "erosion"}, Atoll::io::kSceneVersion);
-  if (!doc.contains("island") && !doc.contains("erosion"))
-    throw Atoll::InputError("scene", "has no section to check (island or erosion)");
-  if (doc.contains("island")) {
-    nlohmann::json islandOnly = doc;
-    islandOnly.erase("erosion");
-    const Atoll::io::Scene s = Atoll::io::parseScene(islandOnly.dump());
-    const auto grid = Atoll::island::islandGrid(s.island);
-    std::printf("%s: valid island (grid %dx%d, cell %.3g m)\n", path.c_str(), grid.nx, grid.ny, grid.cellSize.x);
+  const Atoll::io::SceneDocument doc = Atoll::io::parseDocument(text);
+  const auto t0 = std::chrono::steady_clock::now();
+  const Atoll::pipeline::SceneResults r = Atoll::pipeline::runScene(doc);
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("%s: ran %zu section%s in %.2f s\n", path.c_str(), r.ran.size(), r.ran.size() == 1 ? "" : "s", s);
+  if (r.island) {
+    const std::string sceneJson = Atoll::io::sceneToJson(Atoll::io::sceneOf(doc));
+    const Atoll::io::IslandFilePaths p = Atoll::io::writeIslandFiles(*r.island, outDir, stem, &sceneJson);
+    std::printf("island %dx%d\n  fields : %s\n  preview: %s\n  mesh   : %s\n  scene  : %s\n", r.island->height.nx(),
+                r.island->height.ny(), p.exr.c_str(), p.png.c_str(), p.ply.c_str(), p.scene.c_str());
   }
-  if (doc.contains("erosion")) {
-    const Atoll::erosion::ErosionOutcome o = Atoll::erosion::checkErosionScene(text);
-    std::printf("%s: valid erosion section (preset '%s' on a %s terrain)\n", path.c_str(), o.preset.c_str(),
-                o.representation.c_str());
+  if (r.erosion) {
+    printErosion(*r.erosion, s);
+    for (const std::string& p : Atoll::io::writeErosionFiles(*r.erosion, outDir, stem + ".eroded")) std::printf("  wrote %s\n", p.c_str());
   }
   return 0;
 }
@@ -186,6 +166,12 @@ int main(int argc, char** argv) {
   erode->add_option("--iterations", erodeIterations, "Iterations (overrides the preset; 0: the terrain as built)")->check(CLI::Range(0, Atoll::limits::kMaxIterations));
   auto* presets = app.add_subcommand("presets", "List the erosion presets");
 
+  std::string runPath, runOut = "output", runStem = "scene";
+  auto* run = app.add_subcommand("run", "Run every section of a scene file in order (island, then erosion) and write the results");
+  run->add_option("scene", runPath, "Scene file (docs/scene-file.md)")->required();
+  run->add_option("-o,--out", runOut, "Output folder")->capture_default_str();
+  run->add_option("--stem", runStem, "Base name of the output files")->capture_default_str();
+
   CLI11_PARSE(app, argc, argv);
   // A full disk or a file-size limit makes writes fail (and the run clean up) instead of
   // killing the process half-way through a file.
@@ -208,6 +194,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*validate) return runValidate(validatePath);
+    if (*run) return runScene(runPath, runOut, runStem);
   } catch (const Atoll::InputError& e) {
     std::fprintf(stderr, "atoll: error in scene: %s\n", e.what());
     return 2;

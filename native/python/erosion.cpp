@@ -5,7 +5,7 @@
 #include <map>
 #include <optional>
 
-#include "atoll/erosion/ErosionScene.h"
+#include "atoll/pipeline/SceneRun.h"
 #include "atoll/io/Presets.h"
 #include "atoll/io/Exr.h"
 #include "atoll/io/Ply.h"
@@ -54,10 +54,10 @@ using FloatArray = py::array_t<float, py::array::c_style | py::array::forcecast>
 using IndexArray = py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>;
 
 // A triangle mesh from (n, 3) vertices and (m, 3) vertex indices.
-mesh::TriangleMesh meshFromNumpy(const FloatArray& vertices, const IndexArray& faces) {
+TriangleMesh meshFromNumpy(const FloatArray& vertices, const IndexArray& faces) {
   if (vertices.ndim() != 2 || vertices.shape(1) != 3) throw InputError("mesh_vertices", "must be an (n, 3) array");
   if (faces.ndim() != 2 || faces.shape(1) != 3) throw InputError("mesh_faces", "must be an (m, 3) array of triangles");
-  mesh::TriangleMesh m;
+  TriangleMesh m;
   m.positions.assign(vertices.data(), vertices.data() + vertices.size());
   m.triangles.reserve(static_cast<std::size_t>(faces.size()));
   const std::int64_t nv = vertices.shape(0);
@@ -76,7 +76,7 @@ py::dict erode(const std::string& sceneJson, const std::optional<FloatArray>& he
   if (height) given = fromNumpy<float>(*height, "height", origin, cell);
   if (meshVertices.has_value() != meshFaces.has_value())
     throw InputError("mesh", "give both mesh_vertices and mesh_faces, or neither");
-  std::optional<mesh::TriangleMesh> givenMesh;
+  std::optional<TriangleMesh> givenMesh;
   if (meshVertices) givenMesh = meshFromNumpy(*meshVertices, *meshFaces);
   if (threads < 0 || threads > 1024) throw InputError("threads", "must be 0 (all cores) or a thread count");
   erosion::ErosionOutcome o;
@@ -84,7 +84,7 @@ py::dict erode(const std::string& sceneJson, const std::optional<FloatArray>& he
     py::gil_scoped_release release;
     // An arena of its own: the thread count applies to this call only, not to concurrent ones.
     tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
-    arena.execute([&] { o = erosion::runErosionScene(sceneJson, given ? &*given : nullptr, job, givenMesh ? &*givenMesh : nullptr); });
+    arena.execute([&] { o = pipeline::runErosionScene(sceneJson, given ? &*given : nullptr, job, givenMesh ? &*givenMesh : nullptr); });
   }
   py::dict d;
   d["preset"] = o.preset;
@@ -160,7 +160,7 @@ Grid3<float> grid3FromNumpy(const py::array_t<float, py::array::c_style | py::ar
 void bindErosion(py::module_& m) {
   m.def("erosion_preset_names", &io::erosionPresetNames, "Names of the built-in erosion presets");
   m.def("erosion_preset_json", &io::erosionPresetJson, py::arg("name"), "A built-in erosion preset as JSON text");
-  m.def("resolve_erosion_scene", &erosion::resolveErosionScene, py::arg("scene_json"),
+  m.def("resolve_erosion_scene", &pipeline::resolveErosionScene, py::arg("scene_json"),
         "The preset with the scene's overrides applied, validated, as JSON text");
   m.def("erode", &erode, py::arg("scene_json"), py::arg("height") = py::none(), py::arg("origin") = std::make_pair(0.0, 0.0),
         py::arg("cell_size") = std::make_pair(1.0, 1.0), py::arg("job") = nullptr, py::arg("threads") = 0,

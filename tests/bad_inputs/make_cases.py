@@ -183,7 +183,7 @@ def island_cases(S):
     # top level
     typed("schema_number", "schema", 5)
     bad("schema_wrong", "schema", "atoll.scen", "atoll.scen")
-    bad("version_2", "version", 2, "2")
+    bad("version_3", "version", 3, "3")
     bad("version_0", "version", 0, "0")
     bad("version_negative", "version", -1, "-1")
     typed("version_string", "version", "1")
@@ -421,7 +421,7 @@ def validate_cases(S):
         ("unknown_section", set_at(S, "eroison", {}), "eroison", None),
         ("unknown_grid_key", set_at(S, "island.grid.spacing", 1), "island.grid.spacing", None),
         ("island_number", set_at(S, "island", 5), "island", "number"),
-        ("version_2", set_at(S, "version", 2), "version", "2"),
+        ("version_3", set_at(S, "version", 3), "version", "3"),
         ("seed_negative", set_at(S, "seed", -1), "seed", "-1"),
     ]
     for name, doc, path, value in picks:

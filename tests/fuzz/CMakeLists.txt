@@ -2,7 +2,10 @@
 # built to bin/fuzz_<name>. The engine library carries the coverage instrumentation
 # (-fsanitize=fuzzer-no-link); only the targets link libFuzzer's main (-fsanitize=fuzzer).
 # Run them through scripts/fuzz.sh; see docs/robustness.md.
-target_compile_options(atoll_engine PRIVATE -fsanitize=fuzzer-no-link)
+get_property(ATOLL_LAYER_TARGETS GLOBAL PROPERTY ATOLL_LAYERS)
+foreach(layer ${ATOLL_LAYER_TARGETS})
+  target_compile_options(${layer} PRIVATE -fsanitize=fuzzer-no-link)
+endforeach()
 
 find_package(nlohmann_json REQUIRED CONFIG)
 set(ATOLL_FUZZ_WARNINGS -Wall -Wextra -Wpedantic)
@@ -20,8 +23,7 @@ foreach(src ${ATOLL_FUZZ_SOURCES})
 endforeach()
 
 # Writes the VDB seeds (a "vel" vec3s grid and a "density" float grid) of tests/fuzz/corpus/vdb.
-list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB /usr/local/lib/cmake/OpenVDB)
-find_package(OpenVDB REQUIRED)
+include(${CMAKE_SOURCE_DIR}/cmake/AtollOpenVDB.cmake)
 add_executable(make_vdb_seed make_vdb_seed.cpp)
 set_target_properties(make_vdb_seed PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 target_compile_options(make_vdb_seed PRIVATE ${ATOLL_FUZZ_WARNINGS})

@@ -1,5 +1,5 @@
 /// @file fuzz_erosion.cpp
-/// @brief libFuzzer target: whole erosion runs (erosion::runErosionScene), capped to little
+/// @brief libFuzzer target: whole erosion runs (pipeline::runErosionScene), capped to little
 /// work. The scene is resolved first (resolveErosionScene: preset + overrides, validated); the
 /// caps are then written into the input's erosion section as overrides, from the resolved
 /// values: at most 20 particles, 2 iterations, 20 ground contacts each, 48 terrain cells per axis, Stable Fluids of at
@@ -10,7 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "FuzzCommon.h"
-#include "atoll/erosion/ErosionScene.h"
+#include "atoll/pipeline/SceneRun.h"
 #include "atoll/io/SceneFile.h"
 #include "atoll/island/IslandGenerator.h"
 
@@ -85,7 +85,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
   const std::string text = AtollFuzz::text(data, size);
   std::string resolvedText;
   try {
-    resolvedText = Atoll::erosion::resolveErosionScene(text);
+    resolvedText = Atoll::pipeline::resolveErosionScene(text);
   } catch (const std::exception&) {
     return 0;  // refused: nothing to run (fuzz_scene covers the refusal itself)
   }
@@ -93,7 +93,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
     const json input = json::parse(text);
     const json resolved = json::parse(resolvedText);
     if (!input.is_object() || !resolved.is_object()) return;
-    (void)Atoll::erosion::runErosionScene(cappedScene(input, resolved));
+    (void)Atoll::pipeline::runErosionScene(cappedScene(input, resolved));
   });
   return 0;
 }

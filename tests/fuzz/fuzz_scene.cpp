@@ -1,8 +1,8 @@
 /// @file fuzz_scene.cpp
 /// @brief libFuzzer target: the scene document reader. Any text goes through io::parseScene
-/// (and islandGrid on what it accepts) and erosion::resolveErosionScene.
+/// (and islandGrid on what it accepts) and pipeline::resolveErosionScene.
 #include "FuzzCommon.h"
-#include "atoll/erosion/ErosionScene.h"
+#include "atoll/pipeline/SceneRun.h"
 #include "atoll/io/SceneFile.h"
 #include "atoll/island/IslandGenerator.h"
 
@@ -12,6 +12,6 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
     const Atoll::io::Scene scene = Atoll::io::parseScene(text);
     (void)Atoll::island::islandGrid(scene.island);
   });
-  AtollFuzz::refusing([&] { (void)Atoll::erosion::resolveErosionScene(text); });
+  AtollFuzz::refusing([&] { (void)Atoll::pipeline::resolveErosionScene(text); });
   return 0;
 }

@@ -9,7 +9,7 @@
 #include "atoll/core/Error.h"
 #include "atoll/core/Random.h"
 #include "atoll/erosion/Erosion.h"
-#include "atoll/erosion/ErosionScene.h"
+#include "atoll/pipeline/SceneRun.h"
 #include "atoll/erosion/ParticlePhysics.h"
 
 using namespace Atoll;
@@ -22,7 +22,7 @@ namespace {
 class PlaneGround final : public terrain::ErodibleTerrain {
 public:
   explicit PlaneGround(double level = 0.0, double half = 100.0) : level_(level), half_(half) {}
-  bool isHeightBased() const override { return true; }
+  double contactVolume(double radius) const override { return halfSphereVolume(radius); }
   Box3 bounds() const override { return {Vec3(-half_, -half_, level_ - 10), Vec3(half_, half_, level_ + 1000)}; }
   bool inside(const Vec3& p) const override { return p.z < level_; }
   std::optional<terrain::GroundHit> intersect(const Vec3& a, const Vec3& b) const override {
@@ -38,6 +38,7 @@ public:
   }
   double matterVolume() const override { return volume_; }
   std::string name() const override { return "test plane"; }
+  terrain::TerrainState state(const Grid3Geometry&) const override { return {}; }
   int changes() const { return changes_; }
 
 private:
@@ -50,7 +51,7 @@ private:
 class DropEmitter final : public Emitter {
 public:
   explicit DropEmitter(double height) : height_(height) {}
-  Emission emit(const terrain::ErodibleTerrain&, std::uint64_t seed, int iteration, int index) const override {
+  Emission emit(const GroundQuery&, std::uint64_t seed, int iteration, int index) const override {
     RandomStream r(seed, static_cast<std::uint64_t>(iteration), static_cast<std::uint64_t>(index));
     return {Vec3(r.uniform(-50, 50), r.uniform(-50, 50), height_), Vec3(r.uniform(-2, 2), r.uniform(-2, 2), 0)};
   }
@@ -120,7 +121,7 @@ TEST(Erosion, FreeFallReachesTheGroundOnTime) {
   p.recordTrajectories = 1;
   class Still final : public Emitter {
   public:
-    Emission emit(const terrain::ErodibleTerrain&, std::uint64_t, int, int) const override { return {Vec3(0, 0, 20), Vec3(0)}; }
+    Emission emit(const GroundQuery&, std::uint64_t, int, int) const override { return {Vec3(0, 0, 20), Vec3(0)}; }
   } still;
   p.waterLevel = -1000;
   const ErosionReport r = erode(ground, p, still);
@@ -228,7 +229,7 @@ TEST(Erosion, TiledApplicationIsBitIdenticalOnOneAndEightThreads) {
       ErosionOutcome o;
       tbb::global_control workers(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
       tbb::task_arena arena(threads);
-      arena.execute([&] { o = runErosionScene(scene); });
+      arena.execute([&] { o = pipeline::runErosionScene(scene); });
       return o;
     };
     const ErosionOutcome a = run(1), b = run(8);

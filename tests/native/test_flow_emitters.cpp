@@ -10,11 +10,12 @@
 
 #include "atoll/core/Error.h"
 #include "atoll/erosion/Emitters.h"
-#include "atoll/erosion/FlowFields.h"
+#include "atoll/flow/FlowFields.h"
 #include "atoll/terrain/ImplicitTerrain.h"
 
 using namespace Atoll;
 using namespace Atoll::erosion;
+using namespace Atoll::flow;
 using terrain::ImplicitTerrain;
 using terrain::Sdf;
 

@@ -7,6 +7,7 @@
 #include <numbers>
 #include <random>
 
+#include "atoll/core/BallVolume.h"
 #include "atoll/core/Error.h"
 #include "atoll/terrain/ImplicitTerrain.h"
 
@@ -216,7 +217,7 @@ TEST(ImplicitTerrain, HeightFieldSdfIsTheDistanceToAnInclinedPlane) {
   ASSERT_TRUE(hit.has_value());
   EXPECT_NEAR(hit->point.z, s * hit->point.x + 1.0, 1e-7);
   EXPECT_NEAR(glm::dot(hit->normal, n), 1.0, 1e-8);
-  EXPECT_FALSE(terrain.isHeightBased());
+  EXPECT_DOUBLE_EQ(terrain.contactVolume(0.5), Atoll::sphereVolume(0.5));  // a volume: ground all around a contact
 }
 
 TEST(ImplicitTerrain, HeightFieldSdfIsContinuousAndHitsLandOnTheErodedSurface) {

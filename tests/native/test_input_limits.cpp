@@ -12,7 +12,7 @@
 #include "TempDir.h"
 #include "atoll/core/Error.h"
 #include "atoll/core/Limits.h"
-#include "atoll/erosion/ErosionScene.h"
+#include "atoll/pipeline/SceneRun.h"
 #include "atoll/io/SceneFile.h"
 #include "atoll/io/StagedFiles.h"
 #include "atoll/island/IslandGenerator.h"
@@ -43,7 +43,7 @@ std::string islandRefusal(const json& scene) {
 }
 
 std::string erosionRefusal(const json& scene, double* seconds = nullptr) {
-  return refusal([&] { erosion::runErosionScene(scene.dump()); }, seconds);
+  return refusal([&] { pipeline::runErosionScene(scene.dump()); }, seconds);
 }
 
 bool startsWith(const std::string& s, const std::string& prefix) { return s.rfind(prefix, 0) == 0; }
@@ -120,7 +120,7 @@ TEST(DocumentLimits, DeepNestingIsRefusedWithoutRecursing) {
   std::string objects = R"({"erosion": {"particle": )";
   for (int k = 0; k < 100000; ++k) objects += R"({"a": )";
   objects += "1" + std::string(100000, '}') + "}}";
-  EXPECT_TRUE(startsWith(refusal([&] { erosion::runErosionScene(objects); }), "scene: is nested deeper than 64"));
+  EXPECT_TRUE(startsWith(refusal([&] { pipeline::runErosionScene(objects); }), "scene: is nested deeper than 64"));
 
   // 64 levels are fine for the reader (the section then names the unknown key).
   std::string ok = R"({"island": {"x": )";
@@ -203,13 +203,13 @@ TEST(ErosionLimits, RunsBeyondTheLimitsAreRefusedBeforeTheyStart) {
 TEST(ErosionLimits, CheckingASceneFindsWhatARunWouldRefuse) {
   // Terrain, emitter and flow problems are found without running a particle.
   json s = {{"erosion", {{"preset", "rain"}, {"terrain", {{"cells", {24, 24}}}}}}};
-  EXPECT_EQ(refusal([&] { erosion::checkErosionScene(s.dump()); }), "no error");
+  EXPECT_EQ(refusal([&] { pipeline::checkErosionScene(s.dump()); }), "no error");
   s["erosion"]["terrain"]["cells"] = {100000, 24};
-  EXPECT_TRUE(startsWith(refusal([&] { erosion::checkErosionScene(s.dump()); }), "erosion.terrain.cells[0]: "));
+  EXPECT_TRUE(startsWith(refusal([&] { pipeline::checkErosionScene(s.dump()); }), "erosion.terrain.cells[0]: "));
   s["erosion"]["terrain"]["cells"] = {24, 24};
   s["erosion"]["emitter"] = {{"kind", "source"}, {"position", {5, 5}}, {"jitter", -1}};
-  EXPECT_TRUE(startsWith(refusal([&] { erosion::checkErosionScene(s.dump()); }), "erosion.emitter.jitter: "));
-  const erosion::ErosionOutcome ok = erosion::checkErosionScene(R"({"erosion": {"preset": "karst"}})");
+  EXPECT_TRUE(startsWith(refusal([&] { pipeline::checkErosionScene(s.dump()); }), "erosion.emitter.jitter: "));
+  const erosion::ErosionOutcome ok = pipeline::checkErosionScene(R"({"erosion": {"preset": "karst"}})");
   EXPECT_EQ(ok.representation, "binary_voxels");
   EXPECT_EQ(ok.report.particles, 0u);
 }

@@ -11,7 +11,7 @@
 
 #include "atoll/core/Error.h"
 #include "atoll/core/Grid.h"
-#include "atoll/erosion/ErosionScene.h"
+#include "atoll/pipeline/SceneRun.h"
 #include "atoll/mesh/HeightFieldMesh.h"
 #include "atoll/terrain/MeshTerrain.h"
 
@@ -140,7 +140,7 @@ TEST(MeshTerrain, BadMeshesAreRejectedWithTheReason) {
 TEST(MeshTerrain, RainErodesAMeshAndTheBooksBalanceOnAnyThreadCount) {
   const std::string scene = R"({"erosion": {"preset": "rain", "particles": 60, "iterations": 3,
                                 "terrain": {"representation": "mesh", "cells": [48, 48]}}})";
-  const erosion::ErosionOutcome a = erosion::runErosionScene(scene);
+  const erosion::ErosionOutcome a = pipeline::runErosionScene(scene);
   EXPECT_EQ(a.representation, "mesh");
   const erosion::ErosionReport& r = a.report;
   EXPECT_GT(r.contacts, 0u);
@@ -156,7 +156,7 @@ TEST(MeshTerrain, RainErodesAMeshAndTheBooksBalanceOnAnyThreadCount) {
   erosion::ErosionOutcome b;
   {
     tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
-    b = erosion::runErosionScene(scene);
+    b = pipeline::runErosionScene(scene);
   }
   EXPECT_EQ(a.mesh.positions, b.mesh.positions);
   EXPECT_EQ(a.report.detached, b.report.detached);

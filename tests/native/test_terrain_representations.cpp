@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "TempDir.h"
+#include "atoll/core/BallVolume.h"
 #include "atoll/core/Error.h"
 #include "atoll/core/Grid.h"
 #include "atoll/core/Grid3.h"
@@ -283,7 +284,7 @@ TEST(HeightFieldTerrain, DefaultFloorHeadroomAndBounds) {
   EXPECT_NEAR(b.max.x, 6.0, 1e-12);
   EXPECT_NEAR(b.max.y, 8.0, 1e-12);
   EXPECT_NEAR(b.max.z, 6.0 + std::hypot(5.0, 10.0), 1e-9);
-  EXPECT_TRUE(t.isHeightBased());
+  EXPECT_DOUBLE_EQ(t.contactVolume(0.5), Atoll::halfSphereVolume(0.5));  // a surface: ground on one side of a contact
   EXPECT_EQ(t.name(), "height field");
   EXPECT_TRUE(t.inside(Vec3(3.0, 0.0, 2.9)));
   EXPECT_FALSE(t.inside(Vec3(3.0, 0.0, 3.1)));
@@ -470,7 +471,7 @@ TEST(LayeredTerrain, GeometryIsTheSurfaceOfTheStacks) {
   const Box3 b = t.bounds();
   EXPECT_EQ(b.min, Vec3(0.0, 0.0, 0.0));
   EXPECT_NEAR(b.max.z, 2.5 + std::hypot(19.5, 19.5), 1e-6);
-  EXPECT_TRUE(t.isHeightBased());
+  EXPECT_DOUBLE_EQ(t.contactVolume(0.5), Atoll::halfSphereVolume(0.5));  // a surface: ground on one side of a contact
 }
 
 TEST(LayeredTerrain, BadInputsThrowNamingTheValue) {
@@ -521,7 +522,7 @@ TEST(DensityVoxels, DepositThenRemoveChangesMatterByExactlyQ) {
   for (float d : t.deposition().values()) dep += d;
   EXPECT_NEAR(dep * t.voxelVolume(), 0.6, 1e-5);
   EXPECT_NEAR(ero * t.voxelVolume(), 1.1, 1e-5);
-  EXPECT_FALSE(t.isHeightBased());
+  EXPECT_DOUBLE_EQ(t.contactVolume(0.5), Atoll::sphereVolume(0.5));  // a volume: ground all around a contact
   EXPECT_EQ(t.name(), "density voxels");
 }
 
@@ -751,7 +752,7 @@ TEST(BinaryVoxels, FlipsAreWholeVoxelsWithTheRightSign) {
   }
   EXPECT_GT(back, 0.0);
   EXPECT_EQ(t.matterVolume() - v0, total + back);
-  EXPECT_FALSE(t.isHeightBased());
+  EXPECT_DOUBLE_EQ(t.contactVolume(0.5), Atoll::sphereVolume(0.5));  // a volume: ground all around a contact
 }
 
 TEST(BinaryVoxels, CountsFollowEq516AndStayInTheBall) {

@@ -67,7 +67,7 @@ Vec3 uniformInBall(double r, RandomStream& rng) {
   return Vec3(rho * sinTheta * std::cos(phi), rho * sinTheta * std::sin(phi), rho * cosTheta);
 }
 
-bool validPosition(const terrain::ErodibleTerrain& terrain, const Box3& bounds, const Vec3& p) {
+bool validPosition(const GroundQuery& terrain, const Box3& bounds, const Vec3& p) {
   return bounds.contains(p) && !terrain.inside(p);
 }
 
@@ -121,7 +121,7 @@ RainEmitter::RainEmitter(RainEmitterParams params) : params_(std::move(params)) 
   if (!(total > 0.0)) throw InputError("mask", "has no positive weight over the area");
 }
 
-Emission RainEmitter::emit(const terrain::ErodibleTerrain& terrain, std::uint64_t seed, int iteration, int index) const {
+Emission RainEmitter::emit(const GroundQuery& terrain, std::uint64_t seed, int iteration, int index) const {
   RandomStream rng = streamFor(kRainSalt, seed, iteration, index);
   const Box3 bounds = terrain.bounds();
   const double z = params_.altitude ? *params_.altitude : bounds.max.z;
@@ -153,7 +153,7 @@ SourceEmitter::SourceEmitter(SourceEmitterParams params) : params_(params) {
   checkTries(params_.maxTries, "max_tries");
 }
 
-Emission SourceEmitter::emit(const terrain::ErodibleTerrain& terrain, std::uint64_t seed, int iteration, int index) const {
+Emission SourceEmitter::emit(const GroundQuery& terrain, std::uint64_t seed, int iteration, int index) const {
   RandomStream rng = streamFor(kSourceSalt, seed, iteration, index);
   const Box3 bounds = terrain.bounds();
   for (int t = 0; t < params_.maxTries; ++t) {
@@ -179,7 +179,7 @@ CoastEmitter::CoastEmitter(CoastEmitterParams params) : params_(params) {
   checkTries(params_.maxTries, "max_tries");
 }
 
-Emission CoastEmitter::emit(const terrain::ErodibleTerrain& terrain, std::uint64_t seed, int iteration, int index) const {
+Emission CoastEmitter::emit(const GroundQuery& terrain, std::uint64_t seed, int iteration, int index) const {
   RandomStream rng = streamFor(kCoastSalt, seed, iteration, index);
   const Box3 bounds = terrain.bounds();
   const AreaXY area = areaOr(params_.area, bounds);
@@ -225,7 +225,7 @@ SurfaceEmitter::SurfaceEmitter(SurfaceEmitterParams params) : params_(params) {
   checkTries(params_.maxTries, "max_tries");
 }
 
-Emission SurfaceEmitter::emit(const terrain::ErodibleTerrain& terrain, std::uint64_t seed, int iteration, int index) const {
+Emission SurfaceEmitter::emit(const GroundQuery& terrain, std::uint64_t seed, int iteration, int index) const {
   RandomStream rng = streamFor(kSurfaceSalt, seed, iteration, index);
   const Box3 bounds = terrain.bounds();
   const AreaXY area = areaOr(params_.area, bounds);
@@ -233,7 +233,7 @@ Emission SurfaceEmitter::emit(const terrain::ErodibleTerrain& terrain, std::uint
     const Vec2 xy = uniformIn(area, rng);
     const Vec3 from(xy.x, xy.y, bounds.max.z), to(xy.x, xy.y, bounds.min.z);
     if (terrain.inside(from)) continue;
-    const std::optional<terrain::GroundHit> hit = terrain.intersect(from, to);
+    const std::optional<GroundHit> hit = terrain.intersect(from, to);
     if (!hit) continue;
     const Vec3 p = hit->point + hit->normal * params_.offset;
     if (!validPosition(terrain, bounds, p)) continue;
@@ -263,7 +263,7 @@ StrokeEmitter::StrokeEmitter(StrokeEmitterParams params) : params_(std::move(par
     arc_[k] = arc_[k - 1] + glm::length(params_.points[k] - params_.points[k - 1]);
 }
 
-Emission StrokeEmitter::emit(const terrain::ErodibleTerrain& terrain, std::uint64_t seed, int iteration, int index) const {
+Emission StrokeEmitter::emit(const GroundQuery& terrain, std::uint64_t seed, int iteration, int index) const {
   RandomStream rng = streamFor(kStrokeSalt, seed, iteration, index);
   const Box3 bounds = terrain.bounds();
   for (int t = 0; t < params_.maxTries; ++t) {

@@ -47,7 +47,7 @@ ParticleOutcome trace(const terrain::ErodibleTerrain& ground, const ErosionParam
                       double radius, const FlowField* airFlow, const FlowField* waterFlow, bool record) {
   const ParticleParams& pp = P.particle;
   ParticleOutcome out;
-  const double volume = ground.isHeightBased() ? halfSphereVolume(radius) : sphereVolume(radius);
+  const double volume = ground.contactVolume(radius);
   const double capacity = pp.capacityFactor * volume;  // C_max as a volume [m^3]
   double load = pp.initialLoad * capacity;
   const Box3 box = ground.bounds();

@@ -39,7 +39,7 @@ IslandFilePaths writeIslandFiles(const island::IslandFields& f, const std::strin
   }
   writePng(png, f.height.nx(), f.height.ny(), shadedRelief(f.height, f.regions, colours, f.waterLevel));
 
-  const mesh::TriangleMesh tri = mesh::heightFieldMesh(f.height);
+  const TriangleMesh tri = heightFieldMesh(f.height);
   PlyMesh plyMesh;
   plyMesh.positions = tri.positions;
   plyMesh.faceIndices = mesh::heightFieldQuads(f.height.nx(), f.height.ny());

@@ -245,34 +245,6 @@ std::vector<Vec2> points(const json& j, const std::string& path) {
   return out;
 }
 
-void checkEnvelope(const json& document, std::initializer_list<const char*> sections, int maxVersion) {
-  if (!document.is_object()) throw InputError("scene", "must be a JSON object, got " + typeName(document));
-  std::vector<const char*> keys{"schema", "version", "seed"};
-  keys.insert(keys.end(), sections.begin(), sections.end());
-  for (const auto& [k, v] : document.items()) {
-    bool known = false;
-    for (const char* a : keys) known = known || k == a;
-    if (!known) {
-      std::string list;
-      for (const char* a : keys) list += std::string(list.empty() ? "" : ", ") + a;
-      throw InputError(k, "unknown section or key (known: " + list + ")");
-    }
-  }
-  ifPresent(document, "schema", [&](const json& v) {
-    if (!v.is_string() || v.get<std::string>() != "atoll.scene") throw InputError("schema", "must be \"atoll.scene\", got " + shown(v));
-  });
-  ifPresent(document, "version", [&](const json& v) {
-    const int version = integer(v, "version");
-    if (version < 1 || version > maxVersion)
-      throw InputError("version", "scene version " + std::to_string(version) + " is not supported (this Atoll reads 1 to " +
-                                      std::to_string(maxVersion) + ")");
-  });
-  ifPresent(document, "seed", [&](const json& v) {
-    if (!v.is_number_unsigned() && !(v.is_number_integer() && v.get<long long>() >= 0))
-      throw InputError("seed", "must be a non-negative integer, got " + shown(v));
-  });
-}
-
 const json& object(const json& j, const std::string& path) {
   if (!j.is_object()) throw InputError(path, "must be an object, got " + typeName(j));
   return j;

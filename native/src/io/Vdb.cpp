@@ -3,6 +3,8 @@
 /// grids and back. The only translation unit that includes OpenVDB.
 #include "atoll/io/Vdb.h"
 
+#include <cstdio>
+
 // OpenVDB's templates keep per-type statics (e.g. Tree::sTreeTypeName, set through a
 // std::call_once lambda). Under the project's -fvisibility=hidden our instantiations would be
 // hidden while libstdc++'s call_once helpers for the same lambda stay exported, so the
@@ -15,7 +17,6 @@
 #include <openvdb/io/io.h>
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Dense.h>
-#include <openvdb/tools/VolumeToMesh.h>
 #include <openvdb/tools/Prune.h>
 #pragma GCC visibility pop
 #include <tbb/blocked_range.h>
@@ -133,7 +134,32 @@ public:
     std::ostringstream os(std::ios_base::out | std::ios_base::binary);
     openvdb::GridCPtrVec constGrids(grids.begin(), grids.end());
     openvdb::io::Archive::write(os, constGrids, /*seekable=*/true);
-    return std::move(os).str();
+    std::string bytes = std::move(os).str();
+    stampContentUuid(bytes);
+    return bytes;
+  }
+
+private:
+  /// OpenVDB stamps every archive with a random UUID (header bytes 21..56, after the magic, the
+  /// three version numbers and the grid-offsets flag); Atoll derives it from the bytes that
+  /// follow, so the same grids give the same file and different grids different UUIDs.
+  static void stampContentUuid(std::string& bytes) {
+    constexpr std::size_t kUuidAt = 8 + 4 + 4 + 4 + 1, kUuidSize = 36;
+    if (bytes.size() < kUuidAt + kUuidSize) throw IoError("VDB archive image is shorter than its header");
+    std::uint64_t h[2] = {0xcbf29ce484222325ull, 0x84222325cbf29ce4ull};  // two FNV-1a streams
+    for (std::size_t k = kUuidAt + kUuidSize; k < bytes.size(); ++k) {
+      const auto c = static_cast<unsigned char>(bytes[k]);
+      h[0] = (h[0] ^ c) * 0x100000001b3ull;
+      h[1] = (h[1] ^ (c ^ 0x5a)) * 0x100000001b3ull;
+    }
+    char hex[33];
+    std::snprintf(hex, sizeof hex, "%016llx%016llx", static_cast<unsigned long long>(h[0]),
+                  static_cast<unsigned long long>(h[1]));
+    hex[12] = '5';                          // version 5: name-based
+    hex[16] = "89ab"[(hex[16] - '0') & 3];  // RFC 4122 variant
+    const std::string s(hex, 32);
+    const std::string uuid = s.substr(0, 8) + "-" + s.substr(8, 4) + "-" + s.substr(12, 4) + "-" + s.substr(16, 4) + "-" + s.substr(20, 12);
+    bytes.replace(kUuidAt, kUuidSize, uuid);
   }
 };
 
@@ -905,36 +931,6 @@ Grid3<float> readVdbFloatGrid(const std::string& path, const std::string& gridNa
   if (grid) return std::move(*grid);
   throw IoError("grid '" + gridName + "' of VDB file '" + path + "' holds " + base->valueType() +
                 " values, not a scalar grid (float or double)");
-}
-
-mesh::TriangleMesh densityIsosurface(const Grid3<float>& density, double iso) {
-  const Grid3Geometry& g = density.geometry();
-  if (g.count() == 0) throw InputError("density", "is empty");
-  if (!std::isfinite(iso) || iso <= 0.0 || iso >= 1.0) throw InputError("iso", "must be in (0, 1)");
-  ensureOpenVdb();
-  // iso - density: negative inside the ground, as a level set, so volumeToMesh faces outwards.
-  auto grid = openvdb::FloatGrid::create(static_cast<float>(iso));
-  grid->setTransform(openvdb::math::Transform::createLinearTransform(g.voxelSize));
-  grid->transform().postTranslate(openvdb::Vec3d(g.origin.x, g.origin.y, g.origin.z));
-  auto accessor = grid->getAccessor();
-  for (int k = 0; k < g.nz; ++k)
-    for (int j = 0; j < g.ny; ++j)
-      for (int i = 0; i < g.nx; ++i) {
-        const float d = density(i, j, k);
-        if (d > 1e-6f) accessor.setValue(openvdb::Coord(i, j, k), static_cast<float>(iso) - d);
-      }
-  std::vector<openvdb::Vec3s> points;
-  std::vector<openvdb::Vec3I> triangles;
-  std::vector<openvdb::Vec4I> quads;
-  openvdb::tools::volumeToMesh(*grid, points, triangles, quads, 0.0);
-  mesh::TriangleMesh out;
-  out.positions.reserve(points.size() * 3);
-  for (const auto& p : points) out.positions.insert(out.positions.end(), {p.x(), p.y(), p.z()});
-  out.triangles.reserve(triangles.size() * 3 + quads.size() * 6);
-  // OpenVDB winds faces clockwise seen from outside; Atoll meshes are counter-clockwise.
-  for (const auto& t : triangles) out.triangles.insert(out.triangles.end(), {t[2], t[1], t[0]});
-  for (const auto& q : quads) out.triangles.insert(out.triangles.end(), {q[3], q[2], q[1], q[3], q[1], q[0]});
-  return out;
 }
 
 }  // namespace Atoll::io

@@ -187,4 +187,13 @@ double BinaryVoxels::matterNear(const Vec3& center, double radius, const Vec3& /
   return lattice_.sumInBall(occupancy_.data(), center, radius) * lattice_.voxelVolume();  // occupancy is 0 or 1
 }
 
+TerrainState BinaryVoxels::state(const Grid3Geometry&) const {
+  TerrainState s;
+  Grid3<float> density(occupancy().geometry());
+  for (std::size_t k = 0; k < density.size(); ++k) density.data()[k] = occupancy().data()[k] ? 1.0f : 0.0f;
+  s.density = std::move(density);
+  s.voxelMaterial = hardnessGrid();
+  return s;
+}
+
 }  // namespace Atoll::terrain

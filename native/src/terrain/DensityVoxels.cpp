@@ -186,4 +186,13 @@ double DensityVoxels::matterNear(const Vec3& center, double radius, const Vec3& 
   return lattice_.sumInBall(density_.data(), center, radius) * lattice_.voxelVolume();
 }
 
+TerrainState DensityVoxels::state(const Grid3Geometry&) const {
+  TerrainState s;
+  s.density = density();
+  s.voxelErosion = erosion();
+  s.voxelDeposition = deposition();
+  s.voxelMaterial = hardnessGrid();
+  return s;
+}
+
 }  // namespace Atoll::terrain

@@ -254,4 +254,12 @@ double HeightFieldTerrain::matterNear(const Vec3& center, double radius, const V
   return sum * surface_.cellArea();
 }
 
+TerrainState HeightFieldTerrain::state(const Grid3Geometry&) const {
+  TerrainState s;
+  s.height = heights();
+  s.erosion = erosion();
+  s.deposition = deposition();
+  return s;
+}
+
 }  // namespace Atoll::terrain

@@ -469,4 +469,10 @@ Grid3<float> ImplicitTerrain::sampleDensity(const Grid3Geometry& geometry) const
   return out;
 }
 
+TerrainState ImplicitTerrain::state(const Grid3Geometry& voxels) const {
+  TerrainState s;
+  s.density = sampleDensity(voxels);
+  return s;
+}
+
 }  // namespace Atoll::terrain

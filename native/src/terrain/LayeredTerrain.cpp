@@ -270,4 +270,12 @@ double LayeredTerrain::matterNear(const Vec3& center, double radius, const Vec3&
   return sum * surface_.cellArea();
 }
 
+TerrainState LayeredTerrain::state(const Grid3Geometry&) const {
+  TerrainState s;
+  s.height = surface();
+  s.erosion = erosion();
+  s.deposition = deposition();
+  return s;
+}
+
 }  // namespace Atoll::terrain

@@ -26,7 +26,7 @@ Vec3 toVec(const float* p) { return Vec3(p[0], p[1], p[2]); }
 
 }  // namespace
 
-MeshTerrain::MeshTerrain(mesh::TriangleMesh m) {
+MeshTerrain::MeshTerrain(TriangleMesh m) {
   const std::vector<float>& pos = m.positions;
   if (pos.empty() || pos.size() % 3 != 0)
     throw InputError("mesh.positions", "needs x, y, z per vertex, got " + std::to_string(pos.size()) + " numbers");
@@ -333,8 +333,8 @@ double MeshTerrain::matterVolume() const {
   return sum;
 }
 
-mesh::TriangleMesh MeshTerrain::mesh() const {
-  mesh::TriangleMesh m;
+TriangleMesh MeshTerrain::mesh() const {
+  TriangleMesh m;
   m.positions.resize(3 * positions_.size());
   for (std::size_t v = 0; v < positions_.size(); ++v) {
     const Vec3 p = vertex(v);
@@ -342,6 +342,14 @@ mesh::TriangleMesh MeshTerrain::mesh() const {
   }
   m.triangles = triangles_;
   return m;
+}
+
+TerrainState MeshTerrain::state(const Grid3Geometry&) const {
+  TerrainState s;
+  s.mesh = mesh();
+  s.vertexErosion = vertexErosion();
+  s.vertexDeposition = vertexDeposition();
+  return s;
 }
 
 }  // namespace Atoll::terrain

@@ -13,7 +13,7 @@
 
 #include "EmbreeScene.h"
 #include "atoll/core/Error.h"
-#include "atoll/mesh/HeightFieldMesh.h"
+#include "atoll/core/TriangleMesh.h"
 
 namespace Atoll::terrain {
 namespace {
@@ -88,7 +88,7 @@ Grid<float> skyExposure(const Grid<float>& height, int raysPerSample, uint64_t s
   lg.origin = {0.0, 0.0};
   Grid<float> local(lg);
   for (std::size_t k = 0; k < local.size(); ++k) local.values()[k] = static_cast<float>(height.values()[k] - zRef);
-  const mesh::TriangleMesh tri = mesh::heightFieldMesh(local);
+  const TriangleMesh tri = heightFieldMesh(local);
 
   const double extent = std::max({(g.nx - 1) * g.cellSize.x, (g.ny - 1) * g.cellSize.y, double(*maxIt) - zRef});
   const double eps = 1e-3 * std::min(g.cellSize.x, g.cellSize.y) + 1e-6 * extent;

@@ -5,7 +5,7 @@
 #include <cstdint>
 
 #include "atoll/core/Vec3.h"
-#include "atoll/terrain/ErodibleTerrain.h"
+#include "atoll/core/GroundQuery.h"
 
 namespace Atoll::erosion {
 
@@ -20,7 +20,7 @@ struct Emission {
 class Emitter {
 public:
   virtual ~Emitter() = default;
-  virtual Emission emit(const terrain::ErodibleTerrain& terrain, std::uint64_t seed, int iteration, int index) const = 0;
+  virtual Emission emit(const GroundQuery& terrain, std::uint64_t seed, int iteration, int index) const = 0;
 };
 
 }  // namespace Atoll::erosion

@@ -45,7 +45,7 @@ class RainEmitter final : public Emitter {
 public:
   /// @throws InputError naming the field for a bad area, altitude, velocity, mask or maxTries.
   explicit RainEmitter(RainEmitterParams params);
-  Emission emit(const terrain::ErodibleTerrain& terrain, std::uint64_t seed, int iteration, int index) const override;
+  Emission emit(const GroundQuery& terrain, std::uint64_t seed, int iteration, int index) const override;
 
 private:
   RainEmitterParams params_;
@@ -66,7 +66,7 @@ class SourceEmitter final : public Emitter {
 public:
   /// @throws InputError naming the field for a non-finite value, a negative radius or bad maxTries.
   explicit SourceEmitter(SourceEmitterParams params);
-  Emission emit(const terrain::ErodibleTerrain& terrain, std::uint64_t seed, int iteration, int index) const override;
+  Emission emit(const GroundQuery& terrain, std::uint64_t seed, int iteration, int index) const override;
 
 private:
   SourceEmitterParams params_;
@@ -99,7 +99,7 @@ public:
   /// @throws InputError naming the field for a bad area, non-finite level, non-positive band or
   /// depth, negative speed, non-finite velocity or bad probe counts.
   explicit CoastEmitter(CoastEmitterParams params);
-  Emission emit(const terrain::ErodibleTerrain& terrain, std::uint64_t seed, int iteration, int index) const override;
+  Emission emit(const GroundQuery& terrain, std::uint64_t seed, int iteration, int index) const override;
 
 private:
   CoastEmitterParams params_;
@@ -123,7 +123,7 @@ class SurfaceEmitter final : public Emitter {
 public:
   /// @throws InputError naming the field for a bad area, offset, velocity or maxTries.
   explicit SurfaceEmitter(SurfaceEmitterParams params);
-  Emission emit(const terrain::ErodibleTerrain& terrain, std::uint64_t seed, int iteration, int index) const override;
+  Emission emit(const GroundQuery& terrain, std::uint64_t seed, int iteration, int index) const override;
 
 private:
   SurfaceEmitterParams params_;
@@ -145,7 +145,7 @@ public:
   /// @throws InputError naming the field for too few points, non-finite values, a negative
   /// radius or bad maxTries.
   explicit StrokeEmitter(StrokeEmitterParams params);
-  Emission emit(const terrain::ErodibleTerrain& terrain, std::uint64_t seed, int iteration, int index) const override;
+  Emission emit(const GroundQuery& terrain, std::uint64_t seed, int iteration, int index) const override;
   /// @brief Length of the polyline [m].
   double length() const { return arc_.back(); }
 

@@ -10,10 +10,12 @@
 #include "atoll/core/Vec3.h"
 #include "atoll/erosion/Emitter.h"
 #include "atoll/erosion/ErosionParams.h"
-#include "atoll/erosion/FlowField.h"
+#include "atoll/flow/FlowField.h"
 #include "atoll/terrain/ErodibleTerrain.h"
 
 namespace Atoll::erosion {
+
+using flow::FlowField;  // the flow layer (flow/) owns velocity fields; erosion is carried by them
 
 /// @brief The mass balance and statistics of a run. Volumes in m^3.
 struct ErosionReport {

@@ -6,15 +6,14 @@
 #include <cmath>
 #include <numbers>
 
+#include "atoll/core/BallVolume.h"
 #include "atoll/core/Vec3.h"
 #include "atoll/erosion/ErosionParams.h"
 
 namespace Atoll::erosion {
 
-/// @brief Volume of a sphere of radius r [m^3].
-inline double sphereVolume(double r) { return 4.0 / 3.0 * std::numbers::pi * r * r * r; }
-/// @brief Volume of a half sphere of radius r: the 2.5D erosion volume V_2.5D [m^3].
-inline double halfSphereVolume(double r) { return 2.0 / 3.0 * std::numbers::pi * r * r * r; }
+using Atoll::halfSphereVolume;
+using Atoll::sphereVolume;
 
 /// @brief eq. 5.7 divided by the particle's mass: gravity plus buoyancy, a = g (rho_p - rho_f) / rho_p.
 /// Negative (downwards) when the particle is denser than the fluid [m/s^2, along +Z].

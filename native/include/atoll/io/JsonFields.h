@@ -44,10 +44,6 @@ std::vector<Vec3> vectors3(const json& j, const std::string& path);
 /// @brief An object (the section or sub-object at `path`); names the type it got otherwise.
 const json& object(const json& j, const std::string& path);
 
-/// @brief Checks a document's envelope: an object whose keys are schema ("atoll.scene"),
-/// version (1 .. maxVersion), seed (a non-negative integer) and the sections named.
-void checkEnvelope(const json& document, std::initializer_list<const char*> sections, int maxVersion);
-
 /// @brief Calls f(value) when obj has `key` and it is not null.
 template <class F>
 void ifPresent(const json& obj, const char* key, F&& f) {

@@ -1,9 +1,10 @@
 #pragma once
 /// @file SceneFile.h
-/// @brief Atoll scene files (JSON, schema "atoll.scene" version 1, docs/scene-file.md).
+/// @brief Island scenes: a document (io/scene/Document.h) with an "island" section, read and written.
 #include <cstdint>
 #include <string>
 
+#include "atoll/io/scene/Document.h"
 #include "atoll/island/IslandSketch.h"
 
 namespace Atoll::io {
@@ -14,9 +15,8 @@ struct Scene {
   std::uint64_t seed = 0;       ///< seed of every stochastic process of the scene
 };
 
-/// @brief Current scene-file schema version.
-inline constexpr int kSceneVersion = 1;
-
+/// @brief The island scene of a parsed document (its "island" section and seed).
+Scene sceneOf(const SceneDocument& document);
 /// @brief Parses scene JSON text. Throws InputError naming the JSON path of the first bad
 /// value (e.g. "island.rings[2].points[7]"), unknown keys included.
 Scene parseScene(const std::string& json);

@@ -4,8 +4,6 @@
 #include <array>
 #include <cstdint>
 #include <string>
-
-#include "atoll/mesh/HeightFieldMesh.h"
 #include <utility>
 #include <vector>
 
@@ -104,9 +102,5 @@ Grid3<Vec3> readVdbVectorGrid(const std::string& path, const std::string& gridNa
 /// voxels' bounding box, placed as readVdbVectorGrid does (e.g. to read back writeDensityVdb).
 /// @throws IoError / InputError as readVdbVectorGrid (IoError if it is not a scalar grid).
 Grid3<float> readVdbFloatGrid(const std::string& path, const std::string& gridName);
-
-/// @brief The iso-surface density = `iso` of a density grid as triangles (OpenVDB volumeToMesh),
-/// in world coordinates [m], facing out of the ground (where the density falls below iso).
-mesh::TriangleMesh densityIsosurface(const Grid3<float>& density, double iso = 0.5);
 
 }  // namespace Atoll::io

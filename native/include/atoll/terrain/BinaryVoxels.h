@@ -59,7 +59,7 @@ public:
   explicit BinaryVoxels(Grid3<std::uint8_t> occupancy, BinaryVoxelParams params = {},
                         std::optional<Grid3<float>> hardness = std::nullopt);
 
-  bool isHeightBased() const override { return false; }
+  double contactVolume(double radius) const override { return sphereVolume(radius); }
   Box3 bounds() const override { return lattice_.box(); }
   /// @brief Occupancy of the voxel containing p.
   bool inside(const Vec3& p) const override;
@@ -77,6 +77,7 @@ public:
   /// @brief Ground voxels * voxelVolume [m^3].
   double matterVolume() const override { return double(groundCount_) * lattice_.voxelVolume(); }
   std::string name() const override { return "binary voxels"; }
+  TerrainState state(const Grid3Geometry& voxels) const override;
 
   /// @brief Per-voxel occupancy (1 ground, 0 background).
   const Grid3<std::uint8_t>& occupancy() const { return occupancy_; }

@@ -50,7 +50,7 @@ public:
   ///         origin, a density outside [0, 1] or NaN, a bad hardness grid.
   explicit DensityVoxels(Grid3<float> density, std::optional<Grid3<float>> hardness = std::nullopt);
 
-  bool isHeightBased() const override { return false; }
+  double contactVolume(double radius) const override { return sphereVolume(radius); }
   Box3 bounds() const override { return lattice_.box(); }
   /// @brief Trilinear density > 0.5.
   bool inside(const Vec3& p) const override { return densityAt(p) > 0.5; }
@@ -72,6 +72,7 @@ public:
   /// @brief Sum of density * voxelVolume [m^3].
   double matterVolume() const override;
   std::string name() const override { return "density voxels"; }
+  TerrainState state(const Grid3Geometry& voxels) const override;
 
   /// @brief Trilinear density at p [0, 1] (inline, clamped to the grid's edges).
   double densityAt(const Vec3& p) const { return lattice_.trilinear(density_.data(), p); }

@@ -6,41 +6,48 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <vector>
 
+#include "atoll/core/BallVolume.h"
+#include "atoll/core/Grid.h"
+#include "atoll/core/Grid3.h"
+#include "atoll/core/GroundQuery.h"
+#include "atoll/core/TriangleMesh.h"
 #include "atoll/core/Vec3.h"
 
 namespace Atoll::terrain {
 
-/// @brief Where a segment first enters the ground.
-struct GroundHit {
-  Vec3 point;     ///< first point of the segment inside (or on) the ground [m]
-  Vec3 normal;    ///< unit outward normal of the ground there
-  double t = 0;   ///< fraction of the segment travelled, in [0, 1]
+using Atoll::GroundHit;
+
+/// @brief What a terrain holds after a run, as plain grids and meshes: 2.5D representations fill
+/// the height grids, volumetric ones the voxel grids, the mesh representation the mesh.
+struct TerrainState {
+  std::optional<Grid<float>> height;            ///< final heights [m]
+  std::optional<Grid<float>> erosion;           ///< height removed per sample [m]
+  std::optional<Grid<float>> deposition;        ///< height added per sample [m]
+  std::optional<Grid3<float>> density;          ///< final density per voxel [0, 1]
+  std::optional<Grid3<float>> voxelErosion;     ///< density removed per voxel [0, 1]
+  std::optional<Grid3<float>> voxelDeposition;  ///< density added per voxel [0, 1]
+  std::optional<Grid3<float>> voxelMaterial;    ///< hardness per voxel (1 = reference rock)
+  std::optional<TriangleMesh> mesh;             ///< the ground surface, for surface representations
+  std::vector<float> vertexErosion;             ///< per vertex of `mesh`: how far it moved in [m]
+  std::vector<float> vertexDeposition;          ///< per vertex of `mesh`: how far it moved out [m]
 };
 
-/// @brief A terrain that particles can hit and erode. Implementations must be safe to query
+/// @brief A terrain that particles can hit and erode: the ground query (core/GroundQuery.h) that
+/// emitters, flows and fluids read, and the erodible part. Implementations must be safe to query
 /// (intersect, normal, inside, hardness, matterNear) from many threads at once while nobody
 /// changes them. Changes (applyChange) are made between batches of queries, in a fixed order:
 /// one at a time, or, where changeReach() is finite, concurrently for changes whose centres lie
 /// in tiles more than 2 * changeReach apart (they touch disjoint data).
-class ErodibleTerrain {
+class ErodibleTerrain : public GroundQuery {
 public:
-  virtual ~ErodibleTerrain() = default;
 
-  /// @brief True for 2.5D representations (height fields, stacks): matter changes in a half
-  /// sphere (V = 2/3 pi R^3); false for volumetric ones: the full sphere (V = 4/3 pi R^3).
-  virtual bool isHeightBased() const = 0;
-  /// @brief The region where the terrain is defined; particles leaving it are lost [m].
-  virtual Box3 bounds() const = 0;
-  /// @brief True if p is inside the ground.
-  virtual bool inside(const Vec3& p) const = 0;
-  /// @brief First entry of the segment a -> b into the ground, if any. `a` is outside.
-  virtual std::optional<GroundHit> intersect(const Vec3& a, const Vec3& b) const = 0;
-  /// @brief Unit outward ground normal near p.
-  virtual Vec3 normal(const Vec3& p) const = 0;
-  /// @brief Resistance of the ground material at p, a factor on the critical shear stress and
-  /// a divisor of the erosion rate (1 = reference rock; larger = harder). Default 1.
-  virtual double hardness(const Vec3& /*p*/) const { return 1.0; }
+  /// @brief The matter a contact of a particle of `radius` can reach [m^3]: its capacity is a
+  /// fraction of it (eq. 5.5). Surface representations (height fields, stacks, meshes) have
+  /// ground on one side of a contact only: the half ball, 2/3 pi R^3; volumetric ones (voxels,
+  /// implicit) the whole ball, 4/3 pi R^3.
+  virtual double contactVolume(double radius) const = 0;
   /// @brief Matter a change at `center` within `radius` could remove right now [m^3]: the
   /// simulation detaches no more than this at a contact (eq. 5.5 takes "the material contained
   /// in the half sphere"). `normal`: the ground's outward unit normal there (the contact's).
@@ -54,6 +61,8 @@ public:
   /// representation runs out of matter or room (then less), or does not conserve matter
   /// (binary voxels: the change is in whole voxels).
   virtual double applyChange(const Vec3& center, double radius, double volume) = 0;
+  // The optional tiling protocol: representations whose changes touch bounded data say how far
+  // (changeReach), so that changes in distant tiles run concurrently.
   /// @brief How far from its centre a change of `radius` may touch the terrain, along X, Y and
   /// Z [m]. applyChange may run concurrently on changes whose reaches are disjoint along an
   /// axis where the reach is finite. Infinite along every axis (the default): changes share
@@ -66,6 +75,10 @@ public:
   virtual double matterVolume() const = 0;
   /// @brief Short name for reports ("height field", "density voxels", ...).
   virtual std::string name() const = 0;
+  /// @brief The terrain as plain grids or a mesh; volumetric results are sampled on `voxels`
+  /// where the representation has no grid of its own (implicit terrains).
+  virtual TerrainState state(const Grid3Geometry& voxels) const = 0;
+
 };
 
 }  // namespace Atoll::terrain

@@ -185,7 +185,7 @@ public:
   explicit HeightFieldTerrain(Grid<float> height, std::optional<double> floorHeight = std::nullopt,
                               std::optional<double> headroom = std::nullopt);
 
-  bool isHeightBased() const override { return true; }
+  double contactVolume(double radius) const override { return halfSphereVolume(radius); }
   Box3 bounds() const override { return bounds_; }
   /// @brief p.z < h(p.x, p.y).
   bool inside(const Vec3& p) const override { return p.z < surface_.height(p.x, p.y); }
@@ -202,6 +202,7 @@ public:
   /// @brief sum (h - floorHeight) * cellArea [m^3].
   double matterVolume() const override;
   std::string name() const override { return "height field"; }
+  TerrainState state(const Grid3Geometry& voxels) const override;
 
   /// @brief Bilinear height at world (x, y) [m] (inline, clamped to the grid's edges).
   double height(double x, double y) const { return surface_.height(x, y); }

@@ -103,7 +103,7 @@ public:
   ImplicitTerrain(Sdf base, const Box3& bounds, ImplicitTerrainOptions options = {});
 
   /// @brief False: metaballs change matter in the full sphere.
-  bool isHeightBased() const override { return false; }
+  double contactVolume(double radius) const override { return sphereVolume(radius); }
   Box3 bounds() const override { return bounds_; }
   /// @brief f~(p) < 0.
   bool inside(const Vec3& p) const override { return value(p) < 0.0; }
@@ -129,6 +129,7 @@ public:
   /// on overlaps); it is what the particles carried, so the mass balance of a run closes on it.
   double matterVolume() const override { return baseVolume_ + metaballVolume_; }
   std::string name() const override { return "implicit terrain"; }
+  TerrainState state(const Grid3Geometry& voxels) const override;
 
   /// @brief f~(p) [m]: base SDF minus the metaball kernels around p. Allocates nothing.
   double value(const Vec3& p) const;

@@ -66,7 +66,7 @@ public:
   /// @brief Value of topMaterialGrid() where a stack is empty.
   static constexpr std::uint32_t kNoMaterial = 0xFFFFFFFFu;
 
-  bool isHeightBased() const override { return true; }
+  double contactVolume(double radius) const override { return halfSphereVolume(radius); }
   Box3 bounds() const override { return bounds_; }
   /// @brief p.z < surface(p.x, p.y).
   bool inside(const Vec3& p) const override { return p.z < surface_.height(p.x, p.y); }
@@ -85,6 +85,7 @@ public:
   /// @brief Sum of all layer thicknesses times cellArea [m^3].
   double matterVolume() const override;
   std::string name() const override { return "layered terrain"; }
+  TerrainState state(const Grid3Geometry& voxels) const override;
 
   /// @brief Bilinear surface height at world (x, y) [m].
   double surfaceHeight(double x, double y) const { return surface_.height(x, y); }

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "atoll/core/Vec3.h"
-#include "atoll/mesh/HeightFieldMesh.h"
+#include "atoll/core/TriangleMesh.h"
 #include "atoll/terrain/ErodibleTerrain.h"
 
 namespace Atoll::terrain {
@@ -55,10 +55,10 @@ public:
   /// @throws InputError naming the problem (empty, non-finite vertex, bad index, degenerate
   ///         mesh, an edge shared by three triangles or twice in the same direction, inside out);
   ///         IoError if Embree cannot be loaded.
-  explicit MeshTerrain(mesh::TriangleMesh mesh);
+  explicit MeshTerrain(TriangleMesh mesh);
   ~MeshTerrain() override;
 
-  bool isHeightBased() const override { return false; }
+  double contactVolume(double radius) const override { return halfSphereVolume(radius); }
   Box3 bounds() const override { return bounds_; }
   bool inside(const Vec3& p) const override;
   std::optional<GroundHit> intersect(const Vec3& a, const Vec3& b) const override;
@@ -68,9 +68,10 @@ public:
   void changesApplied() override;
   double matterVolume() const override;
   std::string name() const override { return "triangle mesh"; }
+  TerrainState state(const Grid3Geometry& voxels) const override;
 
   /// @brief The mesh as it is now [m] (same vertices and triangles as given, moved).
-  mesh::TriangleMesh mesh() const;
+  TriangleMesh mesh() const;
   /// @brief True if the mesh has no border edge.
   bool closed() const { return closed_; }
   /// @brief Per vertex, how far it moved inwards (erosion) so far [m], >= 0.

@@ -10,10 +10,10 @@
 
 #include "atoll/core/Grid.h"
 #include "atoll/core/Grid3.h"
-#include "atoll/erosion/FlowField.h"
-#include "atoll/terrain/ErodibleTerrain.h"
+#include "atoll/flow/FlowField.h"
+#include "atoll/core/GroundQuery.h"
 
-namespace Atoll::erosion {
+namespace Atoll::flow {
 
 // ---------------------------------------------------------------------------------------------
 /// @brief The meander field of Table 5.1, footnote 1: v(p) = speed * (0, sin(wavenumber * x), 0).
@@ -196,7 +196,7 @@ public:
   /// @throws InputError naming the field for bad parameters.
   StableFluids(const StableFluidsParams& params, const std::function<bool(const Vec3&)>& solid);
   /// @brief Solid cells are the cells whose centre is inside the terrain.
-  StableFluids(const StableFluidsParams& params, const terrain::ErodibleTerrain& terrain);
+  StableFluids(const StableFluidsParams& params, const GroundQuery& ground);
 
   /// @brief One time step: advection then projection.
   void step();
@@ -266,4 +266,4 @@ private:
 /// @brief Convenience: runs StableFluids(params, solid) and returns its velocity grid [m/s].
 Grid3<Vec3> solveStableFluids(const StableFluidsParams& params, const std::function<bool(const Vec3&)>& solid);
 
-}  // namespace Atoll::erosion
+}  // namespace Atoll::flow

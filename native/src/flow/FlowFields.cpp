@@ -1,4 +1,4 @@
-#include "atoll/erosion/FlowFields.h"
+#include "atoll/flow/FlowFields.h"
 
 #include "atoll/core/CatmullRom.h"
 
@@ -14,7 +14,7 @@
 #include "atoll/core/Error.h"
 #include "atoll/core/Limits.h"
 
-namespace Atoll::erosion {
+namespace Atoll::flow {
 namespace {
 
 bool finite(const Vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
@@ -438,8 +438,8 @@ int inflowAxis(const Vec3& u) { return std::abs(u.x) >= std::abs(u.y) ? 0 : 1; }
 
 }  // namespace
 
-StableFluids::StableFluids(const StableFluidsParams& params, const terrain::ErodibleTerrain& terrain)
-    : StableFluids(params, [&terrain](const Vec3& p) { return terrain.inside(p); }) {}
+StableFluids::StableFluids(const StableFluidsParams& params, const GroundQuery& ground)
+    : StableFluids(params, [&ground](const Vec3& p) { return ground.inside(p); }) {}
 
 StableFluids::StableFluids(const StableFluidsParams& params, const std::function<bool(const Vec3&)>& solid) : params_(params) {
   checkGeometry3(params.grid, "grid", 2);
@@ -894,4 +894,4 @@ Grid3<Vec3> solveStableFluids(const StableFluidsParams& params, const std::funct
   return solver.run();
 }
 
-}  // namespace Atoll::erosion
+}  // namespace Atoll::flow

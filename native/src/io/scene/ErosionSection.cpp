@@ -1,4 +1,4 @@
-#include "atoll/erosion/ErosionScene.h"
+#include "atoll/io/scene/ErosionSection.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,15 +10,14 @@
 #include "atoll/core/Limits.h"
 #include "atoll/core/Random.h"
 #include "atoll/erosion/Emitters.h"
-#include "atoll/erosion/FlowFields.h"
 #include "atoll/erosion/InitialTerrains.h"
+#include "atoll/flow/FlowFields.h"
 #include "atoll/io/ErosionParamsJson.h"
 #include "atoll/io/JsonFields.h"
 #include "atoll/io/Ply.h"
 #include "atoll/io/Presets.h"
-#include "atoll/io/SceneFile.h"
 #include "atoll/io/Vdb.h"
-#include "atoll/island/IslandGenerator.h"
+#include "atoll/mesh/HeightFieldMesh.h"
 #include "atoll/terrain/BinaryVoxels.h"
 #include "atoll/terrain/DensityVoxels.h"
 #include "atoll/terrain/HeightFieldTerrain.h"
@@ -26,13 +25,16 @@
 #include "atoll/terrain/LayeredTerrain.h"
 #include "atoll/terrain/MeshTerrain.h"
 
-namespace Atoll::erosion {
+namespace Atoll::io {
 namespace {
 
+using namespace erosion;
+
 using nlohmann::json;
-using namespace io::json_fields;
+using namespace json_fields;
 
 using limits::kMaxVoxels;
+using namespace flow;
 constexpr double kMaxSpeed = 1e5;              // flow speeds and scales [m/s]
 constexpr double kMaxFluidCellSteps = 2.5e8;  // Stable Fluids work: cells x steps
 
@@ -71,13 +73,9 @@ void replaceIfKindChanged(json& target, const json& patch) {
 }
 
 // The preset with the section's overrides applied (RFC 7386 merge patch).
-json resolve(const json& scene) {
-  checkEnvelope(scene, {"island", "erosion"}, io::kSceneVersion);
+json resolve(const json& s, std::optional<std::uint64_t> documentSeed) {
   const std::string p = "erosion";
-  auto it = scene.find("erosion");
-  if (it == scene.end()) throw InputError(p, "is missing: the scene needs an \"erosion\" section");
-  if (!it->is_object()) throw InputError(p, "must be an object, got " + shown(*it));
-  const json& s = *it;
+  if (!s.is_object()) throw InputError(p, "must be an object, got " + shown(s));
   for (const char* k : {"terrain", "emitter", "flow"})
     if (s.contains(k) && !s[k].is_object()) throw InputError(p + "." + k, "must be an object, got " + shown(s[k]));
   if (s.contains("flow"))
@@ -88,7 +86,7 @@ json resolve(const json& scene) {
                    "particles", "iterations", "time_step", "max_steps", "max_bounces", "rest_speed", "deposit_on_settle", "seed",
                    "record_trajectories"});
   const std::string name = s.contains("preset") ? text(s["preset"], p + ".preset") : "rain";
-  json merged = json::parse(io::erosionPresetJson(name));
+  json merged = json::parse(erosionPresetJson(name));
   json params = json::object();
   for (const auto& [k, v] : s.items())
     if (k != "preset" && k != "terrain" && k != "emitter" && k != "flow") params[k] = v;
@@ -101,13 +99,16 @@ json resolve(const json& scene) {
     if (s.contains(k)) patch[k] = s[k];
   merged.merge_patch(patch);
   if (s.contains("flow")) allowKeys(s["flow"], p + ".flow", {"air", "water"});
+  // The document's seed is the section's unless it gives its own (scene version 2).
+  if (documentSeed && !(s.contains("seed") && !s["seed"].is_null())) merged["erosion"]["seed"] = *documentSeed;
   return merged;
 }
 
 // Everything built for one run; the terrain is owned here, the typed pointer tells its kind.
 struct Built {
   std::string representation;
-  std::unique_ptr<terrain::ErodibleTerrain> ground;
+  std::unique_ptr<terrain::ErodibleTerrain> ground;  // until the setup owns it
+  terrain::ErodibleTerrain* view = nullptr;          // the terrain, wherever it is owned
   terrain::HeightFieldTerrain* heightField = nullptr;
   terrain::LayeredTerrain* layered = nullptr;
   terrain::DensityVoxels* densityVoxels = nullptr;
@@ -117,14 +118,6 @@ struct Built {
   std::optional<Grid<float>> heights;  // the initial heights, when the terrain came from a height field
   Grid3Geometry voxels;                // sampling of volumetric results
 };
-
-// The heights of the scene's island section.
-Grid<float> islandHeights(const std::string& sceneText) {
-  if (!parseJsonText(sceneText).contains("island"))
-    throw InputError("erosion.terrain.initial", "'island' needs an \"island\" section in the scene");
-  island::IslandFields f = island::generateIsland(io::parseScene(sceneText).island);
-  return std::move(f.height);
-}
 
 // Density of the ground under a height field, on voxels of the height grid's spacing.
 VoxelBlock voxelise(const Grid<float>& h, double voxel, int nz, double bottom) {
@@ -146,7 +139,7 @@ VoxelBlock voxelise(const Grid<float>& h, double voxel, int nz, double bottom) {
 }
 
 // A triangle-mesh terrain; the ground is sampled for flows on ~128 columns along its longer side.
-void buildMeshTerrain(Built& b, mesh::TriangleMesh m, const std::string& field, const std::string& what = "the mesh") {
+void buildMeshTerrain(Built& b, TriangleMesh m, const std::string& field, const std::string& what = "the mesh") {
   const double triangles = double(m.triangles.size()) / 3.0;
   if (triangles > limits::kMaxMeshTriangles)
     throw InputError(field, what + " has " + valueText(triangles) + " triangles, at most " + valueText(limits::kMaxMeshTriangles));
@@ -171,8 +164,8 @@ void buildMeshTerrain(Built& b, mesh::TriangleMesh m, const std::string& field, 
   b.ground = std::move(mt);
 }
 
-Built buildTerrain(const json& t, const std::string& sceneText, const Grid<float>* given,
-                   const mesh::TriangleMesh* givenMesh, std::uint64_t seed, double waterLevel) {
+Built buildTerrain(const json& t, const Grid<float>* given, const TriangleMesh* givenMesh, std::uint64_t seed,
+                   double waterLevel) {
   const std::string p = "erosion.terrain";
   allowKeys(t, p, {"representation", "cells", "cell_size", "initial", "sand_thickness", "headroom", "mesh"});
   Built b;
@@ -182,9 +175,9 @@ Built buildTerrain(const json& t, const std::string& sceneText, const Grid<float
       buildMeshTerrain(b, *givenMesh, "mesh");
     } else {
       const std::string path = text(t["mesh"], p + ".mesh");
-      const io::PlyMesh ply = fileAt(p + ".mesh", [&] { return io::readPly(path); });
+      const PlyMesh ply = fileAt(p + ".mesh", [&] { return readPly(path); });
       if (ply.verticesPerFace != 3) throw InputError(p + ".mesh", "the PLY file '" + path + "' must hold triangles, it holds quads");
-      buildMeshTerrain(b, mesh::TriangleMesh{ply.positions, ply.faceIndices}, p + ".mesh", "the mesh of '" + path + "'");
+      buildMeshTerrain(b, TriangleMesh{ply.positions, ply.faceIndices}, p + ".mesh", "the mesh of '" + path + "'");
     }
     return b;
   }
@@ -228,8 +221,8 @@ Built buildTerrain(const json& t, const std::string& sceneText, const Grid<float
   bool nativeVoxels = false;
   if (given) {
     b.heights = *given;
-  } else if (initial == "island") {
-    b.heights = islandHeights(sceneText);
+  } else if (initial == "island") {  // the pipeline gives the island's heights where the scene has one
+    throw InputError("erosion.terrain.initial", "'island' needs an \"island\" section in the scene");
   } else if (volumetric) {
     const auto kinds = voxelKinds();
     nativeVoxels = std::find(kinds.begin(), kinds.end(), initial) != kinds.end() && cells.size() == 3;
@@ -332,7 +325,7 @@ Built buildTerrain(const json& t, const std::string& sceneText, const Grid<float
 }
 
 // Height of the ground under (x, y): marches down the terrain's column.
-double groundHeightAt(const terrain::ErodibleTerrain& g, double x, double y) {
+double groundHeightAt(const GroundQuery& g, double x, double y) {
   const Box3 box = g.bounds();
   const auto hit = g.intersect(Vec3(x, y, box.max.z - 1e-6), Vec3(x, y, box.min.z + 1e-6));
   return hit ? hit->point.z : box.min.z;
@@ -379,7 +372,7 @@ public:
     limits::requireCoordinate(above_, "erosion.emitter.above_ground");
     limits::requireLength(jitter_, "erosion.emitter.jitter", true);
   }
-  Emission emit(const terrain::ErodibleTerrain& g, std::uint64_t seed, int iteration, int index) const override {
+  Emission emit(const GroundQuery& g, std::uint64_t seed, int iteration, int index) const override {
     RandomStream r(seed, static_cast<std::uint64_t>(iteration), static_cast<std::uint64_t>(index) ^ 0xab0e9c0u);
     Vec3 offset(0.0);
     if (jitter_ > 0.0) {
@@ -519,19 +512,9 @@ Grid<float> surfaceHeights(const Built& b) {
   GridGeometry g{v.nx, v.ny, {v.origin.x, v.origin.y}, {v.voxelSize, v.voxelSize}};
   Grid<float> h(g);
   for (int j = 0; j < g.ny; ++j)
-    for (int i = 0; i < g.nx; ++i) h(i, j) = static_cast<float>(groundHeightAt(*b.ground, g.position(i, j).x, g.position(i, j).y));
+    for (int i = 0; i < g.nx; ++i) h(i, j) = static_cast<float>(groundHeightAt(*b.view, g.position(i, j).x, g.position(i, j).y));
   return h;
 }
-
-// A flow field that can be rebuilt between iterations, as the terrain it depends on changes.
-class RefreshedFlow final : public FlowField {
-public:
-  Vec3 velocity(const Vec3& p) const override { return inner_ ? inner_->velocity(p) : Vec3(0.0); }
-  void reset(std::unique_ptr<FlowField> inner) { inner_ = std::move(inner); }
-
-private:
-  std::unique_ptr<FlowField> inner_;
-};
 
 // "refresh_every": k rebuilds a medium's flow every k iterations (0: never).
 int refreshInterval(json& f, const std::string& p) {
@@ -598,7 +581,7 @@ std::unique_ptr<FlowField> buildFlow(const json& f, const std::string& p, const 
       limits::requireLength(vertical, p + ".vertical_width", true);
       strokes.push_back(std::move(fs));
     }
-    return within(p, [&] { return std::unique_ptr<FlowField>(std::make_unique<StrokeFlow>(strokes, b.ground->bounds())); });
+    return within(p, [&] { return std::unique_ptr<FlowField>(std::make_unique<StrokeFlow>(strokes, b.view->bounds())); });
   }
   if (kind == "terrain_wind") {
     allowKeys(f, p, {"kind", "direction", "speed", "venturi", "scales"});
@@ -654,7 +637,7 @@ std::unique_ptr<FlowField> buildFlow(const json& f, const std::string& p, const 
     if (fluidCells * s.steps > kMaxFluidCellSteps)
       throw InputError(p + ".steps", std::to_string(s.steps) + " steps on " + valueText(fluidCells) + " cells are " +
                                          valueText(fluidCells * s.steps) + " cell updates, at most " + valueText(kMaxFluidCellSteps));
-    const Box3 box = b.ground->bounds();
+    const Box3 box = b.view->bounds();
     const double top = p.find(".water") != std::string::npos ? std::min(box.max.z, waterLevel) : box.max.z;
     const Vec3 size(box.max.x - box.min.x, box.max.y - box.min.y, top - box.min.z);
     const double voxel = std::max({size.x / c[0], size.y / c[1], size.z / c[2]});
@@ -662,7 +645,7 @@ std::unique_ptr<FlowField> buildFlow(const json& f, const std::string& p, const 
     const int cap = limits::kMaxFluidCellsPerSide;
     s.grid = {limits::clampedCeil(size.x / voxel, 2, cap), limits::clampedCeil(size.y / voxel, 2, cap),
               limits::clampedCeil(size.z / voxel, 2, cap), box.min + Vec3(0.5 * voxel), voxel};
-    return within(p, [&] { return std::unique_ptr<FlowField>(std::make_unique<GridFlow>(StableFluids(s, *b.ground).run())); });
+    return within(p, [&] { return std::unique_ptr<FlowField>(std::make_unique<GridFlow>(StableFluids(s, *b.view).run())); });
   }
   if (kind == "vdb") {
     allowKeys(f, p, {"kind", "path", "grid", "scale"});
@@ -671,7 +654,7 @@ std::unique_ptr<FlowField> buildFlow(const json& f, const std::string& p, const 
     const std::string path = text(f["path"], p + ".path");
     Grid3<Vec3> v = [&] {
       try {
-        return io::readVdbVectorGrid(path, grid);
+        return readVdbVectorGrid(path, grid);
       } catch (const IoError& e) {  // about the grid the scene names, or about the file
         const std::string m = e.what();
         const bool aboutGrid = m.find("no grid named") != std::string::npos || m.find(" values, not a ") != std::string::npos;
@@ -688,126 +671,56 @@ std::unique_ptr<FlowField> buildFlow(const json& f, const std::string& p, const 
   throw InputError(p + ".kind", "'" + kind + "' is not a flow (none, uniform, meander, strokes, terrain_wind, stable_fluids, vdb)");
 }
 
-Grid3<float> widen(const Grid3<std::uint8_t>& g) {
-  Grid3<float> out(g.geometry());
-  for (std::size_t k = 0; k < g.size(); ++k) out.data()[k] = g.data()[k] ? 1.0f : 0.0f;
-  return out;
-}
-
-std::string resolveErosionSceneUnguarded(const std::string& sceneJson);
-ErosionOutcome runErosionSceneUnguarded(const std::string& sceneJson, const Grid<float>* givenHeight, JobControl* job,
-                                        const mesh::TriangleMesh* givenMesh, bool runParticles = true);
-
-// Every nlohmann exception (a type it cannot convert, a missing key) becomes a scene error, and
-// an allocation that still fails despite the estimates becomes one naming the section.
-template <class F>
-auto guarded(F&& f) -> decltype(f()) {
-  try {
-    return f();
-  } catch (const json::exception& e) {
-    const std::string m = plainMessage(e.what());
-    throw InputError("erosion", "has a value of the wrong kind: " + m);
-  } catch (const std::bad_alloc&) {
-    throw InputError("erosion", "ran out of memory building or running the terrain; use fewer cells, voxels or particles");
-  }
-}
-
 }  // namespace
 
-std::string resolveErosionScene(const std::string& sceneJson) { return guarded([&] { return resolveErosionSceneUnguarded(sceneJson); }); }
-
-ErosionOutcome runErosionScene(const std::string& sceneJson, const Grid<float>* givenHeight, JobControl* job,
-                               const mesh::TriangleMesh* givenMesh) {
-  return guarded([&] { return runErosionSceneUnguarded(sceneJson, givenHeight, job, givenMesh); });
+json resolveErosionSection(const json& section, std::optional<std::uint64_t> documentSeed) {
+  return guardedErosion([&] {
+    json merged = resolve(section, documentSeed);
+    ErosionParams params;
+    readErosionParams(merged["erosion"], "erosion", params);
+    validateErosionParams(params);
+    return merged;
+  });
 }
 
-ErosionOutcome checkErosionScene(const std::string& sceneJson) {
-  return guarded([&] { return runErosionSceneUnguarded(sceneJson, nullptr, nullptr, nullptr, false); });
+std::optional<std::string> erosionInput(const json& resolved) {
+  const json& t = resolved.contains("terrain") && resolved["terrain"].is_object() ? resolved["terrain"] : json::object();
+  const bool islandHeights = t.contains("initial") && t["initial"] == "island";
+  const bool ownMesh = t.value("representation", json("height_field")) == "mesh" && t.contains("mesh");
+  if (islandHeights && !ownMesh) return std::string("island");
+  return std::nullopt;
 }
 
-namespace {
-
-std::string resolveErosionSceneUnguarded(const std::string& sceneJson) {
-  const json scene = parseJsonText(sceneJson);
-  const json merged = resolve(scene);
-  ErosionParams params;
-  io::readErosionParams(merged["erosion"], "erosion", params);
-  validateErosionParams(params);
-  return merged.dump(2);
-}
-
-ErosionOutcome runErosionSceneUnguarded(const std::string& sceneJson, const Grid<float>* givenHeight, JobControl* job,
-                                        const mesh::TriangleMesh* givenMesh, bool runParticles) {
-  const json scene = parseJsonText(sceneJson);
-  const json merged = resolve(scene);
-  ErosionParams params;
-  io::readErosionParams(merged["erosion"], "erosion", params);
-  validateErosionParams(params);
-
-  ErosionOutcome out;
-  out.preset = merged.value("name", "");
-  out.conservesMatter = merged.value("conserves_matter", true);
-  out.sceneJson = merged.dump(2);
-  Built b = buildTerrain(merged.value("terrain", json::object()), sceneJson, givenHeight, givenMesh, params.seed,
-                         params.waterLevel);
-  out.representation = b.representation;
-  checkContactWork(params, b);
-  reportProgress(job, 0.02);
-  const std::unique_ptr<Emitter> emitter = buildEmitter(merged.value("emitter", json::object()), *b.ground, params.waterLevel);
-  json flow = merged.value("flow", json::object());
-  json airSpec = flow.value("air", json()), waterSpec = flow.value("water", json());
-  const int airRefresh = refreshInterval(airSpec, "erosion.flow.air");
-  const int waterRefresh = refreshInterval(waterSpec, "erosion.flow.water");
-  RefreshedFlow air, water;
-  air.reset(buildFlow(airSpec, "erosion.flow.air", b, params.waterLevel));
-  water.reset(buildFlow(waterSpec, "erosion.flow.water", b, params.waterLevel));
-  if (!runParticles) return out;  // checked: everything the run needs is built
-  int refreshes = 0;
-  auto refresh = [&](int iteration) {
-    if (iteration == 0) return;
-    if (airRefresh > 0 && iteration % airRefresh == 0) {
-      air.reset(buildFlow(airSpec, "erosion.flow.air", b, params.waterLevel));
-      ++refreshes;
+ErosionSetup buildErosionSetup(const json& merged, const ErosionLinks& links, ErosionOutcome& out) {
+  return guardedErosion([&] {
+    ErosionSetup setup;
+    readErosionParams(merged["erosion"], "erosion", setup.params);
+    validateErosionParams(setup.params);
+    const ErosionParams& params = setup.params;
+    out.preset = merged.value("name", "");
+    out.conservesMatter = merged.value("conserves_matter", true);
+    out.sceneJson = merged.dump(2);
+    auto b = std::make_shared<Built>(
+        buildTerrain(merged.value("terrain", json::object()), links.heights, links.mesh, params.seed, params.waterLevel));
+    b->view = b->ground.get();
+    out.representation = b->representation;
+    checkContactWork(params, *b);
+    setup.voxels = b->voxels;
+    setup.emitter = buildEmitter(merged.value("emitter", json::object()), *b->view, params.waterLevel);
+    const json flow = merged.value("flow", json::object());
+    const double waterLevel = params.waterLevel;
+    for (auto [medium, name] : {std::pair{&setup.air, "air"}, std::pair{&setup.water, "water"}}) {
+      json spec = flow.value(name, json());
+      const std::string path = std::string("erosion.flow.") + name;
+      medium->refreshEvery = refreshInterval(spec, path);
+      medium->flow = buildFlow(spec, path, *b, waterLevel);
+      // Rebuilt from the terrain as it is then; `b` shares the setup's lifetime and its view
+      // points at the terrain the setup owns.
+      medium->rebuild = [b, spec, path, waterLevel] { return buildFlow(spec, path, *b, waterLevel); };
     }
-    if (waterRefresh > 0 && iteration % waterRefresh == 0) {
-      water.reset(buildFlow(waterSpec, "erosion.flow.water", b, params.waterLevel));
-      ++refreshes;
-    }
-  };
-  out.report = erode(*b.ground, params, *emitter, &air, &water, job, refresh);
-  out.flowRefreshes = refreshes;
-
-  if (b.heightField) {
-    out.height = b.heightField->heights();
-    out.erosion = b.heightField->erosion();
-    out.deposition = b.heightField->deposition();
-  } else if (b.layered) {
-    out.height = b.layered->surface();
-    out.erosion = b.layered->erosion();
-    out.deposition = b.layered->deposition();
-  } else if (b.densityVoxels) {
-    out.density = b.densityVoxels->density();
-    out.voxelErosion = b.densityVoxels->erosion();
-    out.voxelDeposition = b.densityVoxels->deposition();
-    out.voxelMaterial = b.densityVoxels->hardnessGrid();
-  } else if (b.binaryVoxels) {
-    out.density = widen(b.binaryVoxels->occupancy());
-    out.voxelMaterial = b.binaryVoxels->hardnessGrid();
-  } else if (b.implicit) {
-    out.density = b.implicit->sampleDensity(b.voxels);
-  }
-  if (b.mesh) {
-    out.mesh = b.mesh->mesh();
-    out.vertexErosion = b.mesh->vertexErosion();
-    out.vertexDeposition = b.mesh->vertexDeposition();
-  } else if (out.height) {
-    out.mesh = mesh::heightFieldMesh(*out.height);
-  } else {
-    out.mesh = io::densityIsosurface(*out.density, 0.5);
-  }
-  return out;
+    setup.ground = std::move(b->ground);
+    return setup;
+  });
 }
 
-}  // namespace
-
-}  // namespace Atoll::erosion
+}  // namespace Atoll::io

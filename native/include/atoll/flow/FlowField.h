@@ -7,7 +7,7 @@
 
 #include "atoll/core/Vec3.h"
 
-namespace Atoll::erosion {
+namespace Atoll::flow {
 
 /// @brief v_fluid(p) [m/s]. Must be safe to call from many threads at once.
 class FlowField {
@@ -26,4 +26,4 @@ private:
   Vec3 v_;
 };
 
-}  // namespace Atoll::erosion
+}  // namespace Atoll::flow

@@ -1,0 +1,96 @@
+#include "atoll/pipeline/SceneRun.h"
+
+#include <cstdio>
+
+#include "atoll/core/Error.h"
+#include "atoll/io/scene/ErosionSection.h"
+#include "atoll/io/scene/IslandSection.h"
+
+namespace Atoll::pipeline {
+namespace {
+
+using io::json_fields::json;
+
+// The island of the document's island section.
+island::IslandFields islandOf(const io::SceneDocument& doc, JobControl* job) {
+  return island::generateIsland(io::readIslandSection(doc.section("island")), job);
+}
+
+// The erosion section of the document, resolved, and the terrain it erodes if another section
+// gives it. `island`: the island already generated from the document, if any.
+struct ErosionInputs {
+  json resolved;
+  std::optional<Grid<float>> heights;
+};
+
+ErosionInputs erosionInputs(const io::SceneDocument& doc, const Grid<float>* given, const island::IslandFields* island,
+                            bool needHeights) {
+  ErosionInputs in;
+  in.resolved = io::resolveErosionSection(doc.section("erosion"), doc.seed);
+  if (!given && needHeights && io::erosionInput(in.resolved) == "island" && doc.has("island"))
+    in.heights = island ? island->height : islandOf(doc, nullptr).height;
+  return in;
+}
+
+erosion::ErosionOutcome runErosion(const io::SceneDocument& doc, const Grid<float>* given, const TriangleMesh* mesh,
+                                   const island::IslandFields* island, JobControl* job, bool runParticles) {
+  ErosionInputs in = erosionInputs(doc, given, island, true);
+  erosion::ErosionOutcome out;
+  io::ErosionLinks links{given ? given : (in.heights ? &*in.heights : nullptr), mesh};
+  erosion::ErosionSetup setup = io::buildErosionSetup(in.resolved, links, out);
+  reportProgress(job, 0.02);
+  if (runParticles) io::guardedErosion([&] { erosion::runErosion(setup, out, job); });
+  return out;
+}
+
+}  // namespace
+
+SceneResults runScene(const io::SceneDocument& doc, JobControl* job) {
+  SceneResults r;
+  const std::vector<std::string> sections = doc.present();
+  if (sections.empty()) throw InputError("scene", "has no section to run (island or erosion)");
+  for (const std::string& name : sections) {
+    if (job && job->cancelled()) throw Cancelled();
+    if (name == "island") r.island = islandOf(doc, job);
+    if (name == "erosion") r.erosion = runErosion(doc, nullptr, nullptr, r.island ? &*r.island : nullptr, job, true);
+    r.ran.push_back(name);
+  }
+  return r;
+}
+
+std::vector<std::string> checkScene(const io::SceneDocument& doc) {
+  std::vector<std::string> lines;
+  const std::vector<std::string> sections = doc.present();
+  if (sections.empty()) throw InputError("scene", "has no section to check (island or erosion)");
+  char line[256];
+  for (const std::string& name : sections) {
+    if (name == "island") {
+      const GridGeometry g = island::islandGrid(io::readIslandSection(doc.section("island")));
+      std::snprintf(line, sizeof line, "island (grid %dx%d, cell %.3g m)", g.nx, g.ny, g.cellSize.x);
+    }
+    if (name == "erosion") {
+      const erosion::ErosionOutcome o = runErosion(doc, nullptr, nullptr, nullptr, nullptr, false);
+      std::snprintf(line, sizeof line, "erosion section (preset '%s' on a %s terrain)", o.preset.c_str(), o.representation.c_str());
+    }
+    lines.emplace_back(line);
+  }
+  return lines;
+}
+
+erosion::ErosionOutcome runErosionScene(const std::string& sceneJson, const Grid<float>* givenHeight, JobControl* job,
+                                        const TriangleMesh* givenMesh) {
+  const io::SceneDocument doc = io::parseDocument(sceneJson);
+  return runErosion(doc, givenHeight, givenMesh, nullptr, job, true);
+}
+
+erosion::ErosionOutcome checkErosionScene(const std::string& sceneJson) {
+  const io::SceneDocument doc = io::parseDocument(sceneJson);
+  return runErosion(doc, nullptr, nullptr, nullptr, nullptr, false);
+}
+
+std::string resolveErosionScene(const std::string& sceneJson) {
+  const io::SceneDocument doc = io::parseDocument(sceneJson);
+  return io::resolveErosionSection(doc.section("erosion"), doc.seed).dump(2);
+}
+
+}  // namespace Atoll::pipeline
