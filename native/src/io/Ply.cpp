@@ -128,6 +128,155 @@ struct Cursor {
   }
 };
 
+// The whole file in memory.
+std::string readWholeFile(const std::string& path) {
+  errno = 0;
+  std::ifstream file(path, std::ios::binary);
+  if (!file) readFail(path, std::strerror(errno ? errno : ENOENT));
+  std::ostringstream ss;
+  ss << file.rdbuf();
+  if (file.bad()) readFail(path, "read error");
+  return ss.str();
+}
+
+// What the header declares: the element counts, the vertex properties in file order, where the
+// binary body starts.
+struct PlyHeader {
+  std::size_t vertexCount = 0, faceCount = 0;
+  std::vector<std::pair<std::string, PropType>> vertexProps;
+  bool sawFormat = false, sawFaceList = false;
+  std::size_t bodyStart = 0;
+};
+
+// A "property" line of `element`: a vertex property of a supported type, or the face's list of
+// vertex indices.
+void parseProperty(std::istringstream& words, const std::string& line, const std::string& element, const std::string& path,
+                   PlyHeader& h) {
+  std::string type;
+  words >> type;
+  if (element == "vertex") {
+    std::string name;
+    words >> name;
+    PropType t;
+    if (!parseType(type, t)) readFail(path, "unsupported vertex property type '" + type + "'");
+    h.vertexProps.emplace_back(name, t);
+  } else if (element == "face") {
+    std::string countType, indexType, name;
+    words >> countType >> indexType >> name;
+    if (type != "list" || (countType != "uchar" && countType != "uint8") ||
+        (indexType != "uint" && indexType != "uint32" && indexType != "int" && indexType != "int32") ||
+        (name != "vertex_indices" && name != "vertex_index")) {
+      readFail(path, "unsupported face property '" + line + "'");
+    }
+    h.sawFaceList = true;
+  } else {
+    readFail(path, "property outside of an element");
+  }
+}
+
+// The header, from "ply" to "end_header": a binary little-endian format, the vertex and face
+// elements, a vertex element that starts with float x, y, z.
+PlyHeader parseHeader(const std::string& data, const std::string& path) {
+  const std::string endMarker = "end_header\n";
+  const std::size_t end = data.find(endMarker);
+  if (data.rfind("ply\n", 0) != 0 || end == std::string::npos) readFail(path, "not a PLY file");
+
+  std::istringstream header(data.substr(0, end));
+  std::string line;
+  PlyHeader h;
+  std::string element;
+  while (std::getline(header, line)) {
+    std::istringstream words(line);
+    std::string keyword;
+    words >> keyword;
+    if (keyword == "ply" || keyword == "comment" || keyword == "obj_info" || keyword.empty()) continue;
+    if (keyword == "format") {
+      std::string fmt, version;
+      words >> fmt >> version;
+      if (fmt != "binary_little_endian") readFail(path, "unsupported format '" + fmt + "'");
+      h.sawFormat = true;
+    } else if (keyword == "element") {
+      std::size_t count = 0;
+      words >> element >> count;
+      if (!words) readFail(path, "malformed element line '" + line + "'");
+      if (element == "vertex") h.vertexCount = count;
+      else if (element == "face") h.faceCount = count;
+      else readFail(path, "unsupported element '" + element + "'");
+    } else if (keyword == "property") {
+      parseProperty(words, line, element, path, h);
+    } else {
+      readFail(path, "unsupported header line '" + line + "'");
+    }
+  }
+  if (!h.sawFormat) readFail(path, "missing format line");
+  if (h.faceCount > 0 && !h.sawFaceList) readFail(path, "faces without vertex_indices");
+  const auto& props = h.vertexProps;
+  if (props.size() < 3 || props[0] != std::pair<std::string, PropType>{"x", PropType::Float} ||
+      props[1] != std::pair<std::string, PropType>{"y", PropType::Float} ||
+      props[2] != std::pair<std::string, PropType>{"z", PropType::Float}) {
+    readFail(path, "vertex element must start with float x, y, z");
+  }
+  h.bodyStart = end + endMarker.size();
+  return h;
+}
+
+// The vertex records: positions and the extra properties, each in the list of its type.
+void readVertices(Cursor& cur, const PlyHeader& h, PlyMesh& m) {
+  const std::size_t vertexCount = h.vertexCount;
+  const auto& vertexProps = h.vertexProps;
+  std::size_t vertexBytes = 0;
+  for (const auto& p : vertexProps) vertexBytes += typeSize(p.second);
+  if (vertexCount > (cur.data.size() - cur.at) / vertexBytes) readFail(cur.path, "file is truncated");
+
+  m.positions.resize(3 * vertexCount);
+  std::vector<std::size_t> slot(vertexProps.size(), 0);
+  for (std::size_t k = 3; k < vertexProps.size(); ++k) {
+    const auto& [name, type] = vertexProps[k];
+    switch (type) {
+      case PropType::Float: slot[k] = m.floatProperties.size(); m.floatProperties.emplace_back(name, std::vector<float>(vertexCount)); break;
+      case PropType::UChar: slot[k] = m.ucharProperties.size(); m.ucharProperties.emplace_back(name, std::vector<uint8_t>(vertexCount)); break;
+      case PropType::UInt: slot[k] = m.uintProperties.size(); m.uintProperties.emplace_back(name, std::vector<uint32_t>(vertexCount)); break;
+    }
+  }
+  for (std::size_t v = 0; v < vertexCount; ++v) {
+    for (std::size_t k = 0; k < vertexProps.size(); ++k) {
+      switch (vertexProps[k].second) {
+        case PropType::Float: {
+          const float f = cur.get<float>();
+          if (k < 3) m.positions[3 * v + k] = f;
+          else m.floatProperties[slot[k]].second[v] = f;
+          break;
+        }
+        case PropType::UChar: m.ucharProperties[slot[k]].second[v] = cur.get<uint8_t>(); break;
+        case PropType::UInt: m.uintProperties[slot[k]].second[v] = cur.get<uint32_t>(); break;
+      }
+    }
+  }
+}
+
+// The faces: all triangles or all quads (as face 0), every index naming a vertex.
+void readFaces(Cursor& cur, const PlyHeader& h, PlyMesh& m) {
+  const std::string& path = cur.path;
+  m.verticesPerFace = 3;
+  if (h.faceCount > (cur.data.size() - cur.at) / 13) readFail(path, "file is truncated");
+  m.faceIndices.reserve(h.faceCount * 4);
+  for (std::size_t f = 0; f < h.faceCount; ++f) {
+    const int n = cur.get<uint8_t>();
+    if (f == 0) {
+      if (n != 3 && n != 4) readFail(path, "face 0 has " + std::to_string(n) + " vertices (3 or 4 supported)");
+      m.verticesPerFace = n;
+    } else if (n != m.verticesPerFace) {
+      readFail(path, "face " + std::to_string(f) + " has " + std::to_string(n) + " vertices, face 0 has " +
+                         std::to_string(m.verticesPerFace));
+    }
+    for (int k = 0; k < n; ++k) {
+      const uint32_t idx = cur.get<uint32_t>();
+      if (idx >= h.vertexCount) readFail(path, "face " + std::to_string(f) + " has out-of-range index " + std::to_string(idx));
+      m.faceIndices.push_back(idx);
+    }
+  }
+}
+
 }  // namespace
 
 void writePly(const std::string& path, const PlyMesh& m) {
@@ -167,125 +316,12 @@ void writePly(const std::string& path, const PlyMesh& m) {
 }
 
 PlyMesh readPly(const std::string& path) {
-  std::string data;
-  {
-    errno = 0;
-    std::ifstream file(path, std::ios::binary);
-    if (!file) readFail(path, std::strerror(errno ? errno : ENOENT));
-    std::ostringstream ss;
-    ss << file.rdbuf();
-    if (file.bad()) readFail(path, "read error");
-    data = ss.str();
-  }
-  const std::string endMarker = "end_header\n";
-  const std::size_t end = data.find(endMarker);
-  if (data.rfind("ply\n", 0) != 0 || end == std::string::npos) readFail(path, "not a PLY file");
-
-  std::istringstream header(data.substr(0, end));
-  std::string line;
-  std::size_t vertexCount = 0, faceCount = 0;
-  bool sawFormat = false, sawFaceList = false;
-  std::string element;
-  std::vector<std::pair<std::string, PropType>> vertexProps;
-  while (std::getline(header, line)) {
-    std::istringstream words(line);
-    std::string keyword;
-    words >> keyword;
-    if (keyword == "ply" || keyword == "comment" || keyword == "obj_info" || keyword.empty()) continue;
-    if (keyword == "format") {
-      std::string fmt, version;
-      words >> fmt >> version;
-      if (fmt != "binary_little_endian") readFail(path, "unsupported format '" + fmt + "'");
-      sawFormat = true;
-    } else if (keyword == "element") {
-      std::size_t count = 0;
-      words >> element >> count;
-      if (!words) readFail(path, "malformed element line '" + line + "'");
-      if (element == "vertex") vertexCount = count;
-      else if (element == "face") faceCount = count;
-      else readFail(path, "unsupported element '" + element + "'");
-    } else if (keyword == "property") {
-      std::string type;
-      words >> type;
-      if (element == "vertex") {
-        std::string name;
-        words >> name;
-        PropType t;
-        if (!parseType(type, t)) readFail(path, "unsupported vertex property type '" + type + "'");
-        vertexProps.emplace_back(name, t);
-      } else if (element == "face") {
-        std::string countType, indexType, name;
-        words >> countType >> indexType >> name;
-        if (type != "list" || (countType != "uchar" && countType != "uint8") ||
-            (indexType != "uint" && indexType != "uint32" && indexType != "int" && indexType != "int32") ||
-            (name != "vertex_indices" && name != "vertex_index")) {
-          readFail(path, "unsupported face property '" + line + "'");
-        }
-        sawFaceList = true;
-      } else {
-        readFail(path, "property outside of an element");
-      }
-    } else {
-      readFail(path, "unsupported header line '" + line + "'");
-    }
-  }
-  if (!sawFormat) readFail(path, "missing format line");
-  if (faceCount > 0 && !sawFaceList) readFail(path, "faces without vertex_indices");
-  if (vertexProps.size() < 3 || vertexProps[0] != std::pair<std::string, PropType>{"x", PropType::Float} ||
-      vertexProps[1] != std::pair<std::string, PropType>{"y", PropType::Float} ||
-      vertexProps[2] != std::pair<std::string, PropType>{"z", PropType::Float}) {
-    readFail(path, "vertex element must start with float x, y, z");
-  }
-
-  std::size_t vertexBytes = 0;
-  for (const auto& p : vertexProps) vertexBytes += typeSize(p.second);
-  const std::size_t bodyStart = end + endMarker.size();
-  if (vertexCount > (data.size() - bodyStart) / vertexBytes) readFail(path, "file is truncated");
-
+  const std::string data = readWholeFile(path);
+  const PlyHeader header = parseHeader(data, path);
   PlyMesh m;
-  m.positions.resize(3 * vertexCount);
-  std::vector<std::size_t> slot(vertexProps.size(), 0);
-  for (std::size_t k = 3; k < vertexProps.size(); ++k) {
-    const auto& [name, type] = vertexProps[k];
-    switch (type) {
-      case PropType::Float: slot[k] = m.floatProperties.size(); m.floatProperties.emplace_back(name, std::vector<float>(vertexCount)); break;
-      case PropType::UChar: slot[k] = m.ucharProperties.size(); m.ucharProperties.emplace_back(name, std::vector<uint8_t>(vertexCount)); break;
-      case PropType::UInt: slot[k] = m.uintProperties.size(); m.uintProperties.emplace_back(name, std::vector<uint32_t>(vertexCount)); break;
-    }
-  }
-  Cursor cur{data, bodyStart, path};
-  for (std::size_t v = 0; v < vertexCount; ++v) {
-    for (std::size_t k = 0; k < vertexProps.size(); ++k) {
-      switch (vertexProps[k].second) {
-        case PropType::Float: {
-          const float f = cur.get<float>();
-          if (k < 3) m.positions[3 * v + k] = f;
-          else m.floatProperties[slot[k]].second[v] = f;
-          break;
-        }
-        case PropType::UChar: m.ucharProperties[slot[k]].second[v] = cur.get<uint8_t>(); break;
-        case PropType::UInt: m.uintProperties[slot[k]].second[v] = cur.get<uint32_t>(); break;
-      }
-    }
-  }
-  m.verticesPerFace = 3;
-  if (faceCount > (data.size() - cur.at) / 13) readFail(path, "file is truncated");
-  m.faceIndices.reserve(faceCount * 4);
-  for (std::size_t f = 0; f < faceCount; ++f) {
-    const int n = cur.get<uint8_t>();
-    if (f == 0) {
-      if (n != 3 && n != 4) readFail(path, "face 0 has " + std::to_string(n) + " vertices (3 or 4 supported)");
-      m.verticesPerFace = n;
-    } else if (n != m.verticesPerFace) {
-      readFail(path, "face " + std::to_string(f) + " has " + std::to_string(n) + " vertices, face 0 has " +
-                         std::to_string(m.verticesPerFace));
-    }
-    for (int k = 0; k < n; ++k) {
-      const uint32_t idx = cur.get<uint32_t>();
-      if (idx >= vertexCount) readFail(path, "face " + std::to_string(f) + " has out-of-range index " + std::to_string(idx));
-      m.faceIndices.push_back(idx);
-    }
-  }
+  Cursor cur{data, header.bodyStart, path};
+  readVertices(cur, header, m);
+  readFaces(cur, header, m);
   return m;
 }
 

@@ -24,9 +24,8 @@ std::uint64_t edgeKey(std::uint32_t a, std::uint32_t b) { return (std::uint64_t(
 
 Vec3 toVec(const float* p) { return Vec3(p[0], p[1], p[2]); }
 
-}  // namespace
-
-MeshTerrain::MeshTerrain(TriangleMesh m) {
+// The mesh's sizes: x, y, z per vertex, three vertex indices per triangle, 32-bit indices.
+void checkSizes(const TriangleMesh& m) {
   const std::vector<float>& pos = m.positions;
   if (pos.empty() || pos.size() % 3 != 0)
     throw InputError("mesh.positions", "needs x, y, z per vertex, got " + std::to_string(pos.size()) + " numbers");
@@ -35,23 +34,37 @@ MeshTerrain::MeshTerrain(TriangleMesh m) {
   const std::size_t nv = pos.size() / 3, nt = m.triangles.size() / 3;
   if (nv >= std::numeric_limits<std::uint32_t>::max() || nt >= std::numeric_limits<std::uint32_t>::max())
     throw InputError("mesh", "too many vertices or triangles for 32-bit indices");
+}
+
+// The box around the vertices, every one of them finite.
+Box3 finiteBounds(const std::vector<float>& pos) {
   Box3 box{Vec3(std::numeric_limits<double>::infinity()), Vec3(-std::numeric_limits<double>::infinity())};
-  for (std::size_t v = 0; v < nv; ++v) {
+  for (std::size_t v = 0; v < pos.size() / 3; ++v) {
     const Vec3 p = toVec(&pos[3 * v]);
     if (!(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)))
       throw InputError("mesh.positions", "vertex " + std::to_string(v) + " is not finite");
     box.min = glm::min(box.min, p);
     box.max = glm::max(box.max, p);
   }
-  for (std::size_t k = 0; k < m.triangles.size(); ++k)
-    if (m.triangles[k] >= nv)
+  return box;
+}
+
+// Every triangle names vertices of the mesh.
+void checkIndices(const std::vector<std::uint32_t>& triangles, std::size_t nv) {
+  for (std::size_t k = 0; k < triangles.size(); ++k)
+    if (triangles[k] >= nv)
       throw InputError("mesh.triangles", "triangle " + std::to_string(k / 3) + " uses vertex " +
-                                             std::to_string(m.triangles[k]) + " of " + std::to_string(nv));
-  // Orientation and manifoldness: a directed edge belongs to one triangle at most.
+                                             std::to_string(triangles[k]) + " of " + std::to_string(nv));
+}
+
+// Orientation and manifoldness: a directed edge belongs to one triangle at most. Returns whether
+// the mesh is closed (every directed edge has its opposite: no border).
+bool checkEdges(const std::vector<std::uint32_t>& triangles) {
+  const std::size_t nt = triangles.size() / 3;
   std::unordered_map<std::uint64_t, std::uint32_t> edges;
   edges.reserve(3 * nt);
   for (std::size_t t = 0; t < nt; ++t) {
-    const std::uint32_t* tri = &m.triangles[3 * t];
+    const std::uint32_t* tri = &triangles[3 * t];
     for (int e = 0; e < 3; ++e) {
       const std::uint32_t a = tri[e], b = tri[(e + 1) % 3];
       if (a == b) continue;  // a degenerate triangle: harmless
@@ -61,8 +74,19 @@ MeshTerrain::MeshTerrain(TriangleMesh m) {
                                                "disagree on which side is outside (recalculate the normals)");
     }
   }
-  closed_ = std::all_of(edges.begin(), edges.end(),
-                        [&](const auto& e) { return edges.count(edgeKey(std::uint32_t(e.first & 0xFFFFFFFFu), std::uint32_t(e.first >> 32))) != 0; });
+  return std::all_of(edges.begin(), edges.end(),
+                     [&](const auto& e) { return edges.count(edgeKey(std::uint32_t(e.first & 0xFFFFFFFFu), std::uint32_t(e.first >> 32))) != 0; });
+}
+
+}  // namespace
+
+MeshTerrain::MeshTerrain(TriangleMesh m) {
+  checkSizes(m);
+  const std::vector<float>& pos = m.positions;
+  const std::size_t nv = pos.size() / 3, nt = m.triangles.size() / 3;
+  const Box3 box = finiteBounds(pos);
+  checkIndices(m.triangles, nv);
+  closed_ = checkEdges(m.triangles);
 
   origin_ = 0.5 * (box.min + box.max);
   size_ = std::max(glm::length(box.max - box.min), 1e-9);
@@ -70,9 +94,26 @@ MeshTerrain::MeshTerrain(TriangleMesh m) {
   for (std::size_t v = 0; v < nv; ++v) positions_[v] = toVec(&pos[3 * v]) - origin_;
   triangles_ = std::move(m.triangles);
   zRef_ = box.min.z - origin_.z;
+  checkOrientation();
 
+  const double meanEdge = buildVertexTables();
+  erosion_.assign(nv, 0.0f);
+  deposition_.assign(nv, 0.0f);
+  moved_.assign(nv, 0.0);
+  placeBuckets(box, meanEdge);
+  rebuildBuckets();
+
+  std::vector<float> local(3 * nv);
+  for (std::size_t v = 0; v < nv; ++v)
+    for (int a = 0; a < 3; ++a) local[3 * v + a] = static_cast<float>(positions_[v][a]);
+  scene_ = std::make_unique<detail::EmbreeScene>(local.data(), nv, triangles_.data(), nt, true);
+}
+
+// Ground on the right side: some area, a closed mesh enclosing a positive volume, an open one
+// facing up on the whole.
+void MeshTerrain::checkOrientation() const {
   double projected = 0.0, area = 0.0;
-  for (std::size_t t = 0; t < nt; ++t) {
+  for (std::size_t t = 0; t < triangles_.size() / 3; ++t) {
     const Vec3 a = positions_[triangles_[3 * t]], b = positions_[triangles_[3 * t + 1]], c = positions_[triangles_[3 * t + 2]];
     const Vec3 n = glm::cross(b - a, c - a);
     projected += 0.5 * n.z;
@@ -84,8 +125,11 @@ MeshTerrain::MeshTerrain(TriangleMesh m) {
                                  " m^3): its normals must point outwards");
   if (!closed_ && !(projected > 0.0))
     throw InputError("mesh", "the open mesh faces down: its normals must point to the air (up)");
+}
 
-  // Vertex -> triangles, and the largest step per vertex.
+// Vertex -> triangles, and the largest step per vertex (a share of its shortest edge).
+double MeshTerrain::buildVertexTables() {
+  const std::size_t nv = positions_.size(), nt = triangles_.size() / 3;
   vertexTriangleStart_.assign(nv + 1, 0);
   for (std::uint32_t v : triangles_) ++vertexTriangleStart_[v + 1];
   for (std::size_t v = 0; v < nv; ++v) vertexTriangleStart_[v + 1] += vertexTriangleStart_[v];
@@ -112,10 +156,11 @@ MeshTerrain::MeshTerrain(TriangleMesh m) {
     meanEdge += edgeCount[v] ? edgeSum[v] / edgeCount[v] : 0.0;
   }
   meanEdge /= double(nv);
-  erosion_.assign(nv, 0.0f);
-  deposition_.assign(nv, 0.0f);
-  moved_.assign(nv, 0.0);
+  return meanEdge;
+}
 
+// The bounds (the box grown for emitters) and the bucket grid over the box of the vertices.
+void MeshTerrain::placeBuckets(const Box3& box, double meanEdge) {
   const Vec3 extent = box.max - box.min;
   const double margin = 0.05 * size_;
   bounds_.min = box.min - Vec3(margin);
@@ -131,12 +176,6 @@ MeshTerrain::MeshTerrain(TriangleMesh m) {
     bucketSize_ *= 1.5;
   }
   bucketOrigin_ = box.min - origin_;
-  rebuildBuckets();
-
-  std::vector<float> local(3 * nv);
-  for (std::size_t v = 0; v < nv; ++v)
-    for (int a = 0; a < 3; ++a) local[3 * v + a] = static_cast<float>(positions_[v][a]);
-  scene_ = std::make_unique<detail::EmbreeScene>(local.data(), nv, triangles_.data(), nt, true);
 }
 
 MeshTerrain::~MeshTerrain() = default;
@@ -212,23 +251,81 @@ double MeshTerrain::matterNear(const Vec3& center, double radius, const Vec3& no
   return std::numbers::pi * (radius * radius * h - h * h * h / 3.0);
 }
 
+namespace detail {
+
+// A vertex a change moves: its weight w_v (eq. 5.11), the area A_v it shows along the change's
+// direction, and the direction it moves along (its area vector until the direction is known).
+struct FootprintVertex {
+  std::uint32_t vertex;
+  double weight, area;
+  Vec3 normal;
+};
+
+}  // namespace detail
+
+namespace {
+
+// Every vertex of the footprint moves along one direction, the footprint's mean normal: each
+// change is a height-field change in a local frame. (Moving each vertex along its own normal
+// lets the roughness a change leaves steer the next one, and the surface crumples.)
+// All of the footprint moves (a vertex left behind would become a spike); the volume counts
+// the area each vertex shows along the direction (none for one that faces away).
+// Returns sum(w_v A_v), 0 when the footprint has no mean normal.
+double alongMeanNormal(std::vector<detail::FootprintVertex>& near) {
+  Vec3 direction(0.0);
+  for (const detail::FootprintVertex& m : near) direction += m.weight * m.normal;
+  if (!(glm::length(direction) > 0.0)) return 0.0;
+  direction = glm::normalize(direction);
+  double sum = 0.0;
+  for (detail::FootprintVertex& m : near) {
+    m.area = std::max(0.0, glm::dot(m.normal, direction));
+    m.normal = direction;
+    sum += m.weight * m.area;
+  }
+  return sum;
+}
+
+}  // namespace
+
 double MeshTerrain::applyChange(const Vec3& center, double radius, double volume) {
   validateChange(center, radius, volume);
   if (volume == 0.0) return 0.0;
-  struct Moved {
-    std::uint32_t vertex;
-    double weight, area;
-    Vec3 normal;
-  };
-  thread_local std::vector<Moved> near;
+  thread_local std::vector<detail::FootprintVertex> near;
   thread_local std::vector<std::uint32_t> touched;
   near.clear();
   touched.clear();
-  const Vec3 c = center - origin_;
+  gatherFootprint(center - origin_, radius, near, touched);
+  const double sum = alongMeanNormal(near);
+  if (!(sum > 0.0)) return 0.0;
+  std::sort(touched.begin(), touched.end());
+  touched.erase(std::unique(touched.begin(), touched.end()), touched.end());
+  thread_local std::vector<Vec3> before;
+  thread_local std::vector<Vec3> start;
+  before.clear();
+  start.clear();
+  double volumeBefore = 0.0;
+  for (std::uint32_t t : touched) {
+    volumeBefore += triangleVolume(t);
+    const Vec3 a = positions_[triangles_[3 * t]], b = positions_[triangles_[3 * t + 1]], e = positions_[triangles_[3 * t + 2]];
+    before.push_back(glm::cross(b - a, e - a));
+  }
+  for (const detail::FootprintVertex& m : near) start.push_back(positions_[m.vertex]);
+  if (!moveWithoutFolds(near, start, touched, before, scaleOfChange(near, volume, sum))) return 0.0;
+  recordMoves(near, start);
+  double after = 0.0;
+  for (std::uint32_t t : touched) after += triangleVolume(t);
+  dirty_ = true;
+  return after - volumeBefore;
+}
+
+// The vertices within `radius` of c (relative to origin_), from the buckets, with their weights
+// and area vectors; `touched` gets their triangles (repeated). None outside the bucket grid.
+void MeshTerrain::gatherFootprint(const Vec3& c, double radius, std::vector<detail::FootprintVertex>& near,
+                                  std::vector<std::uint32_t>& touched) const {
   const double reach = radius + movedSinceRebuild_;
   const Vec3 lo = (c - Vec3(reach) - bucketOrigin_) / bucketSize_, hi = (c + Vec3(reach) - bucketOrigin_) / bucketSize_;
   auto range = [](double v, int n) { return std::clamp(static_cast<int>(std::floor(std::clamp(v, -1.0, double(n)))), 0, n - 1); };
-  if (hi.x < 0 || hi.y < 0 || hi.z < 0 || lo.x >= bucketsX_ || lo.y >= bucketsY_ || lo.z >= bucketsZ_) return 0.0;
+  if (hi.x < 0 || hi.y < 0 || hi.z < 0 || lo.x >= bucketsX_ || lo.y >= bucketsY_ || lo.z >= bucketsZ_) return;
   const int i0 = range(lo.x, bucketsX_), i1 = range(hi.x, bucketsX_), j0 = range(lo.y, bucketsY_),
             j1 = range(hi.y, bucketsY_), k0 = range(lo.z, bucketsZ_), k1 = range(hi.z, bucketsZ_);
   for (int k = k0; k <= k1; ++k)
@@ -250,42 +347,23 @@ double MeshTerrain::applyChange(const Vec3& center, double radius, double volume
           near.push_back({v, std::sqrt(1.0 - (d / radius) * (d / radius)), 0.0, n / 3.0});  // eq. 5.11
         }
       }
-  // Every vertex of the footprint moves along one direction, the footprint's mean normal: each
-  // change is a height-field change in a local frame. (Moving each vertex along its own normal
-  // lets the roughness a change leaves steer the next one, and the surface crumples.)
-  Vec3 direction(0.0);
-  for (const Moved& m : near) direction += m.weight * m.normal;
-  if (!(glm::length(direction) > 0.0)) return 0.0;
-  direction = glm::normalize(direction);
-  // All of the footprint moves (a vertex left behind would become a spike); the volume counts
-  // the area each vertex shows along the direction (none for one that faces away).
-  double sum = 0.0;
-  for (Moved& m : near) {
-    m.area = std::max(0.0, glm::dot(m.normal, direction));
-    m.normal = direction;
-    sum += m.weight * m.area;
-  }
-  if (!(sum > 0.0)) return 0.0;
-  std::sort(touched.begin(), touched.end());
-  touched.erase(std::unique(touched.begin(), touched.end()), touched.end());
-  thread_local std::vector<Vec3> before;
-  thread_local std::vector<Vec3> start;
-  before.clear();
-  start.clear();
-  double volumeBefore = 0.0;
-  for (std::uint32_t t : touched) {
-    volumeBefore += triangleVolume(t);
-    const Vec3 a = positions_[triangles_[3 * t]], b = positions_[triangles_[3 * t + 1]], e = positions_[triangles_[3 * t + 2]];
-    before.push_back(glm::cross(b - a, e - a));
-  }
-  for (const Moved& m : near) start.push_back(positions_[m.vertex]);
-  // No triangle may turn over in one change (a fold): halve the change until none does.
-  // The whole change shrinks until no vertex moves more than its step (clamping vertices one by
-  // one would leave the short-edged ones behind as spikes).
+}
+
+// s of s w_v: Q / sum(w_v A_v), shrunk as a whole until no vertex moves more than its step
+// (clamping vertices one by one would leave the short-edged ones behind as spikes).
+double MeshTerrain::scaleOfChange(const std::vector<detail::FootprintVertex>& near, double volume, double sum) const {
   double s = volume / sum;
-  for (const Moved& m : near) {
+  for (const detail::FootprintVertex& m : near) {
     if (std::abs(s) * m.weight > maxStep_[m.vertex]) s = std::copysign(maxStep_[m.vertex] / m.weight, s);
   }
+  return s;
+}
+
+// Moves the footprint by s w_v from `start`. No triangle may turn over in one change (a fold):
+// the change is halved until none does; after kFoldRetries tries the footprint goes back to
+// `start` and false is returned (nothing changes).
+bool MeshTerrain::moveWithoutFolds(const std::vector<detail::FootprintVertex>& near, const std::vector<Vec3>& start,
+                                   const std::vector<std::uint32_t>& touched, const std::vector<Vec3>& before, double s) {
   bool folded = true;
   for (int attempt = 0; attempt < kFoldRetries && folded; ++attempt, s *= 0.5) {
     for (std::size_t q = 0; q < near.size(); ++q) positions_[near[q].vertex] = start[q] + near[q].normal * (s * near[q].weight);
@@ -298,10 +376,16 @@ double MeshTerrain::applyChange(const Vec3& center, double radius, double volume
   }
   if (folded) {  // give up: nothing changes
     for (std::size_t q = 0; q < near.size(); ++q) positions_[near[q].vertex] = start[q];
-    return 0.0;
+    return false;
   }
+  return true;
+}
+
+// Erosion (inwards) and deposition (outwards) per vertex, and how far the vertices moved since
+// the buckets were built.
+void MeshTerrain::recordMoves(const std::vector<detail::FootprintVertex>& near, const std::vector<Vec3>& start) {
   for (std::size_t q = 0; q < near.size(); ++q) {
-    const Moved& m = near[q];
+    const detail::FootprintVertex& m = near[q];
     const double step = glm::dot(positions_[m.vertex] - start[q], m.normal);
     if (step < 0.0) {
       erosion_[m.vertex] += static_cast<float>(-step);
@@ -311,10 +395,6 @@ double MeshTerrain::applyChange(const Vec3& center, double radius, double volume
     moved_[m.vertex] += std::abs(step);
     movedSinceRebuild_ = std::max(movedSinceRebuild_, moved_[m.vertex]);
   }
-  double after = 0.0;
-  for (std::uint32_t t : touched) after += triangleVolume(t);
-  dirty_ = true;
-  return after - volumeBefore;
 }
 
 void MeshTerrain::changesApplied() {

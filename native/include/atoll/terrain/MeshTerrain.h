@@ -18,6 +18,7 @@ namespace Atoll::terrain {
 
 namespace detail {
 class EmbreeScene;
+struct FootprintVertex;  // a vertex a change moves (MeshTerrain.cpp)
 }
 
 /// @brief A triangle mesh terrain. Ground is the side the triangles' normals (counter-clockwise
@@ -84,6 +85,17 @@ private:
   Vec3 triangleNormal(std::uint32_t t) const;  // unit, counter-clockwise
   double triangleVolume(std::size_t t) const;  // projected area times mean height above zRef_
   void rebuildBuckets();
+  // Steps of the constructor, once positions_ and triangles_ are set.
+  void checkOrientation() const;                              // normals outwards, or up for an open mesh
+  double buildVertexTables();                                 // vertex -> triangles, maxStep_; returns the mean edge [m]
+  void placeBuckets(const Box3& box, double meanEdge);        // bounds_ and the bucket grid over `box`
+  // Steps of applyChange (c relative to origin_).
+  void gatherFootprint(const Vec3& c, double radius, std::vector<detail::FootprintVertex>& near,
+                       std::vector<std::uint32_t>& touched) const;
+  double scaleOfChange(const std::vector<detail::FootprintVertex>& near, double volume, double sum) const;
+  bool moveWithoutFolds(const std::vector<detail::FootprintVertex>& near, const std::vector<Vec3>& start,
+                        const std::vector<std::uint32_t>& touched, const std::vector<Vec3>& before, double scale);
+  void recordMoves(const std::vector<detail::FootprintVertex>& near, const std::vector<Vec3>& start);
 
   std::vector<Vec3> positions_;          // relative to origin_ (precision of the float BVH)
   std::vector<std::uint32_t> triangles_;

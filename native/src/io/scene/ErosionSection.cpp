@@ -164,24 +164,20 @@ void buildMeshTerrain(Built& b, TriangleMesh m, const std::string& field, const 
   b.ground = std::move(mt);
 }
 
-Built buildTerrain(const json& t, const Grid<float>* given, const TriangleMesh* givenMesh, std::uint64_t seed,
-                   double waterLevel) {
-  const std::string p = "erosion.terrain";
-  allowKeys(t, p, {"representation", "cells", "cell_size", "initial", "sand_thickness", "headroom", "mesh"});
-  Built b;
-  b.representation = t.contains("representation") ? text(t["representation"], p + ".representation") : "height_field";
-  if (b.representation == "mesh" && (givenMesh || t.contains("mesh"))) {
-    if (givenMesh) {
-      buildMeshTerrain(b, *givenMesh, "mesh");
-    } else {
-      const std::string path = text(t["mesh"], p + ".mesh");
-      const PlyMesh ply = fileAt(p + ".mesh", [&] { return readPly(path); });
-      if (ply.verticesPerFace != 3) throw InputError(p + ".mesh", "the PLY file '" + path + "' must hold triangles, it holds quads");
-      buildMeshTerrain(b, TriangleMesh{ply.positions, ply.faceIndices}, p + ".mesh", "the mesh of '" + path + "'");
-    }
-    return b;
+// A mesh terrain from the mesh the pipeline gives, or from the PLY file the scene names.
+void buildGivenMesh(Built& b, const json& t, const TriangleMesh* givenMesh, const std::string& p) {
+  if (givenMesh) {
+    buildMeshTerrain(b, *givenMesh, "mesh");
+  } else {
+    const std::string path = text(t["mesh"], p + ".mesh");
+    const PlyMesh ply = fileAt(p + ".mesh", [&] { return readPly(path); });
+    if (ply.verticesPerFace != 3) throw InputError(p + ".mesh", "the PLY file '" + path + "' must hold triangles, it holds quads");
+    buildMeshTerrain(b, TriangleMesh{ply.positions, ply.faceIndices}, p + ".mesh", "the mesh of '" + path + "'");
   }
-  const std::string initial = t.contains("initial") ? text(t["initial"], p + ".initial") : "mountains";
+}
+
+// "cells": [nx, ny] or [nx, ny, nz], each in [2, kMaxGridSide]; 100 x 100 when absent.
+std::vector<int> terrainCells(const json& t, const std::string& p) {
   std::vector<int> cells;
   ifPresent(t, "cells", [&](const json& v) {
     if (!v.is_array() || v.size() < 2 || v.size() > 3)
@@ -194,30 +190,44 @@ Built buildTerrain(const json& t, const Grid<float>* given, const TriangleMesh* 
     }
   });
   if (cells.empty()) cells = {100, 100};
+  return cells;
+}
+
+// "cell_size" [m] (1 when absent), the terrain it makes within the world's extent.
+double terrainCellSize(const json& t, const std::vector<int>& cells, const std::string& p) {
   const double cell = t.contains("cell_size") ? number(t["cell_size"], p + ".cell_size") : 1.0;
   limits::requireLength(cell, p + ".cell_size");
   const double extent = *std::max_element(cells.begin(), cells.end()) * cell;
   if (extent > limits::kWorldExtent)
     throw InputError(p + ".cell_size", valueText(cell) + " m cells make the terrain " + valueText(extent) +
                                            " m wide, at most 1e+07 m (the world's extent)");
+  return cell;
+}
+
+// The samples and memory the terrain needs and, before the initial heights are made, the least a
+// volumetric or mesh form of them needs. Heights voxelised keep two voxels below their lowest
+// and four above their highest sample.
+void checkTerrainSize(const std::vector<int>& cells, const std::string& representation, const std::string& p) {
   if (double(cells[0]) * cells[1] > limits::kMaxGridSamples)
     throw InputError(p + ".cells", "the terrain needs " + valueText(double(cells[0]) * cells[1]) + " samples, at most " +
                                        valueText(limits::kMaxGridSamples));
   limits::requireMemory(double(cells[0]) * cells[1] * kBytesPerSample, p + ".cells",
                         "a terrain of " + std::to_string(cells[0]) + " x " + std::to_string(cells[1]) + " samples");
-  const bool volumetric = b.representation == "density_voxels" || b.representation == "binary_voxels";
-  // Before the initial heights are made: the least a volumetric or mesh form of them needs.
-  // Heights voxelised keep two voxels below their lowest and four above their highest sample.
+  const bool volumetric = representation == "density_voxels" || representation == "binary_voxels";
   const double columns = double(cells[0]) * cells[1];
   const int leastLayers = cells.size() == 3 ? cells[2] : (volumetric ? 8 : 2);
-  if ((volumetric || b.representation == "implicit") && columns * leastLayers > kMaxVoxels)
-    throw InputError(p + ".cells", "a " + b.representation + " terrain of " + std::to_string(cells[0]) + " x " +
+  if ((volumetric || representation == "implicit") && columns * leastLayers > kMaxVoxels)
+    throw InputError(p + ".cells", "a " + representation + " terrain of " + std::to_string(cells[0]) + " x " +
                                        std::to_string(cells[1]) + " columns needs more than 2^27 (134217728) voxels");
-  if (b.representation == "mesh" && 4.0 * columns > limits::kMaxMeshTriangles)
+  if (representation == "mesh" && 4.0 * columns > limits::kMaxMeshTriangles)
     throw InputError(p + ".cells", "a mesh terrain of " + std::to_string(cells[0]) + " x " + std::to_string(cells[1]) +
                                        " samples has more than " + valueText(limits::kMaxMeshTriangles) + " triangles");
+}
 
-  // Initial heights (all representations but native voxel blocks).
+// Initial heights (all representations but native voxel blocks) into b.heights: the given ones,
+// or the initial kind's. Returns whether the terrain is rather a native voxel block of that kind.
+bool initialHeights(Built& b, const Grid<float>* given, const std::string& initial, const std::vector<int>& cells, double cell,
+                    std::uint64_t seed, bool volumetric) {
   bool nativeVoxels = false;
   if (given) {
     b.heights = *given;
@@ -230,98 +240,140 @@ Built buildTerrain(const json& t, const Grid<float>* given, const TriangleMesh* 
   } else {
     b.heights = initialHeightField(initial, cells[0], cells[1], cell, seed);
   }
+  return nativeVoxels;
+}
 
-  if (b.representation == "height_field") {
-    auto hf = std::make_unique<terrain::HeightFieldTerrain>(*b.heights);
-    b.heightField = hf.get();
-    b.ground = std::move(hf);
-    return b;
-  }
-  if (b.representation == "layered") {
-    const double sand = t.contains("sand_thickness") ? number(t["sand_thickness"], p + ".sand_thickness") : 2.0;
-    limits::requireLength(sand, p + ".sand_thickness", true);
-    const Grid<float>& h = *b.heights;
-    const float lowest = *std::min_element(h.values().begin(), h.values().end());
-    Grid<float> base(h.geometry(), lowest - 1.0f);
-    terrain::LayerGrid rock{0, Grid<float>(h.geometry())}, sandLayer{1, Grid<float>(h.geometry())};
-    for (std::size_t k = 0; k < h.size(); ++k) {
-      const double total = h.data()[k] - base.data()[k];
-      sandLayer.thickness.data()[k] = static_cast<float>(std::min(sand, total));
-      rock.thickness.data()[k] = static_cast<float>(total - sandLayer.thickness.data()[k]);
-    }
-    auto lt = std::make_unique<terrain::LayeredTerrain>(
-        std::move(base), std::vector<terrain::Material>{{"rock", 2.0}, {"sand", 0.5}, {"sediment", 0.3}},
-        std::vector<terrain::LayerGrid>{rock, sandLayer}, 2);
-    b.layered = lt.get();
-    b.ground = std::move(lt);
-    return b;
-  }
+void buildHeightField(Built& b) {
+  auto hf = std::make_unique<terrain::HeightFieldTerrain>(*b.heights);
+  b.heightField = hf.get();
+  b.ground = std::move(hf);
+}
 
-  VoxelBlock block;
-  if (nativeVoxels) {
-    block = initialVoxels(initial, cells[0], cells[1], cells[2], cell, seed);
-  } else if (volumetric) {
+// Rock under a sand layer of "sand_thickness" [m] (2 when absent), on a base 1 m below the
+// lowest sample.
+void buildLayered(Built& b, const json& t, const std::string& p) {
+  const double sand = t.contains("sand_thickness") ? number(t["sand_thickness"], p + ".sand_thickness") : 2.0;
+  limits::requireLength(sand, p + ".sand_thickness", true);
+  const Grid<float>& h = *b.heights;
+  const float lowest = *std::min_element(h.values().begin(), h.values().end());
+  Grid<float> base(h.geometry(), lowest - 1.0f);
+  terrain::LayerGrid rock{0, Grid<float>(h.geometry())}, sandLayer{1, Grid<float>(h.geometry())};
+  for (std::size_t k = 0; k < h.size(); ++k) {
+    const double total = h.data()[k] - base.data()[k];
+    sandLayer.thickness.data()[k] = static_cast<float>(std::min(sand, total));
+    rock.thickness.data()[k] = static_cast<float>(total - sandLayer.thickness.data()[k]);
+  }
+  auto lt = std::make_unique<terrain::LayeredTerrain>(
+      std::move(base), std::vector<terrain::Material>{{"rock", 2.0}, {"sand", 0.5}, {"sediment", 0.3}},
+      std::vector<terrain::LayerGrid>{rock, sandLayer}, 2);
+  b.layered = lt.get();
+  b.ground = std::move(lt);
+}
+
+// The density of a voxel terrain: the initial kind's own block, or the initial heights
+// voxelised between two voxels below the lowest of them and the water level and four voxels
+// (and a quarter of the relief) above the highest.
+VoxelBlock voxelBlock(const Built& b, bool nativeVoxels, const std::string& initial, const std::vector<int>& cells, double cell,
+                      std::uint64_t seed, double waterLevel) {
+  if (nativeVoxels) return initialVoxels(initial, cells[0], cells[1], cells[2], cell, seed);
+  const Grid<float>& h = *b.heights;
+  const auto [lo, hi] = std::minmax_element(h.values().begin(), h.values().end());
+  const double voxel = h.geometry().cellSize.x;
+  const double bottom = std::min<double>(*lo, waterLevel) - 2.0 * voxel;
+  const double top = std::max<double>(*hi, waterLevel) + 0.25 * (*hi - *lo) + 4.0 * voxel;
+  const int nz = cells.size() == 3 ? cells[2] : limits::clampedCeil((top - bottom) / voxel, 2, 4096);
+  return voxelise(h, voxel, std::clamp(nz, 2, 4096), bottom);
+}
+
+void buildDensityVoxels(Built& b, VoxelBlock block) {
+  b.voxels = block.density.geometry();
+  auto dv = std::make_unique<terrain::DensityVoxels>(std::move(block.density), std::move(block.hardness));
+  b.densityVoxels = dv.get();
+  b.ground = std::move(dv);
+}
+
+// Occupied where the density is above one half.
+void buildBinaryVoxels(Built& b, VoxelBlock block) {
+  b.voxels = block.density.geometry();
+  Grid3<std::uint8_t> occupancy(b.voxels, 0);
+  for (std::size_t k = 0; k < occupancy.size(); ++k) occupancy.data()[k] = block.density.data()[k] > 0.5f ? 1 : 0;
+  auto bv = std::make_unique<terrain::BinaryVoxels>(std::move(occupancy), terrain::BinaryVoxelParams{},
+                                                    std::move(block.hardness));
+  b.binaryVoxels = bv.get();
+  b.ground = std::move(bv);
+}
+
+// A mesh terrain: the solid under the initial heights.
+void buildMeshFromHeights(Built& b, const std::string& p) {
+  const Grid<float>& h = *b.heights;
+  const auto [lo, hi] = std::minmax_element(h.values().begin(), h.values().end());
+  const double triangles = 2.0 * (h.nx() - 1.0) * (h.ny() - 1.0) * 2.0 + 4.0 * (h.nx() + h.ny());
+  if (triangles > limits::kMaxMeshTriangles)
+    throw InputError(p + ".cells", "a mesh terrain of " + std::to_string(h.nx()) + " x " + std::to_string(h.ny()) +
+                                       " samples has " + valueText(triangles) + " triangles, at most " +
+                                       valueText(limits::kMaxMeshTriangles));
+  buildMeshTerrain(b, mesh::heightFieldSolid(h, *lo - std::max(0.5 * (*hi - *lo), 20.0 * h.geometry().cellSize.x)), p);
+}
+
+// An implicit terrain: the signed distance of the initial heights, in a box around them.
+void buildImplicit(Built& b, const std::string& p, const std::string& initial) {
+  terrain::Sdf base;
+  Box3 box;
+  if (b.heights) {
     const Grid<float>& h = *b.heights;
     const auto [lo, hi] = std::minmax_element(h.values().begin(), h.values().end());
-    const double voxel = h.geometry().cellSize.x;
-    const double bottom = std::min<double>(*lo, waterLevel) - 2.0 * voxel;
-    const double top = std::max<double>(*hi, waterLevel) + 0.25 * (*hi - *lo) + 4.0 * voxel;
-    const int nz = cells.size() == 3 ? cells[2] : limits::clampedCeil((top - bottom) / voxel, 2, 4096);
-    block = voxelise(h, voxel, std::clamp(nz, 2, 4096), bottom);
+    const GridGeometry& g = h.geometry();
+    base = terrain::Sdf::heightField(h);
+    box = {Vec3(g.origin.x, g.origin.y, *lo - std::max(0.5 * (*hi - *lo), 20.0 * g.cellSize.x)),
+           Vec3(g.position(g.nx - 1, g.ny - 1).x, g.position(g.nx - 1, g.ny - 1).y, *hi + 0.5 * (*hi - *lo) + 10.0)};
+    b.voxels = {g.nx, g.ny, limits::clampedCeil((box.max.z - box.min.z) / g.cellSize.x, 2, 1024),
+                box.min, g.cellSize.x};
+    if (double(b.voxels.nx) * b.voxels.ny * b.voxels.nz > kMaxVoxels)
+      throw InputError(p + ".cells", "the implicit terrain's result volume needs " +
+                                         valueText(double(b.voxels.nx) * b.voxels.ny * b.voxels.nz) + " voxels, at most 2^27");
+  } else {
+    throw InputError(p + ".initial", "'" + initial + "' has no implicit form; use a height-field kind or 'island'");
   }
-  if (b.representation == "density_voxels") {
-    b.voxels = block.density.geometry();
-    auto dv = std::make_unique<terrain::DensityVoxels>(std::move(block.density), std::move(block.hardness));
-    b.densityVoxels = dv.get();
-    b.ground = std::move(dv);
+  auto it = std::make_unique<terrain::ImplicitTerrain>(std::move(base), box);
+  b.implicit = it.get();
+  b.ground = std::move(it);
+}
+
+// The terrain of the scene: its representation, built from a mesh or from initial heights.
+Built buildTerrain(const json& t, const Grid<float>* given, const TriangleMesh* givenMesh, std::uint64_t seed,
+                   double waterLevel) {
+  const std::string p = "erosion.terrain";
+  allowKeys(t, p, {"representation", "cells", "cell_size", "initial", "sand_thickness", "headroom", "mesh"});
+  Built b;
+  b.representation = t.contains("representation") ? text(t["representation"], p + ".representation") : "height_field";
+  if (b.representation == "mesh" && (givenMesh || t.contains("mesh"))) {
+    buildGivenMesh(b, t, givenMesh, p);
     return b;
   }
-  if (b.representation == "binary_voxels") {
-    b.voxels = block.density.geometry();
-    Grid3<std::uint8_t> occupancy(b.voxels, 0);
-    for (std::size_t k = 0; k < occupancy.size(); ++k) occupancy.data()[k] = block.density.data()[k] > 0.5f ? 1 : 0;
-    auto bv = std::make_unique<terrain::BinaryVoxels>(std::move(occupancy), terrain::BinaryVoxelParams{},
-                                                      std::move(block.hardness));
-    b.binaryVoxels = bv.get();
-    b.ground = std::move(bv);
-    return b;
+  const std::string initial = t.contains("initial") ? text(t["initial"], p + ".initial") : "mountains";
+  const std::vector<int> cells = terrainCells(t, p);
+  const double cell = terrainCellSize(t, cells, p);
+  checkTerrainSize(cells, b.representation, p);
+  const std::string& r = b.representation;
+  const bool volumetric = r == "density_voxels" || r == "binary_voxels";
+  const bool nativeVoxels = initialHeights(b, given, initial, cells, cell, seed, volumetric);
+  if (r == "height_field") {
+    buildHeightField(b);
+  } else if (r == "layered") {
+    buildLayered(b, t, p);
+  } else if (r == "density_voxels") {
+    buildDensityVoxels(b, voxelBlock(b, nativeVoxels, initial, cells, cell, seed, waterLevel));
+  } else if (r == "binary_voxels") {
+    buildBinaryVoxels(b, voxelBlock(b, nativeVoxels, initial, cells, cell, seed, waterLevel));
+  } else if (r == "mesh") {
+    buildMeshFromHeights(b, p);
+  } else if (r == "implicit") {
+    buildImplicit(b, p, initial);
+  } else {
+    throw InputError(p + ".representation", "'" + b.representation +
+                                               "' is not one of height_field, layered, density_voxels, binary_voxels, implicit, mesh");
   }
-  if (b.representation == "mesh") {  // the solid under the initial heights
-    const Grid<float>& h = *b.heights;
-    const auto [lo, hi] = std::minmax_element(h.values().begin(), h.values().end());
-    const double triangles = 2.0 * (h.nx() - 1.0) * (h.ny() - 1.0) * 2.0 + 4.0 * (h.nx() + h.ny());
-    if (triangles > limits::kMaxMeshTriangles)
-      throw InputError(p + ".cells", "a mesh terrain of " + std::to_string(h.nx()) + " x " + std::to_string(h.ny()) +
-                                         " samples has " + valueText(triangles) + " triangles, at most " +
-                                         valueText(limits::kMaxMeshTriangles));
-    buildMeshTerrain(b, mesh::heightFieldSolid(h, *lo - std::max(0.5 * (*hi - *lo), 20.0 * h.geometry().cellSize.x)), p);
-    return b;
-  }
-  if (b.representation == "implicit") {
-    terrain::Sdf base;
-    Box3 box;
-    if (b.heights) {
-      const Grid<float>& h = *b.heights;
-      const auto [lo, hi] = std::minmax_element(h.values().begin(), h.values().end());
-      const GridGeometry& g = h.geometry();
-      base = terrain::Sdf::heightField(h);
-      box = {Vec3(g.origin.x, g.origin.y, *lo - std::max(0.5 * (*hi - *lo), 20.0 * g.cellSize.x)),
-             Vec3(g.position(g.nx - 1, g.ny - 1).x, g.position(g.nx - 1, g.ny - 1).y, *hi + 0.5 * (*hi - *lo) + 10.0)};
-      b.voxels = {g.nx, g.ny, limits::clampedCeil((box.max.z - box.min.z) / g.cellSize.x, 2, 1024),
-                  box.min, g.cellSize.x};
-      if (double(b.voxels.nx) * b.voxels.ny * b.voxels.nz > kMaxVoxels)
-        throw InputError(p + ".cells", "the implicit terrain's result volume needs " +
-                                           valueText(double(b.voxels.nx) * b.voxels.ny * b.voxels.nz) + " voxels, at most 2^27");
-    } else {
-      throw InputError(p + ".initial", "'" + initial + "' has no implicit form; use a height-field kind or 'island'");
-    }
-    auto it = std::make_unique<terrain::ImplicitTerrain>(std::move(base), box);
-    b.implicit = it.get();
-    b.ground = std::move(it);
-    return b;
-  }
-  throw InputError(p + ".representation", "'" + b.representation +
-                                             "' is not one of height_field, layered, density_voxels, binary_voxels, implicit, mesh");
+  return b;
 }
 
 // Height of the ground under (x, y): marches down the terrain's column.
@@ -351,6 +403,14 @@ Vec3 positionAt(const json& v, const std::string& path) {
   return x;
 }
 
+// The "points" of a stroke at `path`: [[x, y, z], …] [m] within the world's extent.
+std::vector<Vec3> strokePoints(const json& o, const std::string& path) {
+  if (!o.contains("points")) throw InputError(path + ".points", "is missing");
+  std::vector<Vec3> points = vec3s(o["points"], path + ".points");
+  for (std::size_t k = 0; k < points.size(); ++k) limits::requirePoint(points[k], path + ".points[" + std::to_string(k) + "]");
+  return points;
+}
+
 AreaXY areaOf(const json& e, const std::string& path, const Box3& box) {
   AreaXY area{{box.min.x, box.min.y}, {box.max.x, box.max.y}};
   ifPresent(e, "area", [&](const json& v) {
@@ -366,11 +426,10 @@ AreaXY areaOf(const json& e, const std::string& path, const Box3& box) {
 // spring, a crater): the height is looked up at every emission, from the current terrain.
 class AboveGroundSource final : public Emitter {
 public:
+  // aboveGround and jitter come checked, as the reader reads them (coordinateAt, lengthAt).
   AboveGroundSource(Vec2 xy, double aboveGround, double jitter, Vec3 velocity, double spread)
       : xy_(xy), above_(aboveGround), jitter_(jitter), velocity_(velocity), spread_(spread) {
     limits::requireRange(spread_, 0.0, 1e5, "erosion.emitter.spread");
-    limits::requireCoordinate(above_, "erosion.emitter.above_ground");
-    limits::requireLength(jitter_, "erosion.emitter.jitter", true);
   }
   Emission emit(const GroundQuery& g, std::uint64_t seed, int iteration, int index) const override {
     RandomStream r(seed, static_cast<std::uint64_t>(iteration), static_cast<std::uint64_t>(index) ^ 0xab0e9c0u);
@@ -463,9 +522,7 @@ std::unique_ptr<Emitter> buildEmitter(const json& e, const terrain::ErodibleTerr
   if (kind == "stroke") {
     allowKeys(e, p, {"kind", "points", "jitter", "tangent_speed", "velocity"});
     StrokeEmitterParams s;
-    if (!e.contains("points")) throw InputError(p + ".points", "is missing");
-    s.points = vec3s(e["points"], p + ".points");
-    for (std::size_t k = 0; k < s.points.size(); ++k) limits::requirePoint(s.points[k], p + ".points[" + std::to_string(k) + "]");
+    s.points = strokePoints(e, p);
     ifPresent(e, "jitter", [&](const json& v) { s.jitterRadius = lengthAt(v, p + ".jitter", true); });
     ifPresent(e, "tangent_speed", [&](const json& v) { s.tangentSpeed = number(v, p + ".tangent_speed"); });
     ifPresent(e, "velocity", [&](const json& v) { s.initialVelocity = vec3(v, p + ".velocity"); });
@@ -526,6 +583,167 @@ int refreshInterval(json& f, const std::string& p) {
   return k;
 }
 
+// "uniform": the same velocity everywhere [m/s].
+std::unique_ptr<FlowField> uniformFlow(const json& f, const std::string& p) {
+  allowKeys(f, p, {"kind", "velocity"});
+  if (!f.contains("velocity")) throw InputError(p + ".velocity", "is missing");
+  return std::make_unique<UniformFlow>(vec3(f["velocity"], p + ".velocity"));
+}
+
+// "meander": the field of Table 5.1, speed * (0, sin(wavenumber * x), 0).
+std::unique_ptr<FlowField> meanderFlow(const json& f, const std::string& p) {
+  allowKeys(f, p, {"kind", "speed", "wavenumber"});
+  const double wavenumber = f.contains("wavenumber") ? number(f["wavenumber"], p + ".wavenumber") : 1.0;
+  const double speed = f.contains("speed") ? number(f["speed"], p + ".speed") : 1.0;
+  limits::requireRange(wavenumber, -1e6, 1e6, p + ".wavenumber");
+  limits::requireRange(speed, -kMaxSpeed, kMaxSpeed, p + ".speed");
+  return std::make_unique<MeanderFlow>(wavenumber, speed);
+}
+
+// One flow stroke at `sp` ("….strokes[k]"): points, width (sigma) and speed within the limits, a
+// spline of at most kMaxCurveSamples samples, two distinct points; `vertical` is the flow's
+// vertical_width (sigma_z) [m].
+FlowStroke flowStroke(const json& s, const std::string& sp, double vertical, const std::string& p) {
+  allowKeys(s, sp, {"points", "width", "speed"});
+  FlowStroke fs;
+  fs.points = strokePoints(s, sp);
+  ifPresent(s, "width", [&](const json& v) { fs.sigma = number(v, sp + ".width"); });
+  ifPresent(s, "speed", [&](const json& v) { fs.speed = number(v, sp + ".speed"); });
+  limits::requireLength(fs.sigma, sp + ".width");
+  limits::requireRange(fs.speed, -kMaxSpeed, kMaxSpeed, sp + ".speed");
+  // The stroke is resampled every quarter width along its length (in the scaled space).
+  const double along = polylineLength(fs.points) * std::max(1.0, vertical > 0.0 ? fs.sigma / vertical : 1.0);
+  if (along / (0.25 * fs.sigma) > limits::kMaxCurveSamples)
+    throw InputError(sp + ".width", valueText(fs.sigma) + " m samples the " + valueText(along) + " m stroke " +
+                                        valueText(along / (0.25 * fs.sigma)) + " times, at most " +
+                                        valueText(limits::kMaxCurveSamples) + " (use a width of at least " +
+                                        valueText(4.0 * along / limits::kMaxCurveSamples) + " m)");
+  fs.verticalSigma = vertical;
+  std::size_t distinct = fs.points.empty() ? 0 : 1;
+  for (std::size_t i = 1; i < fs.points.size(); ++i)
+    if (glm::length(fs.points[i] - fs.points[i - 1]) > 1e-9) ++distinct;
+  if (distinct < 2) throw InputError(sp + ".points", "a flow stroke needs at least 2 distinct points");
+  limits::requireLength(vertical, p + ".vertical_width", true);
+  return fs;
+}
+
+// "strokes": eq. 2.3 in 3D around the strokes, rasterised over the terrain's bounds.
+std::unique_ptr<FlowField> strokeFlow(const json& f, const std::string& p, const Built& b) {
+  allowKeys(f, p, {"kind", "strokes", "vertical_width"});
+  std::vector<FlowStroke> strokes;
+  if (!f.contains("strokes")) throw InputError(p + ".strokes", "is missing");
+  if (!f["strokes"].is_array()) throw InputError(p + ".strokes", "must be a list of strokes, got " + shown(f["strokes"]));
+  const double vertical = f.contains("vertical_width") ? number(f["vertical_width"], p + ".vertical_width") : 0.0;
+  for (std::size_t k = 0; k < f["strokes"].size(); ++k)
+    strokes.push_back(flowStroke(f["strokes"][k], p + ".strokes[" + std::to_string(k) + "]", vertical, p));
+  return within(p, [&] { return std::unique_ptr<FlowField>(std::make_unique<StrokeFlow>(strokes, b.view->bounds())); });
+}
+
+// "scales" of the terrain-warped wind: a non-empty list of {radius [m], weight, deviation}.
+std::vector<WindScale> windScales(const json& v, const std::string& p) {
+  if (!v.is_array() || v.empty()) throw InputError(p + ".scales", "must be a non-empty list of {radius, weight, deviation}");
+  std::vector<WindScale> scales;
+  for (std::size_t k = 0; k < v.size(); ++k) {
+    const std::string q = p + ".scales[" + std::to_string(k) + "]";
+    if (!v[k].is_object()) throw InputError(q, "must be an object {radius, weight, deviation}, got " + shown(v[k]));
+    allowKeys(v[k], q, {"radius", "weight", "deviation"});
+    for (const char* key : {"radius", "weight", "deviation"})
+      if (!v[k].contains(key)) throw InputError(q + "." + key, "is missing");
+    scales.push_back({lengthAt(v[k]["radius"], q + ".radius"), number(v[k]["weight"], q + ".weight"),
+                      number(v[k]["deviation"], q + ".deviation")});
+    limits::requireRange(scales.back().weight, 0.0, 1e6, q + ".weight");
+    limits::requireRange(scales.back().deviation, 0.0, 1e6, q + ".deviation");
+  }
+  return scales;
+}
+
+// "terrain_wind": the prevailing wind warped by the terrain as it is now (§3.5.3), sped up
+// above the water level.
+std::unique_ptr<FlowField> terrainWind(const json& f, const std::string& p, const Built& b, double waterLevel) {
+  allowKeys(f, p, {"kind", "direction", "speed", "venturi", "scales"});
+  TerrainWindParams w;
+  const Vec2 dir = f.contains("direction") ? point(f["direction"], p + ".direction") : Vec2{1.0, 0.0};
+  const double speed = f.contains("speed") ? number(f["speed"], p + ".speed") : 10.0;
+  const double len = length(dir);
+  if (!(len > 0.0)) throw InputError(p + ".direction", "must be a non-zero direction");
+  w.prevailingWind = dir * (speed / len);
+  ifPresent(f, "venturi", [&](const json& v) { w.venturi = number(v, p + ".venturi"); });
+  w.referenceHeight = waterLevel;
+  // The scales are lengths of the relief the wind turns around (Desertscape: 200 m and 50 m
+  // hills), whatever the terrain's extent: metre-sized rocks do not deflect it.
+  ifPresent(f, "scales", [&](const json& v) { w.scales = windScales(v, p); });
+  limits::requireRange(speed, -kMaxSpeed, kMaxSpeed, p + ".speed");
+  return within(p, [&] { return std::unique_ptr<FlowField>(std::make_unique<TerrainWindFlow>(surfaceHeights(b), w)); });
+}
+
+// "cells" of a Stable Fluids grid into c: [nx, ny, nz], each in [2, kMaxFluidCellsPerSide], at
+// most kMaxFluidCells in all. Returns their number.
+double readFluidCells(const json& f, const std::string& p, int c[3]) {
+  ifPresent(f, "cells", [&](const json& v) {
+    if (!v.is_array() || v.size() != 3) throw InputError(p + ".cells", "must be [nx, ny, nz]");
+    for (int k = 0; k < 3; ++k) {
+      const std::string q = p + ".cells[" + std::to_string(k) + "]";
+      c[k] = integer(v[k], q);
+      if (c[k] < 2 || c[k] > limits::kMaxFluidCellsPerSide)
+        throw InputError(q, "must be in [2, " + std::to_string(limits::kMaxFluidCellsPerSide) + "], got " + std::to_string(c[k]));
+    }
+  });
+  const double cells = double(c[0]) * c[1] * c[2];
+  if (cells > limits::kMaxFluidCells)
+    throw InputError(p + ".cells", valueText(cells) + " cells, at most " + valueText(limits::kMaxFluidCells));
+  return cells;
+}
+
+// "stable_fluids": Stam's solver around the terrain, on cells over its bounds (below the water
+// level for the water's flow), run to a quasi-steady field.
+std::unique_ptr<FlowField> stableFluidsFlow(const json& f, const std::string& p, const Built& b, double waterLevel) {
+  allowKeys(f, p, {"kind", "inflow", "cells", "steps"});
+  StableFluidsParams s;
+  if (!f.contains("inflow")) throw InputError(p + ".inflow", "is missing");
+  s.inflowVelocity = vec3(f["inflow"], p + ".inflow");
+  int c[3] = {32, 32, 8};
+  const double fluidCells = readFluidCells(f, p, c);
+  ifPresent(f, "steps", [&](const json& v) { s.steps = integer(v, p + ".steps"); });
+  if (s.steps < 1 || s.steps > limits::kMaxFluidSteps)
+    throw InputError(p + ".steps", "must be in [1, " + std::to_string(limits::kMaxFluidSteps) + "], got " + std::to_string(s.steps));
+  if (fluidCells * s.steps > kMaxFluidCellSteps)
+    throw InputError(p + ".steps", std::to_string(s.steps) + " steps on " + valueText(fluidCells) + " cells are " +
+                                       valueText(fluidCells * s.steps) + " cell updates, at most " + valueText(kMaxFluidCellSteps));
+  const Box3 box = b.view->bounds();
+  const double top = p.find(".water") != std::string::npos ? std::min(box.max.z, waterLevel) : box.max.z;
+  const Vec3 size(box.max.x - box.min.x, box.max.y - box.min.y, top - box.min.z);
+  const double voxel = std::max({size.x / c[0], size.y / c[1], size.z / c[2]});
+  if (!(voxel > 0.0)) throw InputError(p, "the terrain has no extent below the water level to simulate in");
+  const int cap = limits::kMaxFluidCellsPerSide;
+  s.grid = {limits::clampedCeil(size.x / voxel, 2, cap), limits::clampedCeil(size.y / voxel, 2, cap),
+            limits::clampedCeil(size.z / voxel, 2, cap), box.min + Vec3(0.5 * voxel), voxel};
+  return within(p, [&] { return std::unique_ptr<FlowField>(std::make_unique<GridFlow>(StableFluids(s, *b.view).run())); });
+}
+
+// "vdb": a vector grid of a VDB file [m/s], times "scale".
+std::unique_ptr<FlowField> vdbFlow(const json& f, const std::string& p) {
+  allowKeys(f, p, {"kind", "path", "grid", "scale"});
+  if (!f.contains("path")) throw InputError(p + ".path", "is missing");
+  const std::string grid = f.contains("grid") ? text(f["grid"], p + ".grid") : "vel";
+  const std::string path = text(f["path"], p + ".path");
+  Grid3<Vec3> v = [&] {
+    try {
+      return readVdbVectorGrid(path, grid);
+    } catch (const IoError& e) {  // about the grid the scene names, or about the file
+      const std::string m = e.what();
+      const bool aboutGrid = m.find("no grid named") != std::string::npos || m.find(" values, not a ") != std::string::npos;
+      throw IoError((aboutGrid ? p + ".grid: " : p + ".path: ") + e.what());
+    }
+  }();
+  if (f.contains("scale")) {
+    const double s = number(f["scale"], p + ".scale");
+    limits::requireRange(s, -kMaxSpeed, kMaxSpeed, p + ".scale");
+    for (Vec3& x : v.values()) x *= s;
+  }
+  return within(p, [&] { return std::unique_ptr<FlowField>(std::make_unique<GridFlow>(std::move(v))); });
+}
+
+// The flow of one medium at `p` ("erosion.flow.air"), null for none.
 std::unique_ptr<FlowField> buildFlow(const json& f, const std::string& p, const Built& b, double waterLevel) {
   if (f.is_null()) return nullptr;
   if (!f.is_object() || !f.contains("kind")) throw InputError(p + ".kind", "is missing");
@@ -534,140 +752,12 @@ std::unique_ptr<FlowField> buildFlow(const json& f, const std::string& p, const 
     allowKeys(f, p, {"kind"});
     return nullptr;
   }
-  if (kind == "uniform") {
-    allowKeys(f, p, {"kind", "velocity"});
-    if (!f.contains("velocity")) throw InputError(p + ".velocity", "is missing");
-    return std::make_unique<UniformFlow>(vec3(f["velocity"], p + ".velocity"));
-  }
-  if (kind == "meander") {
-    allowKeys(f, p, {"kind", "speed", "wavenumber"});
-    const double wavenumber = f.contains("wavenumber") ? number(f["wavenumber"], p + ".wavenumber") : 1.0;
-    const double speed = f.contains("speed") ? number(f["speed"], p + ".speed") : 1.0;
-    limits::requireRange(wavenumber, -1e6, 1e6, p + ".wavenumber");
-    limits::requireRange(speed, -kMaxSpeed, kMaxSpeed, p + ".speed");
-    return std::make_unique<MeanderFlow>(wavenumber, speed);
-  }
-  if (kind == "strokes") {
-    allowKeys(f, p, {"kind", "strokes", "vertical_width"});
-    std::vector<FlowStroke> strokes;
-    if (!f.contains("strokes")) throw InputError(p + ".strokes", "is missing");
-    if (!f["strokes"].is_array()) throw InputError(p + ".strokes", "must be a list of strokes, got " + shown(f["strokes"]));
-    const double vertical = f.contains("vertical_width") ? number(f["vertical_width"], p + ".vertical_width") : 0.0;
-    for (std::size_t k = 0; k < f["strokes"].size(); ++k) {
-      const std::string sp = p + ".strokes[" + std::to_string(k) + "]";
-      const json& s = f["strokes"][k];
-      allowKeys(s, sp, {"points", "width", "speed"});
-      FlowStroke fs;
-      if (!s.contains("points")) throw InputError(sp + ".points", "is missing");
-      fs.points = vec3s(s["points"], sp + ".points");
-      for (std::size_t i = 0; i < fs.points.size(); ++i) limits::requirePoint(fs.points[i], sp + ".points[" + std::to_string(i) + "]");
-      ifPresent(s, "width", [&](const json& v) { fs.sigma = number(v, sp + ".width"); });
-      ifPresent(s, "speed", [&](const json& v) { fs.speed = number(v, sp + ".speed"); });
-      limits::requireLength(fs.sigma, sp + ".width");
-      limits::requireRange(fs.speed, -kMaxSpeed, kMaxSpeed, sp + ".speed");
-      // The stroke is resampled every quarter width along its length (in the scaled space).
-      const double along = polylineLength(fs.points) * std::max(1.0, vertical > 0.0 ? fs.sigma / vertical : 1.0);
-      if (along / (0.25 * fs.sigma) > limits::kMaxCurveSamples)
-        throw InputError(sp + ".width", valueText(fs.sigma) + " m samples the " + valueText(along) + " m stroke " +
-                                            valueText(along / (0.25 * fs.sigma)) + " times, at most " +
-                                            valueText(limits::kMaxCurveSamples) + " (use a width of at least " +
-                                            valueText(4.0 * along / limits::kMaxCurveSamples) + " m)");
-      fs.verticalSigma = vertical;
-      std::size_t distinct = fs.points.empty() ? 0 : 1;
-      for (std::size_t i = 1; i < fs.points.size(); ++i)
-        if (glm::length(fs.points[i] - fs.points[i - 1]) > 1e-9) ++distinct;
-      if (distinct < 2) throw InputError(sp + ".points", "a flow stroke needs at least 2 distinct points");
-      if (!(fs.sigma > 0.0)) throw InputError(sp + ".width", "must be positive (metres)");
-      limits::requireLength(vertical, p + ".vertical_width", true);
-      strokes.push_back(std::move(fs));
-    }
-    return within(p, [&] { return std::unique_ptr<FlowField>(std::make_unique<StrokeFlow>(strokes, b.view->bounds())); });
-  }
-  if (kind == "terrain_wind") {
-    allowKeys(f, p, {"kind", "direction", "speed", "venturi", "scales"});
-    TerrainWindParams w;
-    const Vec2 dir = f.contains("direction") ? point(f["direction"], p + ".direction") : Vec2{1.0, 0.0};
-    const double speed = f.contains("speed") ? number(f["speed"], p + ".speed") : 10.0;
-    const double len = length(dir);
-    if (!(len > 0.0)) throw InputError(p + ".direction", "must be a non-zero direction");
-    w.prevailingWind = dir * (speed / len);
-    ifPresent(f, "venturi", [&](const json& v) { w.venturi = number(v, p + ".venturi"); });
-    w.referenceHeight = waterLevel;
-    // The scales are lengths of the relief the wind turns around (Desertscape: 200 m and 50 m
-    // hills), whatever the terrain's extent: metre-sized rocks do not deflect it.
-    ifPresent(f, "scales", [&](const json& v) {
-      if (!v.is_array() || v.empty()) throw InputError(p + ".scales", "must be a non-empty list of {radius, weight, deviation}");
-      w.scales.clear();
-      for (std::size_t k = 0; k < v.size(); ++k) {
-        const std::string q = p + ".scales[" + std::to_string(k) + "]";
-        if (!v[k].is_object()) throw InputError(q, "must be an object {radius, weight, deviation}, got " + shown(v[k]));
-        allowKeys(v[k], q, {"radius", "weight", "deviation"});
-        for (const char* key : {"radius", "weight", "deviation"})
-          if (!v[k].contains(key)) throw InputError(q + "." + key, "is missing");
-        w.scales.push_back({lengthAt(v[k]["radius"], q + ".radius"), number(v[k]["weight"], q + ".weight"),
-                            number(v[k]["deviation"], q + ".deviation")});
-        limits::requireRange(w.scales.back().weight, 0.0, 1e6, q + ".weight");
-        limits::requireRange(w.scales.back().deviation, 0.0, 1e6, q + ".deviation");
-      }
-    });
-    limits::requireRange(speed, -kMaxSpeed, kMaxSpeed, p + ".speed");
-    return within(p, [&] { return std::unique_ptr<FlowField>(std::make_unique<TerrainWindFlow>(surfaceHeights(b), w)); });
-  }
-  if (kind == "stable_fluids") {
-    allowKeys(f, p, {"kind", "inflow", "cells", "steps"});
-    StableFluidsParams s;
-    if (!f.contains("inflow")) throw InputError(p + ".inflow", "is missing");
-    s.inflowVelocity = vec3(f["inflow"], p + ".inflow");
-    int c[3] = {32, 32, 8};
-    ifPresent(f, "cells", [&](const json& v) {
-      if (!v.is_array() || v.size() != 3) throw InputError(p + ".cells", "must be [nx, ny, nz]");
-      for (int k = 0; k < 3; ++k) {
-        const std::string q = p + ".cells[" + std::to_string(k) + "]";
-        c[k] = integer(v[k], q);
-        if (c[k] < 2 || c[k] > limits::kMaxFluidCellsPerSide)
-          throw InputError(q, "must be in [2, " + std::to_string(limits::kMaxFluidCellsPerSide) + "], got " + std::to_string(c[k]));
-      }
-    });
-    const double fluidCells = double(c[0]) * c[1] * c[2];
-    if (fluidCells > limits::kMaxFluidCells)
-      throw InputError(p + ".cells", valueText(fluidCells) + " cells, at most " + valueText(limits::kMaxFluidCells));
-    ifPresent(f, "steps", [&](const json& v) { s.steps = integer(v, p + ".steps"); });
-    if (s.steps < 1 || s.steps > limits::kMaxFluidSteps)
-      throw InputError(p + ".steps", "must be in [1, " + std::to_string(limits::kMaxFluidSteps) + "], got " + std::to_string(s.steps));
-    if (fluidCells * s.steps > kMaxFluidCellSteps)
-      throw InputError(p + ".steps", std::to_string(s.steps) + " steps on " + valueText(fluidCells) + " cells are " +
-                                         valueText(fluidCells * s.steps) + " cell updates, at most " + valueText(kMaxFluidCellSteps));
-    const Box3 box = b.view->bounds();
-    const double top = p.find(".water") != std::string::npos ? std::min(box.max.z, waterLevel) : box.max.z;
-    const Vec3 size(box.max.x - box.min.x, box.max.y - box.min.y, top - box.min.z);
-    const double voxel = std::max({size.x / c[0], size.y / c[1], size.z / c[2]});
-    if (!(voxel > 0.0)) throw InputError(p, "the terrain has no extent below the water level to simulate in");
-    const int cap = limits::kMaxFluidCellsPerSide;
-    s.grid = {limits::clampedCeil(size.x / voxel, 2, cap), limits::clampedCeil(size.y / voxel, 2, cap),
-              limits::clampedCeil(size.z / voxel, 2, cap), box.min + Vec3(0.5 * voxel), voxel};
-    return within(p, [&] { return std::unique_ptr<FlowField>(std::make_unique<GridFlow>(StableFluids(s, *b.view).run())); });
-  }
-  if (kind == "vdb") {
-    allowKeys(f, p, {"kind", "path", "grid", "scale"});
-    if (!f.contains("path")) throw InputError(p + ".path", "is missing");
-    const std::string grid = f.contains("grid") ? text(f["grid"], p + ".grid") : "vel";
-    const std::string path = text(f["path"], p + ".path");
-    Grid3<Vec3> v = [&] {
-      try {
-        return readVdbVectorGrid(path, grid);
-      } catch (const IoError& e) {  // about the grid the scene names, or about the file
-        const std::string m = e.what();
-        const bool aboutGrid = m.find("no grid named") != std::string::npos || m.find(" values, not a ") != std::string::npos;
-        throw IoError((aboutGrid ? p + ".grid: " : p + ".path: ") + e.what());
-      }
-    }();
-    if (f.contains("scale")) {
-      const double s = number(f["scale"], p + ".scale");
-      limits::requireRange(s, -kMaxSpeed, kMaxSpeed, p + ".scale");
-      for (Vec3& x : v.values()) x *= s;
-    }
-    return within(p, [&] { return std::unique_ptr<FlowField>(std::make_unique<GridFlow>(std::move(v))); });
-  }
+  if (kind == "uniform") return uniformFlow(f, p);
+  if (kind == "meander") return meanderFlow(f, p);
+  if (kind == "strokes") return strokeFlow(f, p, b);
+  if (kind == "terrain_wind") return terrainWind(f, p, b, waterLevel);
+  if (kind == "stable_fluids") return stableFluidsFlow(f, p, b, waterLevel);
+  if (kind == "vdb") return vdbFlow(f, p);
   throw InputError(p + ".kind", "'" + kind + "' is not a flow (none, uniform, meander, strokes, terrain_wind, stable_fluids, vdb)");
 }
 
