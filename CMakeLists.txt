@@ -51,6 +51,7 @@ if(ATOLL_FUZZ)
 endif()
 
 add_subdirectory(native)
+include(cmake/AtollInstall.cmake)
 if(ATOLL_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests/native)

@@ -19,8 +19,10 @@ demo:
 bench:
 	bash scripts/bench.sh
 
-extension: build
-	.venv/bin/python scripts/build_extension.py
+# The Blender extension zip and its wheel in dist/ (docs/install.md): scikit-build-core builds the
+# wheel in build-wheel/ (not build/), auditwheel repairs it.
+extension:
+	bash scripts/setup.sh && .venv/bin/python scripts/build_extension.py
 
 clean:
-	rm -rf build build-san dist output
+	rm -rf build build-san build-wheel dist output

@@ -1,15 +1,25 @@
-"""Builds the installable Blender extension: dist/atoll-<version>-linux-x64.zip.
+"""Builds the installable Blender extension: dist/atoll-<version>-linux-x64.zip, and its wheel.
 
-The zip holds blender_manifest.toml and the add-on at its root, and a platform wheel in wheels/
-with the `atoll` package, the native `_atoll` module and the shared libraries it needs that a
-Blender installation does not already provide (TBB is Blender's own: same SONAME, shared).
-Bundled libraries get RUNPATH $ORIGIN so they find each other; `_atoll` looks in atoll/lib.
-Run after scripts/build.sh: python scripts/build_extension.py [--build build] [--out dist]
+1. scikit-build-core builds the `atoll` wheel from pyproject.toml (`python -m build --wheel`,
+   incremental in build-wheel/): the package, the native module `_atoll`, the Embree 3 library it
+   opens at run time (atoll/lib/) and the `atoll` CLI.
+2. auditwheel repairs it: it bundles every other shared library that is not part of the manylinux
+   platform into atoll.libs/ under a unique name (OpenVDB 10, OpenEXR, Blosc, ...), so Blender's
+   own copies (OpenVDB 12, ...) can never be picked up instead, and tags the wheel with the
+   manylinux (glibc) level it needs. TBB is excluded: Blender ships libtbb.so.12 and the engine
+   must share that one (two TBB runtimes in one process clash); outside Blender it comes from
+   the system (docs/install.md).
+3. The zip holds blender_manifest.toml and the add-on at its root and the wheel in wheels/.
+
+blender_manifest.toml names the wheel (version, Python and platform tags); this script checks
+that the version agrees with CMakeLists.txt and python/atoll/__init__.py, repairs to the platform
+tag the manifest names, and fails with an explanation if any of them disagree.
+
+Run: python scripts/build_extension.py [--out dist] [--wheel path/to/atoll-*.whl]
+(--wheel packs an existing wheel, raw or repaired, instead of building one).
 """
 
 import argparse
-import base64
-import hashlib
 import os
 import re
 import shutil
@@ -20,112 +30,120 @@ import tomllib
 import zipfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-# Libraries every Linux (or Blender itself) provides: never bundled.
-SYSTEM = re.compile(r"^(libc|libm|libdl|librt|libpthread|libgcc_s|libstdc\+\+|ld-linux|libtbb|libtbbmalloc)[.-]")
-EMBREE = "libembree3.so.3"
+# Shared with Blender's process (Blender ships its own): never bundled into the wheel.
+EXCLUDE = ["libtbb.so.12"]
+WHEEL_NAME = re.compile(r"^(?P<name>[^-]+)-(?P<version>[^-]+)-(?P<python>[^-]+)-(?P<abi>[^-]+)-(?P<platform>[^-]+)\.whl$")
 
 
-def needed_libraries(path):
-    """SONAME -> resolved path of the shared libraries a binary loads, transitively."""
-    out = subprocess.run(["ldd", path], capture_output=True, text=True, check=True).stdout
-    libs = {}
-    for line in out.splitlines():
-        m = re.match(r"\s*(\S+) => (\S+) \(", line)
-        if m and not SYSTEM.match(m.group(1)):
-            libs[m.group(1)] = m.group(2)
-    return libs
+def log(*args):
+    print("atoll extension:", *args, file=sys.stderr, flush=True)
 
 
-def find_library(soname):
-    out = subprocess.run(["ldconfig", "-p"], capture_output=True, text=True, check=True).stdout
-    for line in out.splitlines():
-        if line.strip().startswith(soname + " ") and "x86-64" in line:
-            return line.split("=>")[-1].strip()
-    raise SystemExit(f"cannot find {soname}: install the Embree runtime (scripts/setup.sh)")
+def versions():
+    """The version as each place that states it says it."""
+    with open(os.path.join(ROOT, "CMakeLists.txt"), encoding="utf-8") as f:
+        cmake = re.search(r"project\(atoll\s+VERSION\s+([0-9]+\.[0-9]+\.[0-9]+)", f.read())
+    with open(os.path.join(ROOT, "python", "atoll", "__init__.py"), encoding="utf-8") as f:
+        package = re.search(r"^__version__\s*=\s*[\"']([^\"']+)[\"']", f.read(), re.MULTILINE)
+    with open(os.path.join(ROOT, "blender_manifest.toml"), "rb") as f:
+        manifest = tomllib.load(f)
+    wheels = [os.path.basename(w) for w in manifest.get("wheels", [])]
+    found = {
+        "CMakeLists.txt project(atoll VERSION)": cmake.group(1) if cmake else None,
+        "python/atoll/__init__.py __version__": package.group(1) if package else None,
+        "blender_manifest.toml version": manifest.get("version"),
+    }
+    for w in wheels:
+        m = WHEEL_NAME.match(w)
+        found[f"blender_manifest.toml wheel {w}"] = m.group("version") if m else None
+    return found, manifest
 
 
-def record_line(root, rel):
-    with open(os.path.join(root, rel), "rb") as f:
-        data = f.read()
-    digest = base64.urlsafe_b64encode(hashlib.sha256(data).digest()).rstrip(b"=").decode()
-    return f"{rel},sha256={digest},{len(data)}"
+def build_raw_wheel(out_dir):
+    env = dict(os.environ)
+    env.setdefault("CMAKE_BUILD_PARALLEL_LEVEL", str(os.cpu_count() or 2))
+    log("building the wheel with scikit-build-core (incremental in build-wheel/)")
+    subprocess.run([sys.executable, "-m", "build", "--wheel", "--no-isolation", "--outdir", out_dir, ROOT],
+                   check=True, env=env, stdout=sys.stderr)
+    wheels = [n for n in os.listdir(out_dir) if n.endswith(".whl")]
+    if len(wheels) != 1:
+        raise SystemExit(f"expected one wheel in {out_dir}, found {wheels}")
+    return os.path.join(out_dir, wheels[0])
 
 
-def build_wheel(build, version, out_dir):
-    staging = tempfile.mkdtemp(prefix="atoll-wheel-")
-    pkg = os.path.join(staging, "atoll")
-    lib = os.path.join(pkg, "lib")
-    os.makedirs(lib)
-    src_pkg = os.path.join(ROOT, "python", "atoll")
-    for name in sorted(os.listdir(src_pkg)):
-        if name.endswith(".py"):
-            shutil.copy2(os.path.join(src_pkg, name), pkg)
-    modules = [n for n in os.listdir(os.path.join(build, "python", "atoll")) if n.startswith("_atoll") and n.endswith(".so")]
-    if not modules:
-        raise SystemExit(f"no _atoll module in {build}/python/atoll: run scripts/build.sh first")
-    module = os.path.join(pkg, modules[0])
-    shutil.copy2(os.path.join(build, "python", "atoll", modules[0]), module)
-    libs = needed_libraries(module)
-    embree = find_library(EMBREE)
-    libs[EMBREE] = embree
-    libs.update(needed_libraries(embree))
-    for soname, path in sorted(libs.items()):
-        target = os.path.join(lib, soname)
-        shutil.copy2(path, target)
-        os.chmod(target, 0o755)
-        subprocess.run(["patchelf", "--set-rpath", "$ORIGIN", target], check=True)
-    subprocess.run(["patchelf", "--set-rpath", "$ORIGIN/lib", module], check=True)
-
-    tag = "cp311-cp311-linux_x86_64"
-    dist_info = os.path.join(staging, f"atoll-{version}.dist-info")
-    os.makedirs(dist_info)
-    with open(os.path.join(dist_info, "METADATA"), "w") as f:
-        f.write(f"Metadata-Version: 2.1\nName: atoll\nVersion: {version}\n"
-                "Summary: Coral reef islands and underwater terrains from sketches\n"
-                "Requires-Python: >=3.11\nRequires-Dist: numpy<2\n")
-    with open(os.path.join(dist_info, "WHEEL"), "w") as f:
-        f.write(f"Wheel-Version: 1.0\nGenerator: atoll build_extension\nRoot-Is-Purelib: false\nTag: {tag}\n")
-    files = []
-    for dirpath, _, names in os.walk(staging):
-        for name in names:
-            files.append(os.path.relpath(os.path.join(dirpath, name), staging))
-    record = f"atoll-{version}.dist-info/RECORD"
-    lines = [record_line(staging, rel) for rel in sorted(files)] + [f"{record},,"]
-    with open(os.path.join(staging, record), "w") as f:
-        f.write("\n".join(lines) + "\n")
-    wheel = os.path.join(out_dir, f"atoll-{version}-{tag}.whl")
-    with zipfile.ZipFile(wheel, "w", zipfile.ZIP_DEFLATED) as z:
-        for rel in sorted(files) + [record]:
-            z.write(os.path.join(staging, rel), rel)
-    shutil.rmtree(staging)
-    return wheel
+def repair(raw, platform, out_dir):
+    cmd = [sys.executable, "-m", "auditwheel", "repair", "--plat", platform, "--only-plat", "-w", out_dir]
+    for soname in EXCLUDE:
+        cmd += ["--exclude", soname]
+    log("repairing:", " ".join(cmd[1:] + [os.path.basename(raw)]))
+    # auditwheel needs patchelf >= 0.14.5: the PyPI one, installed beside this Python (scripts/setup.sh).
+    env = dict(os.environ)
+    env["PATH"] = os.path.dirname(sys.executable) + os.pathsep + env.get("PATH", "")
+    run = subprocess.run(cmd + [raw], capture_output=True, text=True, env=env)
+    sys.stderr.write(run.stdout + run.stderr)
+    if run.returncode != 0:
+        raise SystemExit(
+            f"auditwheel could not repair {os.path.basename(raw)} to {platform} (the platform tag "
+            "blender_manifest.toml names). If the build machine's glibc is newer, the wheel needs a "
+            "newer manylinux tag: update the manifest's wheels and docs/install.md together.")
+    wheels = [n for n in os.listdir(out_dir) if n.endswith(".whl")]
+    if len(wheels) != 1:
+        raise SystemExit(f"expected one repaired wheel in {out_dir}, found {wheels}")
+    return os.path.join(out_dir, wheels[0])
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--build", default=os.path.join(ROOT, os.environ.get("ATOLL_BUILD_DIR", "build")))
     parser.add_argument("--out", default=os.path.join(ROOT, "dist"))
+    parser.add_argument("--wheel", help="pack this wheel (raw wheels are repaired first) instead of building one")
     args = parser.parse_args()
-    with open(os.path.join(ROOT, "blender_manifest.toml"), "rb") as f:
-        manifest = tomllib.load(f)
+
+    found, manifest = versions()
+    if len(set(found.values())) != 1 or None in found.values():
+        raise SystemExit("the version must agree everywhere it is stated:\n" +
+                         "\n".join(f"  {k}: {v}" for k, v in found.items()))
     version = manifest["version"]
-    os.makedirs(args.out, exist_ok=True)
-    wheel = build_wheel(args.build, version, args.out)
     listed = [os.path.basename(w) for w in manifest.get("wheels", [])]
-    if os.path.basename(wheel) not in listed:
-        raise SystemExit(f"blender_manifest.toml lists wheels {listed}, but the build made {os.path.basename(wheel)}")
+    if len(listed) != 1:
+        raise SystemExit(f"blender_manifest.toml must list exactly one wheel, found {listed}")
+    expected = WHEEL_NAME.match(listed[0])
+    running = f"cp{sys.version_info[0]}{sys.version_info[1]}"
+    if expected.group("python") != running and not args.wheel:
+        raise SystemExit(f"blender_manifest.toml lists a {expected.group('python')} wheel, but this Python is "
+                         f"{running}: run with the project's .venv (Python 3.11, Blender's Python)")
+
+    os.makedirs(args.out, exist_ok=True)
+    scratch = tempfile.mkdtemp(prefix="atoll-wheel-")
+    try:
+        raw = args.wheel or build_raw_wheel(os.path.join(scratch, "raw"))
+        if WHEEL_NAME.match(os.path.basename(raw)).group("platform").startswith("linux_"):
+            os.makedirs(os.path.join(scratch, "repaired"))
+            wheel = repair(raw, expected.group("platform"), os.path.join(scratch, "repaired"))
+        else:
+            wheel = raw
+        if os.path.basename(wheel) != listed[0]:
+            raise SystemExit(f"blender_manifest.toml lists the wheel {listed[0]}, but the build made "
+                             f"{os.path.basename(wheel)}")
+        final_wheel = os.path.join(args.out, listed[0])
+        if os.path.abspath(wheel) != os.path.abspath(final_wheel):
+            shutil.copy2(wheel, final_wheel)
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+
     archive = os.path.join(args.out, f"atoll-{version}-linux-x64.zip")
     with zipfile.ZipFile(archive, "w", zipfile.ZIP_DEFLATED) as z:
         z.write(os.path.join(ROOT, "blender_manifest.toml"), "blender_manifest.toml")
         addon = os.path.join(ROOT, "addon")
         for dirpath, dirs, names in os.walk(addon):
-            dirs[:] = [d for d in dirs if d != "__pycache__"]
+            dirs[:] = sorted(d for d in dirs if d != "__pycache__")
             for name in sorted(names):
                 if name.endswith(".pyc"):
                     continue
                 full = os.path.join(dirpath, name)
                 z.write(full, os.path.relpath(full, addon))
-        z.write(wheel, "wheels/" + os.path.basename(wheel))
+        # Stored, not deflated: a wheel is a zip already.
+        z.write(final_wheel, "wheels/" + listed[0], compress_type=zipfile.ZIP_STORED)
+    log("wheel", final_wheel)
     print(archive)
     return 0
 

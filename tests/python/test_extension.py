@@ -3,6 +3,7 @@ native module and its libraries; installed into a scratch Blender user folder, t
 registers, finds the engine from its wheel (not from the build tree) and builds an island."""
 
 import os
+import re
 import subprocess
 import sys
 import tomllib
@@ -53,7 +54,9 @@ def test_zip_layout_and_manifest(extension):
         with z.open(wheel) as w, zipfile.ZipFile(w) as wz:
             inside = wz.namelist()
     assert any(n.startswith("atoll/_atoll") and n.endswith(".so") for n in inside)
-    assert "atoll/lib/libembree3.so.3" in inside and "atoll/lib/libopenvdb.so.10.0" in inside
+    assert "atoll/lib/libembree3.so.3" in inside
+    # OpenVDB 10, bundled by auditwheel under a renamed soname that cannot meet Blender's OpenVDB 12
+    assert any(re.fullmatch(r"atoll\.libs/libopenvdb-[0-9a-f]+\.so\.10\..*", n) for n in inside)
     assert not any("libtbb" in n for n in inside)  # Blender's own TBB is shared
 
 
