@@ -1,12 +1,14 @@
 """Atoll: turn grease-pencil sketches into coral-reef islands rendered in Cycles.
 
 Blender extension (4.5 LTS and 5.0). The engine is the separate `atoll` package
-(shipped as a wheel); this add-on reads sketches into plain scene dicts, calls the
-engine and writes meshes, attributes and materials.
+(shipped as a wheel); this add-on reads sketches and meshes into plain data, calls the
+engine and writes meshes, attributes and materials. Registering loads no native code:
+the engine's libraries load when a job first runs.
 """
 
 import bpy
 
+from . import engine
 from .ui import ops, panel, pref, props
 
 bl_info = {
@@ -34,6 +36,7 @@ def register():
 
 
 def unregister():
+    engine.cancel_jobs()  # a job still running belongs to an operator that is going away
     props.unregister_scene_properties()
     for cls in reversed(_classes()):
         if getattr(cls, "is_registered", True):

@@ -1,17 +1,14 @@
-"""Engine results (numpy arrays) -> Blender objects.
+"""Engine results -> Blender objects.
 
-Two steps, so that an operator can fail without touching the file:
-``prepare()`` checks and converts the arrays (no bpy.data access), ``build()``
-writes them into bpy.data: the "Atoll Island" mesh object with POINT attributes
-``height``, ``region``, ``coral``, ``xtilde``, its Cycles material (colours along
-``xtilde``), and the "Atoll Water" plane at the water level (a Solidify modifier
-makes it a slab down to below the deepest ground, for the water's absorbing volume),
-all in the "Atoll" collection. Re-running reuses the objects, swaps in new meshes and
-removes the old ones if orphaned.
+The engine lays an island out for display (``atoll.island_surface``, checked, no bpy);
+``build()`` writes it into bpy.data: the "Atoll Island" mesh object with POINT attributes
+``height``, ``region``, ``coral``, ``xtilde``, its Cycles material (colours along ``xtilde``),
+and the "Atoll Water" plane at the water level (a Solidify modifier makes it a slab down to
+below the deepest ground, for the water's absorbing volume), all in the "Atoll" collection.
+Re-running reuses the objects, swaps in new meshes and removes the old ones if orphaned.
 """
 
 import json
-from dataclasses import dataclass
 
 import bpy
 import numpy as np
@@ -22,70 +19,11 @@ WATER_NAME = "Atoll Water"
 ISLAND_MATERIAL_NAME = "Atoll Island"
 WATER_MATERIAL_NAME = "Atoll Water"
 SCENE_PROPERTY = "atoll_scene"
-ATTRIBUTES = (("height", 'FLOAT'), ("region", 'INT'), ("coral", 'FLOAT'), ("xtilde", 'FLOAT'))
 
 
-@dataclass
-class PreparedIsland:
-    """Everything ``build()`` writes, already checked and in Blender's flat layouts."""
-
-    nx: int
-    ny: int
-    coordinates: np.ndarray    # float32 (n_vertices * 3,)
-    loop_vertices: np.ndarray  # int32 (n_quads * 4,)
-    loop_starts: np.ndarray    # int32 (n_quads,)
-    attributes: dict           # name -> flat array (float32 or int32), one value per vertex
-    water_corners: np.ndarray  # float32 (4, 3), CCW seen from +Z
-    water_level: float
-    photic_depth: float
-    scene_json: str
-    crest_start: float = 0.6   # where the crest starts inside the reef band (fraction)
-    peak: float = 0.0          # highest ground (m)
-    water_depth: float = 1.0   # thickness of the water slab: down to below the deepest ground (m)
-
-
-def prepare(island, vertices, quads, scene):
-    """Check the engine's arrays and convert them for ``build()``. Raises ValueError."""
-    ny, nx = np.shape(island.height)
-    n_vertices = nx * ny
-    vertices = np.asarray(vertices, dtype=np.float32)
-    quads = np.asarray(quads, dtype=np.int32)
-    if vertices.shape != (n_vertices, 3):
-        raise ValueError(f"heightfield_mesh: expected vertices of shape ({n_vertices}, 3), got {vertices.shape}")
-    if quads.ndim != 2 or quads.shape[1] != 4:
-        raise ValueError(f"heightfield_mesh: expected quads of shape (m, 4), got {quads.shape}")
-    if quads.size and (quads.min() < 0 or quads.max() >= n_vertices):
-        raise ValueError("heightfield_mesh: quad vertex index out of range")
-    if not np.isfinite(vertices).all():
-        raise ValueError("heightfield_mesh: non-finite vertex coordinates")
-    attributes = {}
-    sources = {"height": island.height, "region": island.regions, "coral": island.coral, "xtilde": island.xtilde}
-    for name, kind in ATTRIBUTES:
-        values = np.asarray(sources[name])
-        if values.shape != (ny, nx):
-            raise ValueError(f"island.{name}: expected shape ({ny}, {nx}), got {values.shape}")
-        attributes[name] = values.astype(np.int32 if kind == 'INT' else np.float32).ravel()
-
-    water_level = float(island.water_level)
-    x0, y0 = (float(v) for v in island.origin)
-    dx, dy = (float(v) for v in island.cell_size)
-    x1, y1 = x0 + dx * (nx - 1), y0 + dy * (ny - 1)
-    # the water reaches beyond the terrain, so that a perspective view shows open sea, not its edge
-    mx, my = WATER_MARGIN * (x1 - x0), WATER_MARGIN * (y1 - y0)
-    x0, y0, x1, y1 = x0 - mx, y0 - my, x1 + mx, y1 + my
-    heights = attributes["height"]
-    low = float(heights.min()) if heights.size else water_level
-    peak = float(heights.max()) if heights.size else water_level
-    water_depth = max(water_level - low, 0.0) + max(0.02 * (water_level - low), 1.0)
-    water_corners = np.array([[x0, y0, water_level], [x1, y0, water_level],
-                              [x1, y1, water_level], [x0, y1, water_level]], dtype=np.float32)
-    coral = scene.get("island", {}).get("coral", {})
-    return PreparedIsland(
-        nx=nx, ny=ny, coordinates=vertices.ravel(), loop_vertices=quads.ravel(),
-        loop_starts=np.arange(0, quads.size, 4, dtype=np.int32), attributes=attributes,
-        water_corners=water_corners, water_level=water_level,
-        photic_depth=float(coral.get("photic_depth", 30.0)), scene_json=json.dumps(scene),
-        crest_start=float(coral.get("crest_start", 0.6)), peak=peak, water_depth=water_depth)
+def attribute_type(values):
+    """Blender's attribute data type for per-vertex values: 'INT' for integers, else 'FLOAT'."""
+    return 'INT' if np.issubdtype(np.asarray(values).dtype, np.integer) else 'FLOAT'
 
 
 # --------------------------------------------------------------------------------------
@@ -109,16 +47,18 @@ def _mesh_from_arrays(name, coordinates, loop_vertices, loop_starts):
     return mesh
 
 
-def _island_mesh(prepared):
-    mesh = _mesh_from_arrays(ISLAND_NAME, prepared.coordinates, prepared.loop_vertices, prepared.loop_starts)
-    for name, kind in ATTRIBUTES:
-        mesh.attributes.new(name, kind, 'POINT').data.foreach_set("value", prepared.attributes[name])
+def _island_mesh(surface):
+    quads = surface.quads
+    mesh = _mesh_from_arrays(ISLAND_NAME, surface.vertices.ravel(), quads.ravel(),
+                             np.arange(0, quads.size, 4, dtype=np.int32))
+    for name, values in surface.attributes.items():
+        mesh.attributes.new(name, attribute_type(values), 'POINT').data.foreach_set("value", values)
     mesh.shade_smooth()
     return mesh
 
 
-def _water_mesh(prepared):
-    return _mesh_from_arrays(WATER_NAME, prepared.water_corners.ravel(),
+def _water_mesh(surface):
+    return _mesh_from_arrays(WATER_NAME, surface.water_corners.ravel(),
                              np.arange(4, dtype=np.int32), np.zeros(1, dtype=np.int32))
 
 
@@ -217,7 +157,6 @@ CORAL_NOISE_SCALE = 1.0 / 60.0
 WATER_ABSORPTION = (0.10, 0.025, 0.017)   # 1/m (red, green, blue)
 WATER_DEEP_COLOUR = (0.008, 0.05, 0.16)  # radiance of a very deep column (in-scattering, faked)
 WATER_SLAB_MODIFIER = "Atoll Water Depth"
-WATER_MARGIN = 0.5  # the water plane reaches this many grid sizes beyond each side of the terrain
 
 
 def band_stops(crest_start=0.6):
@@ -523,8 +462,10 @@ def _water_slab(water, prepared):
     return modifier
 
 
-def build(scene, prepared, region_names, region_colours):
-    """Write *prepared* into bpy.data and *scene*; returns ``(island_object, water_object)``.
+def build(scene, prepared, region_names, region_colours, island_scene):
+    """Write *prepared* (an ``atoll.island_surface.IslandSurface``) into bpy.data and *scene*,
+    storing *island_scene* (the scene dict it was made from) on the island object; returns
+    ``(island_object, water_object)``.
 
     New data-blocks come first; if any of them fails, those made here are removed
     before re-raising, and the objects are only switched over once all exist.
@@ -556,7 +497,7 @@ def build(scene, prepared, region_names, region_colours):
     _water_slab(water, prepared)
     # Shadow rays pass the surface (transparent for them) and are absorbed by the column.
     water.visible_shadow = True
-    island[SCENE_PROPERTY] = prepared.scene_json
+    island[SCENE_PROPERTY] = json.dumps(island_scene)
     return island, water
 
 

@@ -1,43 +1,23 @@
-"""Grease-pencil sketch <-> plain data.
+"""Grease-pencil sketch <-> plain strokes.
 
 Everything Blender-version specific about Grease Pencil v3 lives here:
 4.3-4.5 keep its data-blocks in ``bpy.data.grease_pencils_v3`` (``grease_pencils``
 is the legacy v2 collection there), 5.0 renamed the collection to
 ``bpy.data.grease_pencils``. The object type is ``'GREASEPENCIL'`` in both.
 
-This module reads and writes strokes and builds the plain scene dict that the
-engine takes (schema ``atoll.scene`` version 1). It never calls the engine: the
-caller passes in the default scene and the region colours.
-
-Reading rules (see ``scene_from_sketch``):
-
-* ring layers ``island``, ``beach``, ``lagoon``, ``reef``, ``abyss``: the first
-  stroke of the layer's frame at the scene's current frame (or its first frame),
-  world XY; ``closed`` is the stroke's ``cyclic`` flag;
-* ``profile``: the first stroke, world X becomes the profile coordinate
-  ``s = x - x_start`` and world Z the height ``z``, starting from the end that is
-  nearer the island centre (the engine measures the profile from its first point);
-* ``wind``: every stroke, world XY (the layer may be missing or empty: no wind);
-* the island centre is left to the scene (null: the engine takes the area
-  centroid of the ``island`` ring).
+This module reads a sketch's layers into plain world-space strokes (each layer's drawing
+at the scene's current frame, or its first one) and draws strokes back into layers. What
+the strokes mean (layer names, reading rules, the scene dict they make) is the engine's
+``atoll.sketch``.
 """
-
-import copy
-import re
 
 import bpy
 import numpy as np
 
+from . import engine
+
 SKETCH_NAME = "Atoll Sketch"
 OBJECT_TYPE = "GREASEPENCIL"
-RING_LAYERS = ("island", "beach", "lagoon", "reef", "abyss")
-PROFILE_LAYER = "profile"
-WIND_LAYER = "wind"
-SKETCH_LAYERS = RING_LAYERS + (PROFILE_LAYER, WIND_LAYER)
-# Water currents for erosion (optional; New Island Sketch does not create it, Add Currents
-# Layer does). Erosion reads both ``wind`` (air) and ``currents`` (water) as 3D polylines.
-CURRENTS_LAYER = "currents"
-FLOW_LAYERS = (WIND_LAYER, CURRENTS_LAYER)
 
 # Region whose colour a ring layer's strokes take in the viewport.
 _RING_COLOUR_REGION = {"island": "island", "beach": "beach", "lagoon": "lagoon",
@@ -48,7 +28,12 @@ _CURRENTS_COLOUR = (0.1, 0.55, 0.95)
 
 
 class SketchError(ValueError):
-    """The sketch cannot be turned into a scene; the message names the layer and the problem."""
+    """The sketch cannot be read; the message names the object and the problem."""
+
+
+def layers():
+    """The engine's sketch conventions (``atoll.sketch``): layer names and reading rules."""
+    return engine.get().sketch
 
 
 # --------------------------------------------------------------------------------------
@@ -82,7 +67,7 @@ def is_sketch_candidate(obj):
 
 def has_atoll_layers(obj):
     """True if *obj* is a Grease Pencil v3 object with at least the ``island`` layer."""
-    return is_sketch_candidate(obj) and obj.data.layers.get(RING_LAYERS[0]) is not None
+    return is_sketch_candidate(obj) and obj.data.layers.get(layers().RING_LAYERS[0]) is not None
 
 
 def find_sketch(context):
@@ -145,222 +130,43 @@ def read_drawing_strokes(drawing):
     return [(points[offsets[k]:offsets[k + 1]], bool(cyclic[k])) for k in range(n_strokes)]
 
 
-def read_layer_strokes(obj, layer_name, frame_number=None, required=True):
-    """World-space strokes of one layer: a list of ``(points (n, 3), cyclic)``.
-
-    Raises SketchError naming the layer if it is missing (and *required*) or has
-    non-finite coordinates. Returns [] for a missing optional layer.
-    """
+def read_layer_strokes(obj, layer_name, frame_number=None):
+    """World-space strokes of one layer: a list of ``(points (n, 3), cyclic)``, or None if the
+    layer is missing. Raises ``atoll.sketch.SketchError`` for a non-finite coordinate."""
     layer = obj.data.layers.get(layer_name)
     if layer is None:
-        if required:
-            raise SketchError(
-                f"Layer '{layer_name}' is missing from '{obj.name}' "
-                f"(an Atoll sketch needs the layers {', '.join(SKETCH_LAYERS)})")
-        return []
+        return None
     drawing = _layer_drawing(layer, frame_number)
     if drawing is None:
         return []
-    to_world = _layer_to_world(obj, layer)
-    strokes = []
-    for index, (local, cyclic) in enumerate(read_drawing_strokes(drawing)):
-        if not np.isfinite(local).all():
-            bad = int(np.argwhere(~np.isfinite(local).all(axis=1))[0, 0])
-            raise SketchError(
-                f"Layer '{layer_name}': stroke {index} has a non-finite coordinate at point {bad}")
-        world = local @ to_world[:3, :3].T + to_world[:3, 3]
-        if not np.isfinite(world).all():
-            raise SketchError(
-                f"Layer '{layer_name}': stroke {index} has a non-finite world coordinate "
-                "(check the object and layer transforms)")
-        strokes.append((world, cyclic))
-    return strokes
+    return layers().world_strokes(layer_name, read_drawing_strokes(drawing), _layer_to_world(obj, layer))
 
 
-def _first_stroke(obj, layer_name, frame_number, min_points, what):
-    strokes = read_layer_strokes(obj, layer_name, frame_number)
-    if not strokes:
-        raise SketchError(f"Layer '{layer_name}' has no strokes: draw {what}")
-    points, cyclic = strokes[0]
-    if len(points) == 0:
-        raise SketchError(f"Layer '{layer_name}': its stroke has no points: draw {what}")
-    if len(points) < min_points:
-        raise SketchError(
-            f"Layer '{layer_name}': its stroke has {len(points)} point"
-            f"{'' if len(points) == 1 else 's'}, {what} needs at least {min_points}")
-    return points, cyclic
-
-
-def polygon_centroid(points_xy):
-    """Area centroid of a closed polygon (n, 2); the vertex mean if its area is ~0."""
-    p = np.asarray(points_xy, dtype=np.float64)
-    x, y = p[:, 0], p[:, 1]
-    xn, yn = np.roll(x, -1), np.roll(y, -1)
-    cross = x * yn - xn * y
-    area = cross.sum() / 2.0
-    scale = max(float(np.ptp(x)), float(np.ptp(y)), 1e-12)
-    if abs(area) <= 1e-9 * scale * scale:
-        return float(x.mean()), float(y.mean())
-    cx = ((x + xn) * cross).sum() / (6.0 * area)
-    cy = ((y + yn) * cross).sum() / (6.0 * area)
-    return float(cx), float(cy)
+def read_layers(obj, names, frame_number=None):
+    """``{layer name: world-space strokes}`` of the layers *names* that *obj* has."""
+    strokes = {name: read_layer_strokes(obj, name, frame_number) for name in names}
+    return {name: value for name, value in strokes.items() if value is not None}
 
 
 def read_sketch(obj, frame_number=None):
-    """Read an Atoll sketch into plain data (world coordinates, metres).
-
-    Returns ``{"rings": [{"region", "points": [[x, y], ...], "closed"}, ...] (RING_LAYERS order),
-    "profile": [[x, z], ...], "wind": [[[x, y], ...], ...]}``. Raises SketchError.
-    """
+    """The island an Atoll sketch draws, as plain data (``atoll.sketch.sketch_data``). Raises
+    SketchError (a ValueError) naming the problem."""
     if not is_sketch_candidate(obj):
         raise SketchError(
             f"'{getattr(obj, 'name', obj)}' is not a grease-pencil object; "
             "select the Atoll Sketch or create one with New Island Sketch")
-    rings = []
-    for name in RING_LAYERS:
-        points, cyclic = _first_stroke(obj, name, frame_number, 3, f"a closed '{name}' ring")
-        rings.append({"region": name, "points": points[:, :2].tolist(), "closed": cyclic})
-    profile, _ = _first_stroke(obj, PROFILE_LAYER, frame_number, 2, "the front-view profile")
-    wind = []
-    for index, (points, _) in enumerate(read_layer_strokes(obj, WIND_LAYER, frame_number, required=False)):
-        if len(points) < 2:
-            raise SketchError(
-                f"Layer '{WIND_LAYER}': stroke {index} has {len(points)} point"
-                f"{'' if len(points) == 1 else 's'}, a wind stroke needs at least 2")
-        wind.append(points[:, :2].tolist())
-    return {"rings": rings, "profile": profile[:, [0, 2]].tolist(), "wind": wind}
-
-
-# --------------------------------------------------------------------------------------
-# Plain data -> scene dict
-# --------------------------------------------------------------------------------------
-
-def apply_parameters(scene, values):
-    """Write the flat operator/sidebar parameter values (see ui.props) into a scene dict, in place."""
-    island = scene["island"]
-    if "seed" in values:
-        scene["seed"] = int(values["seed"])
-    for key in ("water_level", "subsidence"):
-        if key in values:
-            island[key] = float(values[key])
-    coral = island.setdefault("coral", {})
-    for key in ("lagoon_depth", "back_reef_depth", "crest_depth", "photic_depth", "crest_start", "smoothness"):
-        if key in values:
-            coral[key] = float(values[key])
-    if "use_corals" in values:
-        coral["enabled"] = bool(values["use_corals"])
-    resistance = island.setdefault("resistance", {})
-    for key in ("island", "beach", "lagoon", "reef", "fore_reef", "abyss"):
-        if f"resistance_{key}" in values:
-            resistance[key] = float(values[f"resistance_{key}"])
-    grid = island.setdefault("grid", {"resolution": [256, 256], "size": None, "center": None})
-    if "resolution" in values:
-        grid["resolution"] = [int(values["resolution"]), int(values["resolution"])]
-    if "size" in values:
-        size = float(values["size"])
-        grid["size"] = None if size <= 0.0 else [size, size]
-    for stroke in island.get("wind", []):
-        if "wind_width" in values:
-            stroke["width"] = float(values["wind_width"])
-        if "wind_strength" in values:
-            stroke["strength"] = float(values["wind_strength"])
-    return scene
-
-
-def orient_profile(profile_xz, centre_x):
-    """The profile as ``[[s, z], ...]`` starting at the end drawn nearer the island centre.
-
-    ``s = x - x_start``: the engine measures the profile from its first point (the
-    centre) outwards, in either direction; a stroke drawn from the abyss inwards is
-    reversed here so that it still starts at the centre.
-    """
-    p = np.asarray(profile_xz, dtype=np.float64)
-    if abs(p[-1, 0] - centre_x) < abs(p[0, 0] - centre_x):
-        p = p[::-1]
-    return [[float(x - p[0, 0]), float(z)] for x, z in p]
-
-
-def scene_from_sketch_data(data, values, base_scene):
-    """Scene dict from ``read_sketch`` data, parameter values and the engine's default scene.
-
-    The island centre stays what the base scene says (null: the engine takes the
-    area centroid of the ``island`` ring, as ``polygon_centroid`` does).
-    """
-    scene = copy.deepcopy(base_scene)
-    island = scene["island"]
-    island["rings"] = copy.deepcopy(data["rings"])
-    centre_x = (island["center"][0] if island.get("center") is not None
-                else polygon_centroid(data["rings"][0]["points"])[0])
-    island["profile"] = {"points": orient_profile(data["profile"], centre_x)}
-    default_wind = (base_scene["island"].get("wind") or [{}])[0]
-    island["wind"] = [{"points": copy.deepcopy(points),
-                       "width": float(default_wind.get("width", 100.0)),
-                       "strength": float(default_wind.get("strength", 10.0))}
-                      for points in data["wind"]]
-    return apply_parameters(scene, values)
-
-
-_RING_PATH = re.compile(r"^island\.rings\[(\d+)\](?: \('(\w+)'\))?(\S*): ")
-_PROFILE_PATH = re.compile(r"^island\.profile(\S*): ")
-_WIND_PATH = re.compile(r"^island\.wind\[(\d+)\](\S*): ")
-
-
-def explain_scene_error(message):
-    """Prefix an engine error about a sketched field with the layer that drew it.
-
-    ``island.rings[3] ('reef'): ...`` becomes ``Layer 'reef' (island.rings[3]): ...``;
-    rings are written in RING_LAYERS order, so the index names the layer even
-    without the quoted region. Other messages are returned unchanged.
-    """
-    match = _RING_PATH.match(message)
-    if match:
-        index = int(match.group(1))
-        layer = match.group(2) or (RING_LAYERS[index] if index < len(RING_LAYERS) else None)
-        if layer:
-            return f"Layer '{layer}' (island.rings[{index}]{match.group(3)}): {message[match.end():]}"
-    match = _PROFILE_PATH.match(message)
-    if match:
-        return f"Layer '{PROFILE_LAYER}' (island.profile{match.group(1)}): {message[match.end():]}"
-    match = _WIND_PATH.match(message)
-    if match:
-        return (f"Layer '{WIND_LAYER}', stroke {match.group(1)} "
-                f"(island.wind[{match.group(1)}]{match.group(2)}): {message[match.end():]}")
-    return message
+    rules = layers()
+    return rules.sketch_data(read_layers(obj, rules.SKETCH_LAYERS, frame_number))
 
 
 def scene_from_sketch(obj, values, base_scene, frame_number=None):
-    """Read *obj* and build the scene dict the engine takes. Raises SketchError."""
-    return scene_from_sketch_data(read_sketch(obj, frame_number), values, base_scene)
+    """Read *obj* and build the scene dict the engine takes (``atoll.sketch.scene_from_sketch``)."""
+    return layers().scene_from_sketch(read_sketch(obj, frame_number), values, base_scene)
 
 
 # --------------------------------------------------------------------------------------
 # Creating the default sketch
 # --------------------------------------------------------------------------------------
-
-def scene_centre(scene):
-    """Island centre of a scene dict: its ``center``, or the centroid of its island ring."""
-    island = scene["island"]
-    if island.get("center") is not None:
-        return float(island["center"][0]), float(island["center"][1])
-    return polygon_centroid(island["rings"][0]["points"])
-
-
-def sketch_strokes_from_scene(scene):
-    """Per layer, the list of ``(points (n, 3) world, cyclic)`` strokes that draw *scene*."""
-    island = scene["island"]
-    cx, _ = scene_centre(scene)
-    layers = {}
-    for ring in island["rings"]:
-        xy = np.asarray(ring["points"], dtype=np.float64).reshape(-1, 2)
-        layers[ring["region"]] = [(np.column_stack([xy, np.zeros(len(xy))]), bool(ring.get("closed", True)))]
-    sz = np.asarray(island["profile"]["points"], dtype=np.float64).reshape(-1, 2)
-    layers[PROFILE_LAYER] = [(np.column_stack([cx + sz[:, 0], np.zeros(len(sz)), sz[:, 1]]), False)]
-    layers[WIND_LAYER] = []
-    for stroke in island.get("wind", []):
-        xy = np.asarray(stroke["points"], dtype=np.float64).reshape(-1, 2)
-        layers[WIND_LAYER].append((np.column_stack([xy, np.zeros(len(xy))]), False))
-    return layers
-
 
 def _sketch_material(name, colour):
     material = bpy.data.materials.get(name)
@@ -396,23 +202,25 @@ def create_sketch(scene, region_colours, collection, name=SKETCH_NAME, frame_num
     One layer per ring (a closed stroke in the XY plane), a ``profile`` layer (one
     stroke in the XZ plane at y = 0, x = centre.x + s) and a ``wind`` layer.
     """
-    layers = sketch_strokes_from_scene(scene)
-    abyss = np.asarray(layers[RING_LAYERS[-1]][0][0])
+    rules = layers()
+    strokes = rules.sketch_strokes(scene)
+    abyss = np.asarray(strokes[rules.RING_LAYERS[-1]][0][0])
     extent = float(max(np.ptp(abyss[:, 0]), np.ptp(abyss[:, 1]), 1.0))
     radius = 0.0025 * extent
 
     data = grease_pencil_collection().new(name)
     obj = bpy.data.objects.new(name, data)
     collection.objects.link(obj)
-    colours = {layer: region_colours.get(_RING_COLOUR_REGION[layer], (0.5, 0.5, 0.5)) for layer in RING_LAYERS}
-    colours[PROFILE_LAYER] = _PROFILE_COLOUR
-    colours[WIND_LAYER] = _WIND_COLOUR
-    for index, layer_name in enumerate(SKETCH_LAYERS):
+    colours = {layer: region_colours.get(_RING_COLOUR_REGION[layer], (0.5, 0.5, 0.5))
+               for layer in rules.RING_LAYERS}
+    colours[rules.PROFILE_LAYER] = _PROFILE_COLOUR
+    colours[rules.WIND_LAYER] = _WIND_COLOUR
+    for index, layer_name in enumerate(rules.SKETCH_LAYERS):
         data.materials.append(_sketch_material(f"Atoll Sketch {layer_name}", colours[layer_name]))
         layer = data.layers.new(layer_name)
         drawing = layer.frames.new(frame_number).drawing
-        write_layer_strokes(drawing, layers.get(layer_name, []), radius, index)
-    data.layers.active = data.layers[RING_LAYERS[0]]
+        write_layer_strokes(drawing, strokes.get(layer_name, []), radius, index)
+    data.layers.active = data.layers[rules.RING_LAYERS[0]]
     return obj
 
 
@@ -436,34 +244,25 @@ def find_flow_sketch(context):
     named = context.scene.objects.get(SKETCH_NAME)
     if is_sketch_candidate(named):
         return named
+    flow_layers = layers().FLOW_LAYERS
     for obj in context.scene.objects:
-        if is_sketch_candidate(obj) and any(obj.data.layers.get(name) is not None for name in FLOW_LAYERS):
+        if is_sketch_candidate(obj) and any(obj.data.layers.get(name) is not None for name in flow_layers):
             return obj
     return None
 
 
 def read_flow_strokes(obj, layer_name, frame_number=None):
-    """Every stroke of a flow layer as world-space (n, 3) float64 polylines, in drawing order
-    (the flow runs from a stroke's first point to its last). [] if the layer is missing or
-    empty. Raises SketchError for a stroke of fewer than 2 points or a non-finite point."""
-    strokes = []
-    for index, (points, _) in enumerate(read_layer_strokes(obj, layer_name, frame_number, required=False)):
-        if len(points) < 2:
-            raise SketchError(
-                f"Layer '{layer_name}': stroke {index} has {len(points)} point"
-                f"{'' if len(points) == 1 else 's'}, a flow stroke needs at least 2")
-        if float(np.ptp(points, axis=0).max()) == 0.0:
-            raise SketchError(f"Layer '{layer_name}': stroke {index} has all its points at one place")
-        strokes.append(points)
-    return strokes
+    """Every stroke of a flow layer as a world-space (n, 3) polyline (``atoll.sketch.flow_strokes``);
+    [] if the layer is missing or empty."""
+    return layers().flow_strokes(layer_name, read_layer_strokes(obj, layer_name, frame_number) or [])
 
 
-def ensure_flow_layer(obj, layer_name=CURRENTS_LAYER, frame_number=1):
+def ensure_flow_layer(obj, layer_name, frame_number=1):
     """The layer *layer_name* of sketch *obj*, created (empty, with its own colour) if missing."""
     layer = obj.data.layers.get(layer_name)
     if layer is not None:
         return layer
-    colour = _CURRENTS_COLOUR if layer_name == CURRENTS_LAYER else _WIND_COLOUR
+    colour = _CURRENTS_COLOUR if layer_name == layers().CURRENTS_LAYER else _WIND_COLOUR
     material = _sketch_material(f"Atoll Sketch {layer_name}", colour)
     if obj.data.materials.find(material.name) < 0:
         obj.data.materials.append(material)

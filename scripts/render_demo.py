@@ -59,7 +59,7 @@ def register_addon():
 
 def build_island(scene_file=None, resolution=256):
     """Sketch and generate the island through the add-on's operators; returns the island object."""
-    from addon import scene_build, sketch
+    from addon import engine, scene_build, sketch
     from addon.ui import props
 
     if bpy.ops.atoll.new_island_sketch() != {'FINISHED'}:
@@ -69,7 +69,7 @@ def build_island(scene_file=None, resolution=256):
     if scene_file:
         with open(scene_file, encoding="utf-8") as stream:
             scene = json.load(stream)
-        strokes = sketch.sketch_strokes_from_scene(scene)
+        strokes = engine.get().sketch.sketch_strokes(scene)
         for index, layer in enumerate(sketch_object.data.layers):
             radius_attribute = layer.frames[0].drawing.attributes.get("radius")
             radius = radius_attribute.data[0].value if radius_attribute and len(radius_attribute.data) else 1.0
@@ -105,9 +105,9 @@ def set_z_scale(island, z_scale):
 def reef_frame(island):
     """(centre, points to frame) in world space: the reef ring widened by FRAME_MARGIN,
     and the island's summit."""
-    from addon import scene_build, sketch
+    from addon import engine, scene_build
     scene = scene_build.stored_scene(island)
-    cx, cy = sketch.scene_centre(scene)
+    cx, cy = engine.get().sketch.scene_centre(scene)
     rings = {ring["region"]: np.asarray(ring["points"], dtype=np.float64) for ring in scene["island"]["rings"]}
     reef = rings.get("reef", next(iter(rings.values())))
     around = np.array([cx, cy]) + FRAME_MARGIN * (reef - [cx, cy])

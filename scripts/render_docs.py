@@ -113,7 +113,7 @@ def sketch_curves(sketch_object, layer_names, radius, collection):
     from addon import sketch
     objects = []
     for layer_name in layer_names:
-        strokes = sketch.read_layer_strokes(sketch_object, layer_name, required=False)
+        strokes = sketch.read_layer_strokes(sketch_object, layer_name)
         if strokes:
             objects.append(curve_object(f"Sketch {layer_name}", strokes, radius,
                                         layer_colour(sketch_object, layer_name), collection))
@@ -175,8 +175,8 @@ def render_sketch_top(sketch_object, out, size, samples):
     """The ring and wind layers, from the top."""
     from addon import sketch
     scene = bpy.context.scene
-    layers = sketch.RING_LAYERS + (sketch.WIND_LAYER,)
-    points = [p for name in layers for p, _ in sketch.read_layer_strokes(sketch_object, name, required=False)]
+    layers = sketch.layers().RING_LAYERS + (sketch.layers().WIND_LAYER,)
+    points = [p for name in layers for p, _ in sketch.read_layer_strokes(sketch_object, name) or []]
     low, high = _bounds(points)
     centre = (low + high) / 2.0
     scale = 1.08 * float(max(high[0] - low[0], high[1] - low[1]))
@@ -193,7 +193,7 @@ def render_sketch_profile(sketch_object, out, width, height, samples, water_leve
     """The profile layer from the front (looking north), over a faint water-level line."""
     from addon import sketch
     scene = bpy.context.scene
-    points = [p for p, _ in sketch.read_layer_strokes(sketch_object, sketch.PROFILE_LAYER)]
+    points = [p for p, _ in sketch.read_layer_strokes(sketch_object, sketch.layers().PROFILE_LAYER)]
     low, high = _bounds(points)
     centre = (low + high) / 2.0
     scale = 1.1 * float(max(high[0] - low[0], (high[2] - low[2]) * width / height))
@@ -202,7 +202,7 @@ def render_sketch_profile(sketch_object, out, width, height, samples, water_leve
     line = curve_object("Sketch water level", [(np.array([[low[0] - scale, y + 2 * radius, water_level],
                                                           [high[0] + scale, y + 2 * radius, water_level]]), False)],
                         0.5 * radius, WATER_LINE_COLOUR, scene.collection, brighten=False)
-    curves = sketch_curves(sketch_object, (sketch.PROFILE_LAYER,), radius, scene.collection) + [line]
+    curves = sketch_curves(sketch_object, (sketch.layers().PROFILE_LAYER,), radius, scene.collection) + [line]
     camera = ortho_camera(scene, "Docs Front", (centre[0], low[1] - 1000.0, centre[2]),
                           (math.radians(90.0), 0.0, 0.0), scale)
     _size(scene, width, height)
@@ -234,11 +234,10 @@ def island_from_sketch(sketch_object, z_scale, **settings):
 def island_from_scene(scene_dict, z_scale):
     """Generate *scene_dict* with the atoll API and build it with the add-on's scene_build."""
     from addon import engine, scene_build
-    atoll = engine.get()
+    atoll = engine.load()
     island = atoll.generate_island(scene_dict)
-    vertices, quads = atoll.heightfield_mesh(island)
-    prepared = scene_build.prepare(island, vertices, quads, scene_dict)
-    obj, _water = scene_build.build(bpy.context.scene, prepared, atoll.REGIONS, atoll.REGION_COLOURS)
+    prepared = atoll.island_surface.island_surface(island, scene_dict)
+    obj, _water = scene_build.build(bpy.context.scene, prepared, atoll.REGIONS, atoll.REGION_COLOURS, scene_dict)
     demo.set_z_scale(obj, z_scale)
     return obj
 

@@ -1,11 +1,12 @@
-"""Operators: thin wrappers around sketch reading, the `atoll` API and scene building.
+"""Operators: a few lines each over the `atoll` API: read the sketch or the mesh -> spec ->
+run the engine (atoll.jobs: in Blender's process or a worker process, as the preferences say)
+-> write the result.
 
-Island from Sketch does all the fallible work first (read the sketch, build the
-scene dict, run the engine, check its arrays) and only then writes into bpy.data,
-so that an error leaves the file exactly as it was.
+Island from Sketch and Erode do all the fallible work first (read, build the spec, run the
+engine, check its arrays) and only then write into bpy.data, so that an error leaves the
+file exactly as it was.
 """
 
-import importlib
 import json
 import os
 import time
@@ -15,10 +16,11 @@ from dataclasses import dataclass
 import bpy
 from bpy.props import StringProperty
 
-from .. import engine, erosion_build, erosion_job, scene_build, sketch
+from .. import engine, erosion_build, scene_build, sketch
+from .layout import draw_erosion_parameters, draw_parameters
 from .pref import export_directory, use_worker_process
-from .props import (EROSION_PARAMETER_NAMES, PARAMETER_NAMES, PRESET_PARAMETER_NAMES, RESISTANCE_REGIONS,
-                    erosion_parameters, erosion_preset_values, erosion_values, island_parameters, parameter_values)
+from .props import (EROSION_PARAMETER_NAMES, PARAMETER_NAMES, PRESET_PARAMETER_NAMES, erosion_parameters,
+                    erosion_preset_values, erosion_values, island_parameters, parameter_values)
 
 
 class AtollInputError(ValueError):
@@ -30,57 +32,62 @@ class IslandPlan:
     """What Island from Sketch will write, computed without touching bpy.data."""
 
     scene: dict
-    prepared: scene_build.PreparedIsland
+    prepared: object  # atoll.island_surface.IslandSurface
     engine_ms: float
 
 
-def _generate(atoll, scene, use_worker):
-    if not use_worker:
-        return atoll.generate_island(scene)
-    worker = importlib.import_module("atoll.worker")
+def load_engine():
+    """The engine, loaded; AtollInputError saying why if it cannot be."""
     try:
-        return worker.run_island(scene)
-    except RuntimeError as err:  # the child crashed or timed out; the SceneError path is a ValueError
-        raise AtollInputError(f"The Atoll engine process failed: {err}") from err
+        return engine.load()
+    except engine.EngineMissingError as err:
+        raise AtollInputError(str(err)) from err
 
 
 def plan_island(context, values, sketch_object=None, use_worker=False):
-    """Read the sketch, run the engine and prepare the arrays. Raises AtollInputError.
+    """Read the sketch, run the engine and lay the island out. Raises AtollInputError.
 
-    *values* are the flat island parameters (see ui.props). With *use_worker* the
-    engine runs in a child process (``atoll.worker``). Nothing in bpy.data changes.
+    *values* are the flat island parameters (see ui.props). With *use_worker* the engine
+    runs in a child process (``atoll.worker``). Nothing in bpy.data changes.
     """
-    try:
-        atoll = engine.get()
-    except engine.EngineMissingError as err:
-        raise AtollInputError(str(err)) from err
+    atoll = load_engine()
     obj = sketch_object if sketch_object is not None else sketch.find_sketch(context)
     if obj is None:
         raise AtollInputError(
             "No Atoll sketch: select the Atoll Sketch grease-pencil object or create one with New Island Sketch")
     try:
         scene = sketch.scene_from_sketch(obj, values, atoll.default_scene(), context.scene.frame_current)
-    except sketch.SketchError as err:
+    except ValueError as err:  # atoll.sketch.SketchError
         raise AtollInputError(f"Sketch '{obj.name}': {err}") from err
     try:
         start = time.perf_counter()
-        island = _generate(atoll, scene, use_worker)
-        vertices, quads = atoll.heightfield_mesh(island)
+        island = atoll.jobs.IslandJob(scene, worker=use_worker).run().result
+        prepared = atoll.island_surface.island_surface(island, scene)
         engine_ms = 1000.0 * (time.perf_counter() - start)
-        prepared = scene_build.prepare(island, vertices, quads, scene)
     except MemoryError as err:
         raise AtollInputError(
             f"Not enough memory for a {values.get('resolution')}² island; lower the resolution") from err
     except ValueError as err:  # atoll.SceneError is a ValueError
-        raise AtollInputError(f"Sketch '{obj.name}': {sketch.explain_scene_error(str(err))}") from err
+        raise AtollInputError(f"Sketch '{obj.name}': {atoll.sketch.explain_scene_error(err)}") from err
+    except RuntimeError as err:
+        if not use_worker:
+            raise
+        raise AtollInputError(f"The Atoll engine process failed: {err}") from err
     return IslandPlan(scene=scene, prepared=prepared, engine_ms=engine_ms)
 
 
 def apply_plan(context, plan):
     """Write a plan into the file: island and water objects. Returns the island object."""
     atoll = engine.get()
-    island, _water = scene_build.build(context.scene, plan.prepared, atoll.REGIONS, atoll.REGION_COLOURS)
+    island, _water = scene_build.build(context.scene, plan.prepared, atoll.REGIONS, atoll.REGION_COLOURS, plan.scene)
     return island
+
+
+def _engine_poll(cls):
+    if not engine.available():
+        cls.poll_message_set("The Atoll engine is missing; reinstall the extension")
+        return False
+    return True
 
 
 class ATOLL_OT_new_island_sketch(bpy.types.Operator):
@@ -92,8 +99,7 @@ class ATOLL_OT_new_island_sketch(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        if not engine.available():
-            cls.poll_message_set("The Atoll engine is missing; reinstall the extension")
+        if not _engine_poll(cls):
             return False
         if context.mode != 'OBJECT':
             cls.poll_message_set("Switch to Object Mode to add a sketch")
@@ -102,9 +108,9 @@ class ATOLL_OT_new_island_sketch(bpy.types.Operator):
 
     def execute(self, context):
         try:
-            atoll = engine.get()
+            atoll = engine.load()
             scene = atoll.default_scene()
-            sketch.sketch_strokes_from_scene(scene)  # fails before anything is created
+            atoll.sketch.sketch_strokes(scene)  # fails before anything is created
         except Exception as err:
             self.report({'ERROR'}, f"Cannot create the sketch: {err}")
             return {'CANCELLED'}
@@ -134,8 +140,7 @@ class ATOLL_OT_island_from_sketch(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        if not engine.available():
-            cls.poll_message_set("The Atoll engine is missing; reinstall the extension")
+        if not _engine_poll(cls):
             return False
         if sketch.find_sketch(context) is None:
             cls.poll_message_set(
@@ -191,27 +196,6 @@ class ATOLL_OT_island_from_sketch(bpy.types.Operator):
         draw_parameters(layout, self)
 
 
-def draw_parameters(layout, owner, sections=("grid", "coral", "wind", "resistance")):
-    """Lay out the island parameters of *owner* (scene settings or an operator) in groups."""
-    if "grid" in sections:
-        column = layout.column(align=True)
-        for name in ("resolution", "size", "water_level", "subsidence", "seed"):
-            column.prop(owner, name)
-    if "coral" in sections:
-        column = layout.column(align=True, heading="Coral")
-        column.prop(owner, "use_corals")
-        for name in ("lagoon_depth", "back_reef_depth", "crest_depth", "photic_depth", "crest_start", "smoothness"):
-            column.prop(owner, name)
-    if "wind" in sections:
-        column = layout.column(align=True, heading="Wind")
-        column.prop(owner, "wind_strength", text="Strength")
-        column.prop(owner, "wind_width", text="Width σ")
-    if "resistance" in sections:
-        column = layout.column(align=True, heading="Resistance")
-        for key, label in RESISTANCE_REGIONS:
-            column.prop(owner, f"resistance_{key}", text=label)
-
-
 class ATOLL_OT_export_island(bpy.types.Operator):
     """Re-generate the active Atoll island from its stored scene and write it as EXR, PNG and PLY files"""
 
@@ -234,8 +218,7 @@ class ATOLL_OT_export_island(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        if not engine.available():
-            cls.poll_message_set("The Atoll engine is missing; reinstall the extension")
+        if not _engine_poll(cls):
             return False
         if cls._island(context) is None:
             cls.poll_message_set("Generate an island first (Island from Sketch)")
@@ -251,10 +234,10 @@ class ATOLL_OT_export_island(bpy.types.Operator):
     def execute(self, context):
         obj = self._island(context)
         try:
-            atoll = engine.get()
+            atoll = engine.load()
             scene = json.loads(obj[scene_build.SCENE_PROPERTY])
             directory = bpy.path.abspath(self.directory or export_directory(context))
-            island = atoll.generate_island(scene)
+            island = atoll.jobs.IslandJob(scene, worker=use_worker_process(context)).run().result
             paths = atoll.write_outputs(island, directory, stem=self.stem or "island")
         except Exception as err:
             self.report({'ERROR'}, f"Export failed: {type(err).__name__}: {err}")
@@ -269,14 +252,6 @@ class ATOLL_OT_export_island(bpy.types.Operator):
 # --------------------------------------------------------------------------------------
 
 STATUS_FORMAT = "Atoll: eroding… {percent} % (Esc to cancel)"
-
-
-def erosion_engine():
-    """The engine if it has erosion, else None."""
-    if not engine.available():
-        return None
-    atoll = engine.get()
-    return atoll if hasattr(atoll, "erode") else None
 
 
 def has_event_loop(context):
@@ -309,8 +284,7 @@ class ATOLL_OT_erode(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        if erosion_engine() is None:
-            cls.poll_message_set("The Atoll engine (with erosion) is missing; reinstall the extension")
+        if not _engine_poll(cls):
             return False
         if context.mode != 'OBJECT':
             cls.poll_message_set("Switch to Object Mode to erode")
@@ -319,7 +293,7 @@ class ATOLL_OT_erode(bpy.types.Operator):
         if obj is None or obj.type != 'MESH':
             cls.poll_message_set("Select a mesh to erode: an Atoll island or any terrain mesh")
             return False
-        if erosion_job.running_jobs():
+        if engine.running_jobs():
             cls.poll_message_set("An erosion is already running (Esc cancels it)")
             return False
         return True
@@ -344,35 +318,37 @@ class ATOLL_OT_erode(bpy.types.Operator):
         self.loaded_preset = self.preset
 
     def _plan(self, context):
-        atoll = erosion_engine()
-        if atoll is None:
-            raise erosion_job.ErosionInputError(
-                "The Atoll engine (with erosion) is missing; reinstall the extension")
-        plan = erosion_build.plan_erosion(context, context.active_object, erosion_values(self), atoll,
+        return erosion_build.plan_erosion(context, context.active_object, erosion_values(self),
                                           export_directory(context))
-        return atoll, plan
 
     def _plan_or_report(self, context):
         try:
             return self._plan(context)
-        except ValueError as err:  # ErosionInputError, atoll.SceneError
+        except ValueError as err:  # ErosionInputError, atoll.SceneError and the engine's other refusals
             self.report({'ERROR'}, str(err))
         except MemoryError:
             self.report({'ERROR'}, "Not enough memory to sample this mesh; lower the resolution")
         except Exception as err:
             traceback.print_exc()
             self.report({'ERROR'}, f"Atoll failed before changing the scene: {type(err).__name__}: {err}")
-        return None, None
+        return None
+
+    def _new_job(self, context, plan):
+        return engine.get().jobs.ErosionJob(plan.inputs, worker=use_worker_process(context))
 
     def invoke(self, context, event):
         self._sync_from_scene(context)
         if not has_event_loop(context):  # no events would ever reach modal(): run it here
             return self.execute(context)
-        atoll, plan = self._plan_or_report(context)
+        plan = self._plan_or_report(context)
         if plan is None:
             return {'CANCELLED'}
-        self._atoll, self._erosion_plan = atoll, plan
-        self._job = erosion_job.ErosionJob(plan.inputs, atoll).start()
+        try:
+            self._job = self._new_job(context, plan).start()
+        except Exception as err:  # the worker process cannot start
+            self.report({'ERROR'}, f"Erosion failed: {err}")
+            return {'CANCELLED'}
+        self._erosion_plan = plan
         wm = context.window_manager
         self._timer = wm.event_timer_add(0.1, window=context.window)
         wm.modal_handler_add(self)
@@ -388,7 +364,7 @@ class ATOLL_OT_erode(bpy.types.Operator):
 
     def modal(self, context, event):
         if event.type == 'ESC' and event.value == 'PRESS':
-            self._job.cancel()
+            self._job.cancel()  # returns at once; the run stops on its own and is dropped
             self._end_modal(context)
             self.report({'INFO'}, "Erosion cancelled")
             return {'CANCELLED'}
@@ -409,26 +385,28 @@ class ATOLL_OT_erode(bpy.types.Operator):
 
     def execute(self, context):
         self._sync_from_scene(context)
-        atoll, plan = self._plan_or_report(context)
+        plan = self._plan_or_report(context)
         if plan is None:
             return {'CANCELLED'}
-        job = erosion_job.ErosionJob(plan.inputs, atoll)
+        job = self._new_job(context, plan)
         try:
             job.run()
-        except Exception:  # kept by the job; finish() reports it
-            pass
+        except Exception as err:  # kept by the job, which finish() reports; or it could not start
+            if not job.done:
+                self.report({'ERROR'}, f"Erosion failed: {err}")
+                return {'CANCELLED'}
         return self.finish(context, plan, job)
 
     def finish(self, context, plan, job):
         """Report a job that has ended and, if it succeeded, write its result into the file."""
-        atoll = erosion_engine()
+        atoll = engine.get()
         try:
             outcome = job.result()
         except Exception as err:
-            if atoll is not None and isinstance(err, atoll.Cancelled):
+            if isinstance(err, atoll.Cancelled):
                 self.report({'INFO'}, "Erosion cancelled")
             elif isinstance(err, ValueError):  # atoll.SceneError
-                self.report({'ERROR'}, f"Erosion: {erosion_build.explain_flow_error(str(err))}")
+                self.report({'ERROR'}, f"Erosion: {atoll.erosion_spec.explain_flow_error(err)}")
             elif isinstance(err, MemoryError):
                 self.report({'ERROR'}, "Erosion: not enough memory; lower the resolution or the voxel cells")
             else:
@@ -442,7 +420,7 @@ class ATOLL_OT_erode(bpy.types.Operator):
             traceback.print_exc()
             self.report({'ERROR'}, f"Atoll could not write the erosion: {type(err).__name__}: {err}")
             return {'CANCELLED'}
-        balance = erosion_job.balance_text(prepared.report)
+        balance = atoll.erosion_spec.balance_text(prepared.report)
         settings = getattr(context.scene, "atoll_erosion", None)
         if settings is not None:
             settings.last_balance = balance
@@ -456,48 +434,6 @@ class ATOLL_OT_erode(bpy.types.Operator):
         draw_erosion_parameters(layout, self)
 
 
-def draw_erosion_parameters(layout, owner, sections=("main", "particle", "water", "flow", "result", "advanced")):
-    """Lay out the erosion parameters of *owner* (scene settings or the Erode operator)."""
-    if "main" in sections:
-        column = layout.column(align=True)
-        for name in ("preset", "particles", "iterations", "seed"):
-            column.prop(owner, name)
-    if "particle" in sections:
-        column = layout.column(align=True, heading="Particle")
-        for name, text in (("particle_radius", "Radius"), ("particle_density", "Density"),
-                           ("restitution", "Restitution"), ("erosion_factor", "Erosion"),
-                           ("deposition_factor", "Deposition"), ("capacity", "Capacity")):
-            column.prop(owner, name, text=text)
-    if "water" in sections:
-        column = layout.column(align=True)
-        column.prop(owner, "use_island_water_level")
-        row = column.row()
-        row.active = not owner.use_island_water_level
-        row.prop(owner, "water_level")
-    if "flow" in sections:
-        column = layout.column(align=True)
-        column.prop(owner, "flow_source")
-        if owner.flow_source == 'SKETCH':
-            for name in ("flow_width", "flow_speed", "flow_vertical_width"):
-                column.prop(owner, name)
-        elif owner.flow_source == 'VDB':
-            for name in ("vdb_path", "vdb_grid", "vdb_medium"):
-                column.prop(owner, name)
-    if "result" in sections:
-        column = layout.column(align=True)
-        column.prop(owner, "terrain")
-        row = column.row()
-        row.active = owner.terrain != 'MESH'
-        row.prop(owner, "resolution")
-        column.prop(owner, "result_mode")
-        column.prop(owner, "show_trajectories")
-        row = column.row()
-        row.active = owner.show_trajectories
-        row.prop(owner, "trajectory_count")
-    if "advanced" in sections:
-        layout.column().prop(owner, "overrides")
-
-
 class ATOLL_OT_add_currents_layer(bpy.types.Operator):
     """Add an empty 'currents' layer to the Atoll Sketch: strokes drawn on it guide the water in Erode"""
 
@@ -507,23 +443,27 @@ class ATOLL_OT_add_currents_layer(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
+        if not _engine_poll(cls):
+            return False
         obj = sketch.find_flow_sketch(context) or sketch.find_sketch(context)
         if obj is None:
             cls.poll_message_set("Create the Atoll Sketch first (New Island Sketch)")
             return False
-        if obj.data.layers.get(sketch.CURRENTS_LAYER) is not None:
-            cls.poll_message_set(f"'{obj.name}' already has a '{sketch.CURRENTS_LAYER}' layer")
+        currents = sketch.layers().CURRENTS_LAYER
+        if obj.data.layers.get(currents) is not None:
+            cls.poll_message_set(f"'{obj.name}' already has a '{currents}' layer")
             return False
         return True
 
     def execute(self, context):
         obj = sketch.find_flow_sketch(context) or sketch.find_sketch(context)
+        currents = sketch.layers().CURRENTS_LAYER
         try:
-            sketch.ensure_flow_layer(obj, sketch.CURRENTS_LAYER, context.scene.frame_current)
+            sketch.ensure_flow_layer(obj, currents, context.scene.frame_current)
         except Exception as err:
             self.report({'ERROR'}, f"Cannot add the layer: {type(err).__name__}: {err}")
             return {'CANCELLED'}
-        self.report({'INFO'}, f"Added the '{sketch.CURRENTS_LAYER}' layer to '{obj.name}': "
+        self.report({'INFO'}, f"Added the '{currents}' layer to '{obj.name}': "
                               "draw water currents on it, then Erode with Flow: Sketch Layers")
         return {'FINISHED'}
 

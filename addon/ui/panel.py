@@ -1,9 +1,11 @@
 """Sidebar panel (3D View > Sidebar > Atoll)."""
 
+import textwrap
+
 import bpy
 
-from .. import engine, erosion_job, sketch
-from .ops import draw_erosion_parameters, draw_parameters, erosion_engine
+from .. import engine, sketch
+from .layout import draw_erosion_parameters, draw_parameters
 
 
 class ATOLL_PT_island(bpy.types.Panel):
@@ -104,25 +106,20 @@ class ATOLL_PT_erosion(bpy.types.Panel):
     def draw(self, context):
         layout = self.layout
         settings = context.scene.atoll_erosion
-        if erosion_engine() is None:
-            box = layout.box()
-            box.alert = True
-            box.label(text="This Atoll engine has no erosion", icon='ERROR')
-            box.label(text="Reinstall the Atoll extension")
         column = layout.column()
         column.use_property_split = True
         column.use_property_decorate = False
         draw_erosion_parameters(column, settings)
-        if settings.flow_source == 'SKETCH':
+        if settings.flow_source == 'SKETCH' and engine.available():
             flow_sketch = sketch.find_flow_sketch(context)
-            if flow_sketch is None or flow_sketch.data.layers.get(sketch.CURRENTS_LAYER) is None:
+            if flow_sketch is None or flow_sketch.data.layers.get(sketch.layers().CURRENTS_LAYER) is None:
                 layout.operator("atoll.add_currents_layer", icon='GREASEPENCIL')
 
         obj = context.active_object
         if obj is None or obj.type != 'MESH':
             layout.label(text="Select a mesh to erode", icon='INFO')
         layout.operator("atoll.erode", icon='MOD_OCEAN')
-        if erosion_job.running_jobs():
+        if engine.running_jobs():
             layout.label(text="Eroding… (Esc cancels)", icon='TIME')
         if settings.last_balance:
             for index, line in enumerate(_wrap(settings.last_balance, 40)):
@@ -130,16 +127,7 @@ class ATOLL_PT_erosion(bpy.types.Panel):
 
 
 def _wrap(text, width):
-    words, lines, line = text.split(), [], ""
-    for word in words:
-        if line and len(line) + 1 + len(word) > width:
-            lines.append(line)
-            line = word
-        else:
-            line = f"{line} {word}".strip()
-    if line:
-        lines.append(line)
-    return lines
+    return textwrap.wrap(text, width, break_long_words=False, break_on_hyphens=False)
 
 
 CLASSES = [ATOLL_PT_island, ATOLL_PT_coral, ATOLL_PT_wind, ATOLL_PT_resistance, ATOLL_PT_erosion]

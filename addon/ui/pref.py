@@ -22,9 +22,9 @@ class AtollPreferences(bpy.types.AddonPreferences):
         subtype='DIR_PATH')
 
     use_worker_process: BoolProperty(
-        name="Run the engine in a separate process",
-        description="Generate islands in a child Python process (python -m atoll.worker): slower to "
-                    "start, but not even a native failure can take this Blender session down",
+        name="Run jobs in a separate process",
+        description="Run islands and erosions in a child Python process (python -m atoll.worker) instead of "
+                    "Blender's: slower to start, but not even a native failure can take this Blender session down",
         default=False)
 
     def draw(self, context):
@@ -33,7 +33,8 @@ class AtollPreferences(bpy.types.AddonPreferences):
         layout.prop(self, "use_worker_process")
         if engine.available():
             atoll = engine.get()
-            layout.label(text=f"Engine: {getattr(atoll, '__file__', 'atoll')}", icon='CHECKMARK')
+            state = "loaded" if engine.loaded() else "loads when a job first runs"
+            layout.label(text=f"Engine ({state}): {getattr(atoll, '__file__', 'atoll')}", icon='CHECKMARK')
         else:
             layout.label(text=f"Engine missing: {engine.import_error()}", icon='ERROR')
 
@@ -54,7 +55,7 @@ def export_directory(context=None):
 
 
 def use_worker_process(context=None):
-    """Whether the engine should run in a child process (off when preferences are missing)."""
+    """Whether jobs run in a child process (off when preferences are missing)."""
     preferences = get_preferences(context)
     return bool(preferences.use_worker_process) if preferences is not None else False
 

@@ -1,8 +1,10 @@
-"""Island parameters: one definition shared by the Scene settings (``scene.atoll``,
-shown in the sidebar) and the Island from Sketch operator (shown in the redo panel).
+"""Island and erosion parameters: one definition each, shared by the Scene settings
+(``scene.atoll``, ``scene.atoll_erosion``, shown in the sidebar) and the operators (shown in
+the redo panel).
 
-Defaults come from the engine's ``atoll.default_scene()`` when the engine imports,
-else from the documented schema defaults below.
+Blender reads property defaults when the add-on registers, and registering loads no native
+code: the defaults are written here, the default scene's values and the "rain" preset's, and
+tests keep them equal to the engine's ``atoll.default_scene()`` and ``atoll.erosion_preset``.
 """
 
 import bpy
@@ -11,11 +13,11 @@ from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, Po
 
 from .. import engine
 
-# Schema version 1 defaults, used when the engine is missing.
-_FALLBACK_DEFAULTS = {
+# The values of the engine's default scene (``atoll.default_scene()``), with Blender's own 256² grid.
+ISLAND_DEFAULTS = {
     "seed": 0, "resolution": 256, "size": 0.0, "water_level": 0.0, "subsidence": 0.3,
     "lagoon_depth": 6.0, "back_reef_depth": 3.0, "crest_depth": 0.5, "photic_depth": 30.0,
-    "crest_start": 0.6, "smoothness": 0.5, "use_corals": True, "wind_strength": 10.0, "wind_width": 100.0,
+    "crest_start": 0.6, "smoothness": 0.5, "use_corals": True, "wind_strength": 180.0, "wind_width": 240.0,
     "resistance_island": 0.7, "resistance_beach": 0.2, "resistance_lagoon": 0.0,
     "resistance_reef": 0.3, "resistance_fore_reef": 0.6, "resistance_abyss": 1.0,
 }
@@ -26,42 +28,20 @@ RESISTANCE_REGIONS = (("island", "Island"), ("beach", "Beach"), ("lagoon", "Lago
 
 def scene_defaults(scene=None):
     """Flat parameter values read from a scene dict; with None, the engine's default
-    scene (but Blender's own 256² grid)."""
-    values = dict(_FALLBACK_DEFAULTS)
-    explicit = scene is not None
+    scene (but Blender's own 256² grid); ISLAND_DEFAULTS without the engine."""
+    values = dict(ISLAND_DEFAULTS)
     try:
         if scene is None:
             if not engine.available():
                 return values
-            scene = engine.get().default_scene()
-        island = scene["island"]
-        values["seed"] = int(scene.get("seed", values["seed"]))
-        values["water_level"] = float(island.get("water_level", values["water_level"]))
-        values["subsidence"] = float(island.get("subsidence", values["subsidence"]))
-        for key, value in island.get("coral", {}).items():
-            if key == "enabled":
-                values["use_corals"] = bool(value)
-            elif key in values:
-                values[key] = float(value)
-        for key, value in island.get("resistance", {}).items():
-            if f"resistance_{key}" in values:
-                values[f"resistance_{key}"] = float(value)
-        wind = island.get("wind") or []
-        if wind:
-            values["wind_strength"] = float(wind[0].get("strength", values["wind_strength"]))
-            values["wind_width"] = float(wind[0].get("width", values["wind_width"]))
-        # The grid of the engine's default scene is the CLI's (512²); Blender keeps its
-        # own 256² default, which suits interactive use. A given scene file's grid counts.
-        grid = island.get("grid", {}) if explicit else {}
-        if grid.get("resolution"):
-            resolution = grid["resolution"]
-            resolution = resolution[0] if isinstance(resolution, (list, tuple)) else resolution
-            values["resolution"] = int(max(16, min(4096, resolution)))
-        if grid.get("size"):
-            size = grid["size"]
-            values["size"] = float(size[0] if isinstance(size, (list, tuple)) else size)
-    except (KeyError, TypeError, ValueError, IndexError):
-        return dict(_FALLBACK_DEFAULTS)
+            # The grid of the engine's default scene is the CLI's (512²); Blender keeps its
+            # own 256² default, which suits interactive use. A given scene file's grid counts.
+            values.update(engine.get().sketch.scene_parameters(engine.load().default_scene(), grid=False))
+        else:
+            values.update(engine.get().sketch.scene_parameters(scene))
+        values["resolution"] = int(max(16, min(4096, values["resolution"])))
+    except (KeyError, TypeError, ValueError, IndexError, engine.EngineMissingError):
+        return dict(ISLAND_DEFAULTS)
     return values
 
 
@@ -77,7 +57,7 @@ def island_parameters(for_operator=False):
     *for_operator* adds SKIP_SAVE: the operator must not start from its last-used
     values but from the sidebar's (a redo still keeps the values being tweaked).
     """
-    d = scene_defaults()
+    d = ISLAND_DEFAULTS
     options = {'SKIP_SAVE'} if for_operator else {'ANIMATABLE'}
     parameters = {
         "resolution": IntProperty(
@@ -155,11 +135,12 @@ class AtollSettings(bpy.types.PropertyGroup):
 # --------------------------------------------------------------------------------------
 
 DEFAULT_EROSION_PRESET = "rain"
-# Used when the engine is missing (rain's values, presets/erosion/rain.json).
-_FALLBACK_EROSION = {"particles": 100, "iterations": 10, "particle_radius": 20.0, "particle_density": 1000.0,
-                     "restitution": 1.0, "erosion_factor": 2.5, "deposition_factor": 0.3, "capacity": 10.0}
-_FALLBACK_PRESETS = ("coastal", "karst", "landslide", "meanders", "multi", "rain", "river", "tunnel",
-                     "underwater", "volcano", "wind")
+# The built-in presets (presets/erosion/*.json) and the default preset's values, for the
+# property definitions; the menu shows the engine's own presets once it is loaded.
+PRESET_NAMES = ("coastal", "karst", "landslide", "meanders", "multi", "rain", "river", "tunnel", "underwater",
+                "volcano", "wind")
+PRESET_DEFAULTS = {"particles": 100, "iterations": 10, "particle_radius": 20.0, "particle_density": 1000.0,
+                   "restitution": 1.0, "erosion_factor": 2.5, "deposition_factor": 0.3, "capacity": 10.0}
 
 FLOW_SOURCES = (
     ('PRESET', "Preset", "The air and water flow the preset defines"),
@@ -175,59 +156,52 @@ RESULT_MODES = (
 )
 
 
-def _erosion_engine():
-    if not engine.available():
-        return None
-    atoll = engine.get()
-    return atoll if hasattr(atoll, "erode") and hasattr(atoll, "EROSION_PRESETS") else None
+_PRESETS = {}
 
 
 def erosion_presets():
-    """``{name: preset dict}`` of the engine's erosion presets ({} without the engine)."""
-    atoll = _erosion_engine()
-    if atoll is None:
-        return {}
-    presets = {}
-    for name in atoll.EROSION_PRESETS:
-        try:
-            presets[name] = atoll.erosion_preset(name)
-        except Exception:  # a preset this add-on cannot read stays out of the menu
-            continue
-    return presets
+    """``{name: preset dict}`` of the engine's erosion presets, once the engine is loaded ({} before,
+    so that drawing the menu never loads it)."""
+    if not _PRESETS and engine.loaded():
+        atoll = engine.get()
+        for name in atoll.EROSION_PRESETS:
+            try:
+                _PRESETS[name] = atoll.erosion_preset(name)
+            except Exception:  # a preset this add-on cannot read stays out of the menu
+                continue
+    return _PRESETS
 
 
-def _preset_items():
+_ITEMS = []  # kept referenced: Blender does not copy the strings of dynamic enum items
+
+
+def preset_items(self, context):
+    """The preset menu: the engine's presets with their titles and descriptions, or the built-in
+    names until the engine is loaded. An item's number is stable (its place in PRESET_NAMES)."""
     presets = erosion_presets()
-    if not presets:
-        return [(name, name.title(), "Erosion preset (the Atoll engine is missing)") for name in _FALLBACK_PRESETS]
+    names = list(PRESET_NAMES) + [name for name in presets if name not in PRESET_NAMES]
     items = []
-    for name, preset in presets.items():
-        description = preset.get("description", "")
-        thesis = preset.get("thesis", "")
-        representation = (preset.get("terrain") or {}).get("representation", "")
-        tip = " ".join(part for part in (description, f"({representation}; {thesis})" if thesis else "") if part)
-        items.append((name, preset.get("title", name.title()), tip))
-    return items
-
-
-PRESET_ITEMS = _preset_items()  # kept referenced: Blender does not copy enum item strings
+    for number, name in enumerate(names):
+        preset = presets.get(name)
+        if presets and preset is None:
+            continue
+        if preset is not None:
+            items.append((name, preset.get("title", name.title()),
+                          engine.get().erosion_spec.preset_tooltip(preset), 'NONE', number))
+        else:
+            note = "" if engine.available() else " (the Atoll engine is missing)"
+            items.append((name, name.title(), f"Erosion preset{note}", 'NONE', number))
+    _ITEMS[:] = items
+    return _ITEMS
 
 
 def erosion_preset_values(name):
     """Flat parameter values (particles, iterations, particle_radius ...) of preset *name*."""
-    from ..erosion_job import preset_values
-    atoll = _erosion_engine()
-    if atoll is None:
-        return dict(_FALLBACK_EROSION)
     try:
-        return {**_FALLBACK_EROSION, **preset_values(atoll.erosion_preset(name))}
-    except Exception:
-        return dict(_FALLBACK_EROSION)
-
-
-def _default_preset():
-    names = [item[0] for item in PRESET_ITEMS]
-    return DEFAULT_EROSION_PRESET if DEFAULT_EROSION_PRESET in names else names[0]
+        atoll = engine.load()
+        return {**PRESET_DEFAULTS, **atoll.erosion_spec.preset_values(atoll.erosion_preset(name))}
+    except Exception:  # the engine is missing, or has no such preset
+        return dict(PRESET_DEFAULTS)
 
 
 # The parameters a preset sets (copied into the sidebar when its preset is chosen).
@@ -254,14 +228,15 @@ def erosion_parameters(for_operator=False):
     callback); the operator has no such callback (keyword arguments would be overwritten
     in whatever order Blender sets them) and does the same in its execute instead.
     """
-    d = erosion_preset_values(_default_preset())
+    d = PRESET_DEFAULTS
     options = {'SKIP_SAVE'} if for_operator else {'ANIMATABLE'}
     preset_kwargs = {} if for_operator else {"update": _preset_changed}
     return {
         "preset": EnumProperty(
             name="Preset", description="Erosion phenomenon (thesis Table 5.1): its terrain representation, "
                                        "emitter, flow and particle parameters",
-            items=PRESET_ITEMS, default=_default_preset(), options=options, **preset_kwargs),
+            items=preset_items, default=PRESET_NAMES.index(DEFAULT_EROSION_PRESET), options=options,
+            **preset_kwargs),
         "particles": IntProperty(
             name="Particles", description="Particles emitted per iteration (#P)",
             default=d["particles"], min=0, max=1000000, soft_min=1, soft_max=100000, options=options),
@@ -373,8 +348,6 @@ def register_scene_properties():
 
 
 def unregister_scene_properties():
-    from ..erosion_job import cancel_all
-    cancel_all()  # an erosion still running belongs to an operator that is going away
     if hasattr(bpy.types.Scene, "atoll_erosion"):
         del bpy.types.Scene.atoll_erosion
     if hasattr(bpy.types.Scene, "atoll"):

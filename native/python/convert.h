@@ -4,6 +4,7 @@
 #include <pybind11/pybind11.h>
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "atoll/core/Error.h"
@@ -20,6 +21,13 @@ py::array_t<T> toNumpy(Grid<T>&& grid) {
   auto* owned = new std::vector<T>(std::move(grid.values()));
   py::capsule free(owned, [](void* p) { delete static_cast<std::vector<T>*>(p); });
   return py::array_t<T>({grid.ny(), grid.nx()}, owned->data(), free);
+}
+
+/// @brief A numpy view of the values at `data`, shaped `shape`, without a copy: `owner` (the
+/// bound result object holding the values) stays alive as long as the array does.
+template <class T>
+py::array_t<T> view(const T* data, std::vector<py::ssize_t> shape, const py::object& owner) {
+  return py::array_t<T>(std::move(shape), data, owner);
 }
 
 /// @brief Copies a (ny, nx) numpy array into a grid with the given placement.

@@ -17,39 +17,6 @@ namespace Atoll::python {
 
 namespace {
 
-template <class T>
-py::object toNumpy3(std::optional<Grid3<T>>&& grid) {
-  if (!grid) return py::none();
-  const Grid3Geometry g = grid->geometry();
-  auto* owned = new std::vector<T>(std::move(grid->values()));
-  py::capsule free(owned, [](void* p) { delete static_cast<std::vector<T>*>(p); });
-  return py::array_t<T>({g.nz, g.ny, g.nx}, owned->data(), free);
-}
-
-py::object toNumpy2(std::optional<Grid<float>>&& grid) {
-  if (!grid) return py::none();
-  return toNumpy(std::move(*grid));
-}
-
-py::dict reportDict(const erosion::ErosionReport& r, bool conserves) {
-  py::dict d;
-  d["detached"] = r.detached;
-  d["deposited"] = r.deposited;
-  d["suspended"] = r.suspended;
-  d["lost"] = r.lost;
-  d["not_applied"] = r.notApplied;
-  d["volume_before"] = r.volumeBefore;
-  d["volume_after"] = r.volumeAfter;
-  d["particles"] = r.particles;
-  d["steps"] = r.steps;
-  d["contacts"] = r.contacts;
-  d["skipped_emissions"] = r.skippedEmissions;
-  d["conserves_matter"] = conserves;
-  const double scale = std::max({1e-12, r.detached, r.deposited, 1e-9 * r.volumeBefore});
-  d["balanced"] = std::abs(r.particleBalance()) <= 1e-6 * scale && std::abs(r.terrainBalance()) <= 1e-6 * scale + 1e-9 * r.volumeBefore;
-  return d;
-}
-
 using FloatArray = py::array_t<float, py::array::c_style | py::array::forcecast>;
 using IndexArray = py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>;
 
@@ -69,7 +36,7 @@ TriangleMesh meshFromNumpy(const FloatArray& vertices, const IndexArray& faces) 
   return m;
 }
 
-py::dict erode(const std::string& sceneJson, const std::optional<FloatArray>& height, std::pair<double, double> origin,
+erosion::ErosionOutcome erode(const std::string& sceneJson, const std::optional<FloatArray>& height, std::pair<double, double> origin,
                std::pair<double, double> cell, JobControl* job, int threads, const std::optional<FloatArray>& meshVertices,
                const std::optional<IndexArray>& meshFaces) {
   std::optional<Grid<float>> given;
@@ -86,62 +53,7 @@ py::dict erode(const std::string& sceneJson, const std::optional<FloatArray>& he
     tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
     arena.execute([&] { o = pipeline::runErosionScene(sceneJson, given ? &*given : nullptr, job, givenMesh ? &*givenMesh : nullptr); });
   }
-  py::dict d;
-  d["preset"] = o.preset;
-  d["representation"] = o.representation;
-  d["scene"] = o.sceneJson;
-  d["report"] = reportDict(o.report, o.conservesMatter);
-  d["report"]["flow_refreshes"] = o.flowRefreshes;
-  if (o.height) {
-    const GridGeometry g = o.height->geometry();
-    d["origin"] = py::make_tuple(g.origin.x, g.origin.y);
-    d["cell_size"] = py::make_tuple(g.cellSize.x, g.cellSize.y);
-  } else {
-    d["origin"] = py::none();
-    d["cell_size"] = py::none();
-  }
-  if (o.density) {
-    const Grid3Geometry g = o.density->geometry();
-    d["voxel_origin"] = py::make_tuple(g.origin.x, g.origin.y, g.origin.z);
-    d["voxel_size"] = g.voxelSize;
-  } else {
-    d["voxel_origin"] = py::none();
-    d["voxel_size"] = py::none();
-  }
-  d["height"] = toNumpy2(std::move(o.height));
-  d["erosion"] = toNumpy2(std::move(o.erosion));
-  d["deposition"] = toNumpy2(std::move(o.deposition));
-  d["density"] = toNumpy3(std::move(o.density));
-  d["voxel_erosion"] = toNumpy3(std::move(o.voxelErosion));
-  d["voxel_deposition"] = toNumpy3(std::move(o.voxelDeposition));
-  d["voxel_material"] = toNumpy3(std::move(o.voxelMaterial));
-  const std::size_t nv = o.mesh.positions.size() / 3, nt = o.mesh.triangles.size() / 3;
-  py::array_t<float> vertices({nv, std::size_t(3)});
-  std::copy(o.mesh.positions.begin(), o.mesh.positions.end(), vertices.mutable_data());
-  py::array_t<std::int32_t> faces({nt, std::size_t(3)});
-  std::copy(o.mesh.triangles.begin(), o.mesh.triangles.end(), faces.mutable_data());
-  d["mesh_vertices"] = vertices;
-  d["mesh_faces"] = faces;
-  if (!o.vertexErosion.empty()) {
-    d["vertex_erosion"] = py::array_t<float>(static_cast<py::ssize_t>(o.vertexErosion.size()), o.vertexErosion.data());
-    d["vertex_deposition"] = py::array_t<float>(static_cast<py::ssize_t>(o.vertexDeposition.size()), o.vertexDeposition.data());
-  } else {
-    d["vertex_erosion"] = py::none();
-    d["vertex_deposition"] = py::none();
-  }
-  py::list paths;
-  for (const auto& path : o.report.trajectories) {
-    py::array_t<float> a({path.size(), std::size_t(3)});
-    float* w = a.mutable_data();
-    for (const Vec3& q : path) {
-      *w++ = static_cast<float>(q.x);
-      *w++ = static_cast<float>(q.y);
-      *w++ = static_cast<float>(q.z);
-    }
-    paths.append(a);
-  }
-  d["trajectories"] = paths;
-  return d;
+  return o;
 }
 
 Grid3<float> grid3FromNumpy(const py::array_t<float, py::array::c_style | py::array::forcecast>& a, const std::string& name,
@@ -165,7 +77,7 @@ void bindErosion(py::module_& m) {
   m.def("erode", &erode, py::arg("scene_json"), py::arg("height") = py::none(), py::arg("origin") = std::make_pair(0.0, 0.0),
         py::arg("cell_size") = std::make_pair(1.0, 1.0), py::arg("job") = nullptr, py::arg("threads") = 0,
         py::arg("mesh_vertices") = py::none(), py::arg("mesh_faces") = py::none(),
-        "Runs a scene's erosion section; returns numpy grids, a mesh and the mass balance");
+        "Runs a scene's erosion section; returns an ErosionResult (numpy views of its grids and mesh, the mass balance)");
   m.def(
       "write_density_vdb",
       [](const py::array_t<float, py::array::c_style | py::array::forcecast>& density,

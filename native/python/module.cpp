@@ -8,14 +8,29 @@
 namespace py = pybind11;
 
 namespace Atoll::python {
+void bindScene(py::module_& m);
+void bindIslandResult(py::module_& m);
 void bindIsland(py::module_& m);
 void bindTerrain(py::module_& m);
+void bindErosionResult(py::module_& m);
 void bindErosion(py::module_& m);
 }  // namespace Atoll::python
 
 PYBIND11_MODULE(_atoll, m) {
   m.doc() = "Atoll native engine (use the `atoll` package)";
-  py::register_exception<Atoll::InputError>(m, "InputError", PyExc_ValueError);
+  // A bad input is a ValueError whose `path` is the JSON path of the bad value and `detail` what
+  // is wrong with it: callers attribute errors without reading the message.
+  static py::exception<Atoll::InputError> inputError(m, "InputError", PyExc_ValueError);
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const Atoll::InputError& e) {
+      py::object error = py::reinterpret_borrow<py::object>(inputError.ptr())(e.what());
+      error.attr("path") = e.field();
+      error.attr("detail") = e.detail();
+      PyErr_SetObject(inputError.ptr(), error.ptr());
+    }
+  });
   py::register_exception<Atoll::IoError>(m, "IoError", PyExc_OSError);
   py::register_exception<Atoll::Cancelled>(m, "Cancelled", PyExc_RuntimeError);
 
@@ -46,7 +61,10 @@ PYBIND11_MODULE(_atoll, m) {
   limitsDict["mesh_triangles"] = static_cast<long long>(limits::kMaxMeshTriangles);
   m.attr("LIMITS") = limitsDict;
 
+  Atoll::python::bindScene(m);
+  Atoll::python::bindIslandResult(m);
   Atoll::python::bindIsland(m);
   Atoll::python::bindTerrain(m);
+  Atoll::python::bindErosionResult(m);
   Atoll::python::bindErosion(m);
 }

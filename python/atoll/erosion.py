@@ -3,67 +3,42 @@ and implicit terrains, in air and under water, guided by flow fields (docs/erosi
 
 import json
 import os
-from dataclasses import dataclass, field
-
 import numpy as np
 
 from . import _atoll
-from .files import staged_files
 from .scene import _to_json
 
 #: Names of the built-in erosion presets (Table 5.1 of the thesis and §5.6.8's "multi").
 EROSION_PRESETS = tuple(_atoll.erosion_preset_names())
 
 
-def erosion_preset(name):
+def erosion_preset(name: str) -> dict:
     """A built-in preset as a dict (data: presets/erosion/<name>.json)."""
     return json.loads(_atoll.erosion_preset_json(name))
 
 
-def resolve_erosion(scene):
+def resolve_erosion(scene: dict | str) -> dict:
     """The preset of a scene's "erosion" section with its overrides applied, validated."""
     return json.loads(_atoll.resolve_erosion_scene(_to_json(scene)))
 
 
-@dataclass(frozen=True)
-class ErosionResult:
-    """What an erosion run produced. Height-based representations fill height/erosion/deposition
-    ((ny, nx) float32 [m]); volumetric ones fill density/voxel_erosion/voxel_deposition
-    ((nz, ny, nx) float32, fractions of a voxel); the "mesh" representation fills
-    vertex_erosion/vertex_deposition (per vertex of mesh_vertices [m]). Every run has a triangle
-    mesh of its surface."""
-
-    preset: str
-    representation: str
-    report: dict  #: detached, deposited, suspended, lost, not_applied, volume_before/after [m^3], counts, balanced
-    scene: dict  #: the resolved erosion parameters
-    height: np.ndarray = None
-    erosion: np.ndarray = None
-    deposition: np.ndarray = None
-    origin: tuple = None
-    cell_size: tuple = None
-    density: np.ndarray = None
-    voxel_erosion: np.ndarray = None
-    voxel_deposition: np.ndarray = None
-    voxel_material: np.ndarray = None  #: hardness per voxel (1 = reference rock), when the terrain has one
-    voxel_origin: tuple = None
-    voxel_size: float = None
-    mesh_vertices: np.ndarray = None
-    mesh_faces: np.ndarray = None
-    vertex_erosion: np.ndarray = None     #: "mesh" representation: how far each vertex moved in [m]
-    vertex_deposition: np.ndarray = None  #: and out [m]
-    trajectories: list = field(default_factory=list)
-
-    @property
-    def height_based(self):
-        return self.height is not None
-
-    @property
-    def mesh_based(self):
-        return self.vertex_erosion is not None
+#: What an erosion run produced: the engine's result type, bound once (native/python/erosion_result.cpp).
+#: Height-based representations fill height/erosion/deposition ((ny, nx) float32 [m]); volumetric
+#: ones fill density/voxel_erosion/voxel_deposition ((nz, ny, nx) float32, fractions of a voxel);
+#: the "mesh" representation fills vertex_erosion/vertex_deposition (per vertex of mesh_vertices
+#: [m]). Every run has a triangle mesh of its surface. Its arrays are read-only views; it pickles.
+ErosionResult = _atoll.ErosionResult
 
 
-def erode(scene, height=None, origin=None, cell_size=None, job=None, threads=0, mesh=None):
+def erode(
+    scene: dict | str,
+    height: np.ndarray | None = None,
+    origin: tuple[float, float] | None = None,
+    cell_size: tuple[float, float] | None = None,
+    job: _atoll.Job | None = None,
+    threads: int = 0,
+    mesh: tuple[np.ndarray, np.ndarray] | None = None,
+) -> _atoll.ErosionResult:
     """Runs the "erosion" section of a scene (a dict or JSON text).
 
     ``height`` (float32 (ny, nx), with ``origin`` and ``cell_size`` in metres) replaces the
@@ -86,7 +61,7 @@ def erode(scene, height=None, origin=None, cell_size=None, job=None, threads=0, 
         faces = np.ascontiguousarray(faces, dtype=np.int64)
         if not np.isfinite(vertices).all():
             raise _atoll.InputError("mesh: vertices contain NaN or infinite values")
-    d = _atoll.erode(
+    return _atoll.erode(
         _to_json(scene),
         height,
         tuple(origin) if origin is not None else (0.0, 0.0),
@@ -96,35 +71,14 @@ def erode(scene, height=None, origin=None, cell_size=None, job=None, threads=0, 
         vertices,
         faces,
     )
-    d["scene"] = json.loads(d["scene"])
-    for key in ("origin", "cell_size", "voxel_origin"):
-        if d[key] is not None:
-            d[key] = tuple(d[key])
-    return ErosionResult(**d)
 
 
-def write_erosion_outputs(result, folder, stem="eroded"):
-    """Height-based results: <stem>.exr (height, erosion, deposition) and <stem>.ply; volumetric
-    results: <stem>.vdb (grids density, erosion, deposition, and material where the terrain has
-    one) and <stem>.ply; mesh results:
-    <stem>.ply with per-vertex erosion and deposition [m]. Returns the paths."""
-    folder = os.fspath(folder)
-    base = os.path.join(folder, stem)
-    paths = {}
-    with staged_files(folder) as out:
-        if result.height_based:
-            paths["exr"] = base + ".exr"
-            channels = [("height", result.height), ("erosion", result.erosion), ("deposition", result.deposition)]
-            _atoll.write_height_exr(out.stage(stem + ".exr"), channels, result.origin, result.cell_size)
-        elif result.density is not None:
-            paths["vdb"] = base + ".vdb"
-            _atoll.write_density_vdb(
-                result.density, result.voxel_erosion, result.voxel_deposition, result.voxel_origin, result.voxel_size,
-                out.stage(stem + ".vdb"), result.voxel_material,
-            )
-        paths["ply"] = base + ".ply"
-        attributes = {}
-        if result.mesh_based:
-            attributes = {"erosion": result.vertex_erosion, "deposition": result.vertex_deposition}
-        _atoll.write_mesh_ply(out.stage(stem + ".ply"), result.mesh_vertices, result.mesh_faces, attributes)
-    return paths
+def write_erosion_outputs(result: _atoll.ErosionResult, folder: str | os.PathLike, stem: str = "eroded") -> dict[str, str]:
+    """Writes an ErosionResult as the CLI does, all files or none: height-based results
+    <stem>.exr (height, erosion, deposition), volumetric ones <stem>.vdb (grids density, erosion,
+    deposition, and material where the terrain has one); every result <stem>.ply (mesh results
+    with per-vertex erosion and deposition [m]) and <stem>.erosion.json (the resolved section).
+    Returns the paths by kind: {"exr" or "vdb", "ply", "json"}."""
+    paths = _atoll.write_erosion_files(result, os.fspath(folder), stem)
+    kinds = {".exr": "exr", ".vdb": "vdb", ".ply": "ply", ".json": "json"}
+    return {kinds[os.path.splitext(p)[1]]: p for p in paths}

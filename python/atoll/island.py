@@ -1,6 +1,6 @@
 """Coral reef islands from sketches (thesis §2.4)."""
 
-from dataclasses import dataclass
+import os
 
 import numpy as np
 
@@ -8,50 +8,23 @@ from . import _atoll
 from .scene import _to_json
 
 
-@dataclass(frozen=True)
-class Island:
-    """A generated island. Arrays are (ny, nx): row j is the world-Y index, column i the world-X index."""
-
-    height: np.ndarray  #: float32, terrain height [m]
-    regions: np.ndarray  #: uint8, region id (atoll.REGIONS)
-    coral: np.ndarray  #: float32, coral thickness above the subsided terrain [m]
-    xtilde: np.ndarray  #: float32, piecewise parametric distance x~ (eq. 2.1)
-    origin: tuple  #: world (x, y) of sample [0, 0] [m]
-    cell_size: tuple  #: sample spacing (dx, dy) [m]
-    water_level: float  #: L [m]
-    center: tuple  #: island centre (x, y) [m]
-
-    @property
-    def shape(self):
-        return self.height.shape
-
-    def positions(self):
-        """World (x, y) of every sample as two (ny, nx) arrays [m]."""
-        ny, nx = self.height.shape
-        xs = self.origin[0] + self.cell_size[0] * np.arange(nx)
-        ys = self.origin[1] + self.cell_size[1] * np.arange(ny)
-        return np.meshgrid(xs, ys)
+#: A generated island: the engine's result type, bound once (native/python/island_result.cpp).
+#: Arrays are (ny, nx): row j is the world-Y index, column i the world-X index. height (float32,
+#: terrain height [m]), regions (uint8, atoll.REGIONS), coral (float32, coral thickness above the
+#: subsided terrain [m]), xtilde (float32, x~ of eq. 2.1); origin, cell_size, water_level, center
+#: [m]; positions(). The arrays are views of the island; it pickles.
+Island = _atoll.Island
 
 
-def generate_island(scene, job=None):
+def generate_island(scene: dict | str, job: _atoll.Job | None = None) -> _atoll.Island:
     """Generates the island of a scene (a dict, or JSON text). Raises SceneError on bad input.
 
     ``job`` (an ``atoll.Job``) lets another thread read progress and cancel; the GIL is released.
     """
-    d = _atoll.generate_island(_to_json(scene), job)
-    return Island(
-        height=d["height"],
-        regions=d["regions"],
-        coral=d["coral"],
-        xtilde=d["xtilde"],
-        origin=tuple(d["origin"]),
-        cell_size=tuple(d["cell_size"]),
-        water_level=float(d["water_level"]),
-        center=tuple(d["center"]),
-    )
+    return _atoll.generate_island(_to_json(scene), job)
 
 
-def heightfield_mesh(island):
+def heightfield_mesh(island: _atoll.Island) -> tuple[np.ndarray, np.ndarray]:
     """Vertices (nx*ny, 3) float32 and quads ((nx-1)*(ny-1), 4) int32, counter-clockwise seen from +Z.
 
     Vertex k = j * nx + i sits at the sample (i, j) and its height.
@@ -67,16 +40,6 @@ def heightfield_mesh(island):
     return vertices, quads
 
 
-def write_outputs(island, folder, stem="island"):
+def write_outputs(island: _atoll.Island, folder: str | os.PathLike, stem: str = "island") -> dict[str, str]:
     """Writes <folder>/<stem>.exr (fields), .png (preview) and .ply (mesh); returns their paths."""
-    return _atoll.write_island_files(
-        island.height,
-        island.regions,
-        island.coral,
-        island.xtilde,
-        island.origin,
-        island.cell_size,
-        island.water_level,
-        str(folder),
-        stem,
-    )
+    return _atoll.write_island_files(island, str(folder), stem)

@@ -7,16 +7,26 @@ import os
 from . import _atoll
 from .files import staged_files
 
-#: Raised for any bad scene value; a ValueError whose message starts with the field path.
+#: Raised for any bad scene value: a ValueError whose ``path`` is the JSON path of the bad value
+#: ("island.rings[2].points[7]"), ``detail`` what is wrong with it, and message "path: detail".
 SceneError = _atoll.InputError
+
+
+def scene_error(path, detail):
+    """A SceneError about the value at ``path``, as the engine raises them."""
+    error = SceneError(f"{path}: {detail}")
+    error.path, error.detail = path, detail
+    return error
 #: Newest scene-file version this Atoll reads and writes.
 SCENE_VERSION = _atoll.SCENE_VERSION
+#: The sections a scene document may hold, in the order `atoll run` runs them.
+SCENE_SECTIONS = _atoll.SCENE_SECTIONS
 
 
 def _check_finite(value, path):
     """JSON has no NaN or infinity: name the field that holds one instead of failing to parse."""
     if isinstance(value, float) and not math.isfinite(value):
-        raise SceneError(f"{path or 'scene'}: must be a finite number, got {value}")
+        raise scene_error(path or "scene", f"must be a finite number, got {value}")
     if isinstance(value, dict):
         for key, item in value.items():
             _check_finite(item, f"{path}.{key}" if path else str(key))
@@ -29,12 +39,12 @@ def _to_json(scene):
     if isinstance(scene, str):
         return scene
     if not isinstance(scene, dict):
-        raise SceneError(f"scene: must be a dict or JSON text, got {type(scene).__name__}")
+        raise scene_error("scene", f"must be a dict or JSON text, got {type(scene).__name__}")
     _check_finite(scene, "")
     try:
         return json.dumps(scene, allow_nan=False, default=_plain)
     except (TypeError, ValueError) as err:
-        raise SceneError(f"scene: cannot be written as JSON: {err}") from None
+        raise scene_error("scene", f"cannot be written as JSON: {err}") from None
 
 
 def _plain(value):
@@ -44,22 +54,24 @@ def _plain(value):
     raise TypeError(f"{type(value).__name__} is not a scene value")
 
 
-def default_scene():
+def default_scene() -> dict:
     """The built-in default scene: a hand-drawn-looking atoll with a barrier reef and one wind stroke."""
     return json.loads(_atoll.default_scene_json())
 
 
-def normalize_scene(scene):
-    """Parses a scene dict (or JSON text) and returns it with every field written out."""
+def normalize_scene(scene: dict | str) -> dict:
+    """Parses a scene dict (or JSON text), migrating an older version, and returns it with every
+    field of its island section written out and its other sections as given."""
     return json.loads(_atoll.normalize_scene_json(_to_json(scene)))
 
 
-def validate_scene(scene):
-    """Checks every value of a scene; raises SceneError naming the first bad one."""
-    _atoll.island_grid(_to_json(scene))
+def validate_scene(scene: dict | str) -> list[str]:
+    """Checks every section of a scene (as `atoll validate`), without running it; raises
+    SceneError naming the first bad value. Returns one line per section."""
+    return list(_atoll.check_scene(_to_json(scene)))
 
 
-def load_scene(path):
+def load_scene(path: str | os.PathLike) -> dict:
     """Reads and validates a scene file; returns it as a dict with every field written."""
     path = os.fspath(path)
     try:
@@ -72,14 +84,14 @@ def load_scene(path):
     return scene
 
 
-def save_scene(scene, path):
+def save_scene(scene: dict | str, path: str | os.PathLike) -> None:
     """Writes a scene dict as a scene file (every field written).
 
     The scene is validated before the file is touched, and written under a temporary name that
     replaces the file only when complete: a bad scene or a failed write leaves it as it was.
     """
     text = _atoll.normalize_scene_json(_to_json(scene)) + "\n"
-    _atoll.island_grid(text)  # every value, not only the syntax
+    _atoll.check_scene(text)  # every value of every section, not only the syntax
     path = os.fspath(path)
     with staged_files(os.path.dirname(os.path.abspath(path))) as out:
         with open(out.stage(os.path.basename(path)), "w", encoding="utf-8") as f:

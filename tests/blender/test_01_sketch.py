@@ -52,7 +52,7 @@ def test_new_sketch_strokes_are_visible(sketch_object):
 
 def test_profile_is_placed_at_centre_plus_s(sketch_object, atoll):
     scene = atoll.default_scene()
-    cx, _ = sketch.scene_centre(scene)
+    cx, _ = atoll.sketch.scene_centre(scene)
     sz = np.asarray(scene["island"]["profile"]["points"])
     p = positions(sketch_object, "profile")
     np.testing.assert_allclose(p[:, 0], cx + sz[:, 0], rtol=0, atol=1e-3)
@@ -105,7 +105,7 @@ def test_parameters_override_the_defaults(sketch_object, atoll):
     assert island["coral"]["lagoon_depth"] == 8.0 and island["coral"]["smoothness"] == 0.25
     assert island["resistance"]["fore_reef"] == 0.1
     assert all(w["strength"] == 12.0 and w["width"] == 33.0 for w in island["wind"])
-    sized = sketch.apply_parameters(scene, {"size": 3000.0})
+    sized = atoll.sketch.apply_parameters(scene, {"size": 3000.0})
     assert sized["island"]["grid"]["size"] == [3000.0, 3000.0]
 
 
@@ -116,13 +116,13 @@ def test_wind_layer_is_optional(sketch_object, atoll):
     assert scene["island"]["wind"] == []
 
 
-def test_polygon_centroid_matches_the_analytic_centre():
+def test_polygon_centroid_matches_the_analytic_centre(atoll):
     theta = np.linspace(0.0, 2.0 * np.pi, 50, endpoint=False)
     ellipse = np.column_stack([30.0 + 200.0 * np.cos(theta), -40.0 + 80.0 * np.sin(theta)])
-    np.testing.assert_allclose(sketch.polygon_centroid(ellipse), (30.0, -40.0), atol=1e-9)
+    np.testing.assert_allclose(atoll.sketch.polygon_centroid(ellipse), (30.0, -40.0), atol=1e-9)
     # An L shape, where the vertex mean is not the centroid.
     ell = [[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [0, 2]]
-    np.testing.assert_allclose(sketch.polygon_centroid(ell), (5 / 6, 5 / 6), atol=1e-12)
+    np.testing.assert_allclose(atoll.sketch.polygon_centroid(ell), (5 / 6, 5 / 6), atol=1e-12)
 
 
 def test_moving_points_is_what_the_reader_sees(sketch_object):

@@ -26,7 +26,7 @@ def test_manifest_is_a_valid_extension_manifest():
     assert manifest["blender_version_min"] == "4.5.0"
     assert manifest["license"] == ["SPDX:GPL-3.0-or-later"]
     assert manifest["platforms"] == ["linux-x64"]
-    assert manifest["wheels"] == ["./wheels/atoll-0.1.0-cp311-cp311-linux_x86_64.whl"]
+    assert manifest["wheels"] == ["./wheels/atoll-0.1.0-cp311-cp311-manylinux_2_35_x86_64.whl"]  # auditwheel's tag (docs/install.md)
     assert "EXR" in manifest["permissions"]["files"]
     assert addon.bl_info["version"] == tuple(int(v) for v in manifest["version"].split("."))
 
@@ -122,6 +122,11 @@ def test_defaults_come_from_the_engine(atoll):
     assert defaults["resolution"] == 256, "Blender's default resolution (docs/parameters.md)"
     assert set(defaults) == set(props.PARAMETER_NAMES)
     assert tuple(k for k, _ in props.RESISTANCE_REGIONS) == tuple(atoll.RESISTANCE_BANDS)
+    # the properties are defined (at registration, without the engine) with these very values
+    assert props.ISLAND_DEFAULTS == defaults
+    registered = props.AtollSettings.bl_rna.properties
+    for name in props.PARAMETER_NAMES:
+        assert registered[name].default == pytest.approx(defaults[name]), name
 
 
 def test_corals_can_be_switched_off(sketch_object):
@@ -144,14 +149,23 @@ def test_a_profile_drawn_inwards_reads_the_same(sketch_object, atoll):
     np.testing.assert_allclose(backward["island"]["profile"]["points"], forward["island"]["profile"]["points"])
 
 
-def test_engine_errors_are_attributed_to_layers():
-    explain = sketch.explain_scene_error
-    assert explain("island.rings[3] ('reef'): ring crosses ring 'lagoon'") == \
+def test_engine_errors_are_attributed_to_layers(atoll):
+    """From the error's path, not its message: the engine's own error and one built in Python."""
+    explain = atoll.sketch.explain_scene_error
+    error = atoll.scene.scene_error
+    assert explain(error("island.rings[3] ('reef')", "ring crosses ring 'lagoon'")) == \
         "Layer 'reef' (island.rings[3]): ring crosses ring 'lagoon'"
-    assert explain("island.rings[1].points[4]: not finite").startswith("Layer 'beach' (island.rings[1].points[4]):")
-    assert explain("island.profile.points[2]: goes backwards").startswith("Layer 'profile' (island.profile.points[2]):")
-    assert explain("island.wind[1].width: must be > 0").startswith("Layer 'wind', stroke 1 (island.wind[1].width):")
-    assert explain("island.subsidence: must be in [0, 1]") == "island.subsidence: must be in [0, 1]"
+    assert explain(error("island.rings[1].points[4]", "not finite")).startswith("Layer 'beach' (island.rings[1].points[4]):")
+    assert explain(error("island.profile.points[2]", "goes backwards")).startswith("Layer 'profile' (island.profile.points[2]):")
+    assert explain(error("island.wind[1].width", "must be > 0")).startswith("Layer 'wind', stroke 1 (island.wind[1].width):")
+    assert explain(error("island.subsidence", "must be in [0, 1]")) == "island.subsidence: must be in [0, 1]"
+    # a message that only looks like a path is not read
+    assert explain(ValueError("island.rings[3]: x")) == "island.rings[3]: x"
+    scene = atoll.default_scene()
+    scene["island"]["wind"][0]["width"] = -1.0
+    with pytest.raises(atoll.SceneError) as raised:
+        atoll.validate_scene(scene)
+    assert raised.value.path == "island.wind[0].width" and explain(raised.value).startswith("Layer 'wind', stroke 0 (island.wind[0].width): ")
 
 
 def test_the_worker_process_gives_the_same_island(sketch_object):

@@ -8,7 +8,7 @@ import bpy
 import numpy as np
 import pytest
 
-from addon import erosion_build, erosion_job, scene_build, sketch
+from addon import erosion_build, scene_build, sketch
 from addon.ui import ops, panel, props
 from gp_tools import LayoutRecorder, mesh_attribute, world_vertices
 
@@ -90,7 +90,7 @@ def test_operator_and_api_give_the_same_arrays(island, atoll):
     # the mass balance reaches the sidebar and the object
     report = json.loads(island[erosion_build.REPORT_PROPERTY])
     assert report["detached"] == pytest.approx(result.report["detached"])
-    assert bpy.context.scene.atoll_erosion.last_balance == erosion_job.balance_text(result.report)
+    assert bpy.context.scene.atoll_erosion.last_balance == atoll.erosion_spec.balance_text(result.report)
     assert bpy.context.scene.atoll_erosion.last_balance.startswith("Eroded ")
 
 
@@ -137,17 +137,17 @@ def test_the_job_can_be_cancelled(small_island, atoll):
     before = _snapshot()
     values = props.erosion_values(bpy.context.scene.atoll_erosion)
     values.update(particles=100000, iterations=100)
-    plan = erosion_build.plan_erosion(bpy.context, small_island, values, atoll)
-    job = erosion_job.ErosionJob(plan.inputs, atoll).start()
+    plan = erosion_build.plan_erosion(bpy.context, small_island, values)
+    job = atoll.jobs.ErosionJob(plan.inputs).start()
     done, progress = job.poll()
     assert not done and 0.0 <= progress < 1.0
-    assert erosion_job.running_jobs() == [job]
+    assert atoll.jobs.running_jobs() == [job]
     assert not bpy.ops.atoll.erode.poll(), "one erosion at a time"
     assert job.cancel(timeout=30.0)
     assert job.poll()[0] and job.cancelled
     with pytest.raises(atoll.Cancelled):
         job.result()
-    assert erosion_job.running_jobs() == []
+    assert atoll.jobs.running_jobs() == []
 
     fake = _FakeOperator()
     assert ops.ATOLL_OT_erode.finish(fake, bpy.context, plan, job) == {'CANCELLED'}
@@ -178,8 +178,8 @@ def _event(kind, value='NOTHING'):
 def _modal_operator(island_obj, atoll, **changes):
     values = props.erosion_values(bpy.context.scene.atoll_erosion)
     values.update(changes)
-    plan = erosion_build.plan_erosion(bpy.context, island_obj, values, atoll)
-    return _FakeOperator(_job=erosion_job.ErosionJob(plan.inputs, atoll).start(), _erosion_plan=plan)
+    plan = erosion_build.plan_erosion(bpy.context, island_obj, values)
+    return _FakeOperator(_job=atoll.jobs.ErosionJob(plan.inputs).start(), _erosion_plan=plan)
 
 
 def test_modal_escape_cancels_and_leaves_the_scene(small_island, atoll):
@@ -187,10 +187,30 @@ def test_modal_escape_cancels_and_leaves_the_scene(small_island, atoll):
     fake = _modal_operator(small_island, atoll, particles=100000, iterations=100)
     assert ops.ATOLL_OT_erode.modal(fake, bpy.context, _event('MOUSEMOVE')) == {'PASS_THROUGH'}
     assert ops.ATOLL_OT_erode.modal(fake, bpy.context, _event('TIMER')) == {'RUNNING_MODAL'}
+    time.sleep(0.3)  # well under way (the whole run takes minutes)
+    assert not fake._job.done
+    start = time.monotonic()
     assert ops.ATOLL_OT_erode.modal(fake, bpy.context, _event('ESC', 'PRESS')) == {'CANCELLED'}
+    elapsed = time.monotonic() - start
+    assert elapsed < 0.2, f"Esc blocked the UI for {elapsed:.3f} s"
     assert fake.reports == [({'INFO'}, "Erosion cancelled")]
-    assert fake._job.poll()[0]
+    assert fake._job.wait(60.0) and fake._job.cancelled, "the run stops on its own after Esc"
     assert _snapshot() == before
+
+
+def test_the_worker_preference_erodes_in_a_worker_process(small_island, monkeypatch, atoll):
+    assert bpy.ops.atoll.erode(particles=40, iterations=1, result_mode='NEW') == {'FINISHED'}
+    eroded = bpy.data.objects[f"{small_island.name} Eroded"]
+    here = {name: mesh_attribute(eroded.data, name, np.float32) for name in ("erosion", "deposition", "height")}
+    made, real = [], atoll.jobs.ErosionJob
+    monkeypatch.setattr(ops, "use_worker_process", lambda context=None: True)
+    monkeypatch.setattr(atoll.jobs, "ErosionJob",
+                        lambda inputs, worker=False: made.append(worker) or real(inputs, worker=worker))
+    _activate(small_island)
+    assert bpy.ops.atoll.erode(particles=40, iterations=1, result_mode='NEW') == {'FINISHED'}
+    assert made == [True]
+    for name, values in here.items():
+        np.testing.assert_array_equal(mesh_attribute(eroded.data, name, np.float32), values)
 
 
 def test_modal_timer_writes_the_result_when_done(small_island, atoll):
@@ -253,10 +273,20 @@ BAD = [
 ]
 
 
-def test_the_add_ons_counts_are_the_engines_limits(atoll):
-    assert erosion_job.MAX_PARTICLES_PER_ITERATION == atoll.LIMITS["particles_per_iteration"]
-    assert erosion_job.MAX_ITERATIONS == atoll.LIMITS["iterations"]
-    assert erosion_job.MAX_PARTICLES_PER_RUN == atoll.LIMITS["particles"]
+def test_the_counts_are_checked_against_the_engines_limits(atoll):
+    limits = atoll.LIMITS
+    check = atoll.erosion_spec.check_counts
+    check(limits["particles_per_iteration"], limits["particles"] // limits["particles_per_iteration"])
+    with pytest.raises(ValueError, match=f"at most {limits['particles_per_iteration']:,}$"):
+        check(limits["particles_per_iteration"] + 1, 1)
+    with pytest.raises(ValueError, match=f"at most {limits['iterations']:,}$"):
+        check(1, limits["iterations"] + 1)
+    with pytest.raises(ValueError, match=f"at most {limits['particles']:,} in one run"):
+        check(limits["particles_per_iteration"], limits["particles"] // limits["particles_per_iteration"] + 1)
+    # the sliders stop at the same limits
+    operator_props = bpy.ops.atoll.erode.get_rna_type().properties
+    assert operator_props["particles"].hard_max == limits["particles_per_iteration"]
+    assert operator_props["iterations"].hard_max == limits["iterations"]
 
 
 @pytest.mark.parametrize("damage, changes, message", BAD,
@@ -316,13 +346,73 @@ def test_any_mesh_is_sampled_from_above(atoll):
     assert {"erosion", "deposition"} <= set(plane.data.attributes.keys())
 
 
+def _evaluated_world(obj):
+    """World positions of the vertices of *obj*'s evaluated mesh (modifiers applied)."""
+    evaluated = obj.evaluated_get(bpy.context.evaluated_depsgraph_get())
+    mesh = evaluated.to_mesh()
+    co = np.zeros(len(mesh.vertices) * 3, dtype=np.float32)
+    mesh.vertices.foreach_get("co", co)
+    evaluated.to_mesh_clear()
+    m = np.array(obj.matrix_world)
+    return co.reshape(-1, 3).astype(np.float64) @ m[:3, :3].T + m[:3, 3]
+
+
+def _old_raycast_heights(context, obj, grid):
+    """The add-on's former sampling, kept as the reference: one BVHTree ray straight down per sample
+    of *grid*, in a Python loop, on the evaluated mesh in object space (NaN where nothing is hit)."""
+    from mathutils import Matrix, Vector
+    from mathutils.bvhtree import BVHTree
+
+    depsgraph = context.evaluated_depsgraph_get()
+    bvh = BVHTree.FromObject(obj, depsgraph)
+    matrix = Matrix(np.array(obj.matrix_world).tolist())
+    inverse = matrix.inverted()
+    direction = (inverse.to_3x3() @ Vector((0.0, 0.0, -1.0))).normalized()
+    z = _evaluated_world(obj)[:, 2]
+    top = float(z.max()) + max(1.0, 0.01 * float(z.max() - z.min()))
+    ny, nx = grid.shape
+    heights = np.full((ny, nx), np.nan)
+    for j in range(ny):
+        for i in range(nx):
+            start = inverse @ Vector((grid.origin[0] + grid.cell_size[0] * i, grid.origin[1] + grid.cell_size[1] * j,
+                                      top))
+            location = bvh.ray_cast(start, direction)[0]
+            if location is not None:
+                heights[j, i] = (matrix @ location).z
+    return heights
+
+
+def test_sampling_gives_the_heights_of_the_old_ray_cast_loop():
+    """A rotated, scaled, displaced and subdivided mesh (a modifier: the evaluated mesh counts)."""
+    plane = _plane("Hill", n=9)
+    co = np.zeros(len(plane.data.vertices) * 3, dtype=np.float32)
+    plane.data.vertices.foreach_get("co", co)
+    co = co.reshape(-1, 3)
+    co[:, 2] = 3.0 * np.sin(co[:, 0] / 3.0) * np.cos(co[:, 1] / 4.0)
+    plane.data.vertices.foreach_set("co", co.ravel())
+    plane.data.update()
+    plane.modifiers.new("Smooth", 'SUBSURF').levels = 1
+    plane.rotation_euler = (0.2, -0.1, 0.7)
+    plane.scale = (1.5, 0.8, 1.2)
+    plane.location = (120.0, -40.0, 5.0)
+    bpy.context.view_layer.update()
+    grid = erosion_build.read_terrain(bpy.context, plane, resolution=40)
+    assert grid.kind == 'SAMPLED' and max(grid.shape) == 40
+    old = _old_raycast_heights(bpy.context, plane, grid)
+    hit = ~np.isnan(old)
+    assert 0.3 * old.size < hit.sum() < old.size, "some samples lie outside the rotated outline"
+    np.testing.assert_allclose(grid.height[hit], old[hit], rtol=0, atol=1e-4)
+    # where the old loop met nothing, the lowest height of the evaluated mesh, as before
+    np.testing.assert_allclose(grid.height[~hit], _evaluated_world(plane)[:, 2].min(), rtol=0, atol=1e-5)
+
+
 def test_a_regular_grid_is_read_as_it_is(island, atoll):
-    grid = erosion_build.read_terrain(bpy.context, island, resolution=0, atoll=atoll)
+    grid = erosion_build.read_terrain(bpy.context, island, resolution=0)
     engine_grid = _api_inputs(island, atoll)
     assert grid.kind == 'GRID'
     assert grid.origin == engine_grid.origin and grid.cell_size == engine_grid.cell_size
     np.testing.assert_array_equal(grid.height, engine_grid.height)
-    resampled = erosion_build.read_terrain(bpy.context, island, resolution=32, atoll=atoll)
+    resampled = erosion_build.read_terrain(bpy.context, island, resolution=32)
     assert resampled.kind == 'SAMPLED' and max(resampled.shape) == 32
 
 
@@ -342,7 +432,7 @@ def test_water_level_comes_from_the_island(sketch_object):
 def test_flow_from_the_sketch_layers(small_island, sketch_object, atoll):
     assert bpy.ops.atoll.add_currents_layer() == {'FINISHED'}
     assert not bpy.ops.atoll.add_currents_layer.poll()
-    layer = sketch_object.data.layers[sketch.CURRENTS_LAYER]
+    layer = sketch_object.data.layers[atoll.sketch.CURRENTS_LAYER]
     current = np.array([[-300.0, -50.0, -5.0], [0.0, 0.0, -8.0], [300.0, 60.0, -5.0]])
     sketch.write_layer_strokes(layer.frames[0].drawing, [(current, False)], 1.0, 0)
     _activate(small_island)
@@ -353,18 +443,18 @@ def test_flow_from_the_sketch_layers(small_island, sketch_object, atoll):
     (stroke,) = flow["water"]["strokes"]
     np.testing.assert_allclose(stroke["points"], current, atol=1e-4)
     assert stroke["width"] == 80.0 and stroke["speed"] == 2.0
-    wind = sketch.read_flow_strokes(sketch_object, sketch.WIND_LAYER)
+    wind = sketch.read_flow_strokes(sketch_object, atoll.sketch.WIND_LAYER)
     assert len(flow["air"]["strokes"]) == len(wind) > 0
     np.testing.assert_allclose(flow["air"]["strokes"][0]["points"], wind[0], atol=1e-4)
     # the engine takes the same flow from the API
     assert atoll.resolve_erosion({"erosion": {"preset": "rain", "flow": flow}})["flow"]["water"]["kind"] == "strokes"
 
 
-def test_flow_none_and_a_short_stroke(small_island, sketch_object):
+def test_flow_none_and_a_short_stroke(small_island, sketch_object, atoll):
     assert bpy.ops.atoll.erode(particles=10, iterations=1, flow_source='NONE') == {'FINISHED'}
     flow = json.loads(small_island[erosion_build.EROSION_PROPERTY])["erosion"]["flow"]
     assert flow == {"air": {"kind": "none"}, "water": {"kind": "none"}}
-    drawing = sketch_object.data.layers[sketch.WIND_LAYER].frames[0].drawing
+    drawing = sketch_object.data.layers[atoll.sketch.WIND_LAYER].frames[0].drawing
     drawing.resize_strokes(sizes=[1], indices=[0])
     before = _snapshot()
     with pytest.raises(RuntimeError, match="Layer 'wind': stroke 0 has 1 point"):
@@ -382,12 +472,14 @@ def test_trajectories_become_a_curve(small_island):
 
 
 def test_presets_and_parameters(atoll):
-    items = {item.identifier: item for item in bpy.ops.atoll.erode.get_rna_type().properties["preset"].enum_items}
+    assert set(props.PRESET_NAMES) == set(atoll.EROSION_PRESETS), "the names the properties are defined with"
+    assert props.PRESET_DEFAULTS == atoll.erosion_spec.preset_values(atoll.erosion_preset(props.DEFAULT_EROSION_PRESET))
+    items = {identifier: (name, description) for identifier, name, description, _, _ in props.preset_items(None, None)}
     assert set(items) == set(atoll.EROSION_PRESETS)
-    for name in atoll.EROSION_PRESETS:
+    for name in atoll.EROSION_PRESETS:  # the engine is loaded: the menu shows its titles and descriptions
         preset = atoll.erosion_preset(name)
-        assert items[name].name == preset["title"]
-        assert preset["description"] in items[name].description
+        assert items[name][0] == preset["title"]
+        assert preset["description"] in items[name][1]
     settings = bpy.context.scene.atoll_erosion
     assert settings.preset == "rain"
     settings.preset = "coastal"  # the sidebar loads the preset's values
@@ -444,20 +536,22 @@ def test_poll_needs_a_mesh(sketch_object):
         bpy.ops.atoll.erode()
 
 
-def test_balance_text():
-    text = erosion_job.balance_text({"detached": 12.34, "deposited": 11.9, "suspended": 0.44, "lost": 0.0})
+def test_balance_text(atoll):
+    balance_text = atoll.erosion_spec.balance_text
+    text = balance_text({"detached": 12.34, "deposited": 11.9, "suspended": 0.44, "lost": 0.0})
     assert text == "Eroded 12.3 m³, deposited 11.9 m³, 0.44 m³ still in suspension"
-    assert "carried off" in erosion_job.balance_text({"detached": 1, "deposited": 0, "suspended": 0, "lost": 1})
+    assert "carried off" in balance_text({"detached": 1, "deposited": 0, "suspended": 0, "lost": 1})
 
 
 def test_the_scene_says_only_what_changed(atoll):
+    spec = atoll.erosion_spec
     preset = atoll.erosion_preset("rain")
-    values = {**erosion_job.preset_values(preset), "seed": 3}
-    scene = erosion_job.erosion_scene(values, preset, 0.0)
+    values = {**spec.preset_values(preset), "seed": 3}
+    scene = spec.erosion_scene(values, preset, 0.0)
     assert scene == {"erosion": {"preset": "rain", "particles": preset["erosion"]["particles"],
                                  "iterations": preset["erosion"]["iterations"], "seed": 3, "water_level": 0.0}}
     values["restitution"] = 0.3
-    scene = erosion_job.erosion_scene(values, preset, 0.0, overrides={"max_steps": 10, "particle": {"radius": 2.0}})
+    scene = spec.erosion_scene(values, preset, 0.0, overrides={"max_steps": 10, "particle": {"radius": 2.0}})
     assert scene["erosion"]["particle"] == {"restitution": 0.3, "radius": 2.0}
     assert scene["erosion"]["max_steps"] == 10
     assert atoll.resolve_erosion(scene)["erosion"]["particle"]["restitution"] == pytest.approx(0.3)
@@ -465,10 +559,10 @@ def test_the_scene_says_only_what_changed(atoll):
 
 def test_the_job_runs_synchronously_like_in_a_thread(atoll):
     h = np.linspace(0.0, 30.0, 24 * 24, dtype=np.float32).reshape(24, 24)
-    inputs = erosion_job.ErosionInputs(scene={"erosion": {"preset": "rain", "particles": 30, "iterations": 1}},
-                                       height=h, origin=(0.0, 0.0), cell_size=(10.0, 10.0))
-    here = erosion_job.ErosionJob(inputs, atoll).run()
-    threaded = erosion_job.ErosionJob(inputs, atoll).start()
+    inputs = atoll.erosion_spec.ErosionInputs(scene={"erosion": {"preset": "rain", "particles": 30, "iterations": 1}},
+                                              height=h, origin=(0.0, 0.0), cell_size=(10.0, 10.0))
+    here = atoll.jobs.ErosionJob(inputs).run()
+    threaded = atoll.jobs.ErosionJob(inputs).start()
     start = time.perf_counter()
     while not threaded.poll()[0]:
         assert time.perf_counter() - start < 60.0
@@ -502,6 +596,7 @@ class _FakeErode(_FakeOperator):
     _sync_from_scene = ops.ATOLL_OT_erode._sync_from_scene
     _plan = ops.ATOLL_OT_erode._plan
     _plan_or_report = ops.ATOLL_OT_erode._plan_or_report
+    _new_job = ops.ATOLL_OT_erode._new_job
     execute = ops.ATOLL_OT_erode.execute
     invoke = ops.ATOLL_OT_erode.invoke
     modal = ops.ATOLL_OT_erode.modal
@@ -547,14 +642,14 @@ def test_invoke_runs_the_job_modally(small_island, monkeypatch):
     assert status[-1] is None and "erosion" in small_island.data.attributes
 
 
-def test_invoke_reports_bad_input_before_starting(small_island, monkeypatch):
+def test_invoke_reports_bad_input_before_starting(small_island, monkeypatch, atoll):
     monkeypatch.setattr(ops, "has_event_loop", lambda context: True)
     context, status = _window_context(small_island)
     fake = _FakeErode(particles=0)
     assert fake.invoke(context, _event('NOTHING')) == {'CANCELLED'}
     assert fake.reports[0][0] == {'ERROR'} and "Particles per iteration is 0" in fake.reports[0][1]
     assert context.window_manager.handlers == [] and status == []
-    assert erosion_job.running_jobs() == []
+    assert atoll.jobs.running_jobs() == []
 
 
 def _rock(name="Rock"):

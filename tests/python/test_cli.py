@@ -69,3 +69,36 @@ def test_erode_a_mesh_and_erode_its_ply_again(tmp_path):
     second.write_text(missing)
     bad = subprocess.run([CLI, "erode", str(second), "-o", str(tmp_path / "c")], capture_output=True, text=True)
     assert bad.returncode != 0 and "nowhere.ply" in bad.stderr
+
+
+def test_the_same_scene_gives_the_same_files_byte_for_byte(tmp_path):
+    """Two runs write identical files, VDB headers included (their UUID comes from the content)."""
+    scene = {"erosion": {"preset": "coastal", "particles": 30, "iterations": 1, "terrain": {"cells": [24, 24, 12], "cell_size": 10.0}}}
+    (tmp_path / "s.json").write_text(json.dumps(scene))
+    for out in ("a", "b"):
+        subprocess.run([CLI, "erode", str(tmp_path / "s.json"), "-o", str(tmp_path / out)], check=True, capture_output=True)
+    names = sorted(p.name for p in (tmp_path / "a").iterdir())
+    assert "coastal.vdb" in names
+    for name in names:
+        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes(), name
+    # A different terrain gives a different UUID (bytes 21..56 of the header).
+    scene["erosion"]["terrain"]["cells"] = [28, 28, 12]
+    (tmp_path / "s.json").write_text(json.dumps(scene))
+    subprocess.run([CLI, "erode", str(tmp_path / "s.json"), "-o", str(tmp_path / "c")], check=True, capture_output=True)
+    assert (tmp_path / "a" / "coastal.vdb").read_bytes()[21:57] != (tmp_path / "c" / "coastal.vdb").read_bytes()[21:57]
+
+
+def test_run_runs_every_section_of_a_scene_in_order(tmp_path):
+    scene = json.loads(subprocess.run([CLI, "scene", "--default"], check=True, capture_output=True, text=True).stdout)
+    scene["island"]["grid"]["resolution"] = [48, 48]
+    scene["erosion"] = {"preset": "rain", "terrain": {"initial": "island"}, "particles": 100, "iterations": 1}
+    (tmp_path / "s.json").write_text(json.dumps(scene))
+    run = subprocess.run([CLI, "run", str(tmp_path / "s.json"), "-o", str(tmp_path / "out")], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    assert "ran 2 sections" in run.stdout
+    names = {p.name for p in (tmp_path / "out").iterdir()}
+    assert {"scene.exr", "scene.png", "scene.ply", "scene.scene.json", "scene.eroded.exr", "scene.eroded.ply"} <= names
+    scene["eroison"] = {}
+    (tmp_path / "bad.json").write_text(json.dumps(scene))
+    run = subprocess.run([CLI, "run", str(tmp_path / "bad.json"), "-o", str(tmp_path / "bad")], capture_output=True, text=True)
+    assert run.returncode == 2 and "eroison: unknown section" in run.stderr and not (tmp_path / "bad").exists()

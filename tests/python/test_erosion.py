@@ -1,10 +1,18 @@
 """Particle erosion through the Python API: the mass balance on every representation,
 determinism, errors, and the qualitative result the thesis describes for each preset (§5.6)."""
 
+import json
+import os
+import pickle
+import subprocess
+
 import numpy as np
 import pytest
 
 import atoll
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+CLI = os.environ.get("ATOLL_CLI", os.path.join(os.environ.get("ATOLL_BUILD_DIR", os.path.join(ROOT, "build")), "bin", "atoll"))
 
 
 def run(preset, **overrides):
@@ -268,7 +276,7 @@ def test_any_closed_mesh_erodes_in_place_keeping_its_topology(tmp_path):
     floor = (lift[:, 2] < lift[:, 2].min() + 1e-3) & (lift[:, :2] > lo).all(axis=1) & (lift[:, :2] < hi).all(axis=1)
     assert floor.sum() > 100 and moved[floor].max() == 0.0
     paths = atoll.write_erosion_outputs(r, tmp_path, "box")
-    assert set(paths) == {"ply"}
+    assert set(paths) == {"ply", "json"}
     header = open(paths["ply"], "rb").read(600)
     assert b"property float erosion" in header and b"property float deposition" in header
 
@@ -284,3 +292,33 @@ def test_bad_meshes_are_named():
     bad[3, 1] = np.nan
     with pytest.raises(ValueError, match="NaN"):
         atoll.erode({"erosion": {"preset": "rain", "terrain": {"representation": "mesh"}}}, mesh=(bad, faces))
+
+
+def test_python_writes_the_files_the_cli_writes(tmp_path):
+    """One writer: the same scene through atoll.erode + write_erosion_outputs and through
+    `atoll erode` gives the same bytes, file by file."""
+    scene = {"erosion": {"preset": "coastal", "particles": 20, "iterations": 1, "terrain": {"cells": [24, 24, 12], "cell_size": 10.0}}}
+    (tmp_path / "scene.json").write_text(json.dumps(scene))
+    py_paths = atoll.write_erosion_outputs(atoll.erode(scene), tmp_path / "py", "coastal")
+    subprocess.run([CLI, "erode", str(tmp_path / "scene.json"), "-o", str(tmp_path / "cli")], check=True, capture_output=True)
+    assert set(py_paths) == {"vdb", "ply", "json"}
+    for kind, path in py_paths.items():
+        other = tmp_path / "cli" / os.path.basename(path)
+        assert open(path, "rb").read() == other.read_bytes(), kind
+
+
+def test_the_result_is_the_engine_s_own_type_its_arrays_views_and_it_pickles():
+    r = run("rain", particles=50, iterations=1, terrain={"cells": [32, 32]})
+    assert type(r) is atoll.ErosionResult
+    assert np.shares_memory(r.height, r.height)  # a view of the result, not a fresh copy each time
+    assert r.height.base is not None and r.mesh_faces.dtype == np.int32
+    again = pickle.loads(pickle.dumps(r))
+    for name in ("height", "erosion", "deposition", "mesh_vertices", "mesh_faces"):
+        np.testing.assert_array_equal(getattr(again, name), getattr(r, name))
+    assert again.report == r.report and again.scene == r.scene and again.origin == r.origin
+    rebuilt = atoll.ErosionResult(preset=r.preset, representation=r.representation, report=r.report, scene=r.scene,
+                                  height=r.height, erosion=r.erosion, deposition=r.deposition, origin=r.origin,
+                                  cell_size=r.cell_size, mesh_vertices=r.mesh_vertices, mesh_faces=r.mesh_faces)
+    np.testing.assert_array_equal(rebuilt.height, r.height)
+    with pytest.raises(ValueError, match="hieght"):
+        atoll.ErosionResult(hieght=r.height)

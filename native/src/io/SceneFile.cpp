@@ -47,6 +47,13 @@ std::string sceneToJson(const Scene& scene, int indent) {
   return out.dump(indent);
 }
 
+std::string normalizedDocument(const SceneDocument& doc, int indent) {
+  json out = {{"schema", "atoll.scene"}, {"version", kSceneVersion}, {"seed", doc.seed.value_or(0)}};
+  for (const std::string& name : doc.present())
+    out[name] = name == "island" ? islandSectionJson(readIslandSection(doc.section(name))) : doc.section(name);
+  return out.dump(indent);
+}
+
 Scene defaultScene() {
   Scene scene;
   IslandSketch& s = scene.island;

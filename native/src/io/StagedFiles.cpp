@@ -24,7 +24,12 @@ StagedFiles::StagedFiles(std::string folder) : folder_(folder.empty() ? std::str
     if (!fs::is_directory(folder_, ec)) throw IoError("output folder '" + folder_ + "' exists and is not a folder");
     return;
   }
-  createdFolder_ = fs::create_directories(folder_, ec);
+  // The folders this creates, deepest first, so that a failed run removes each of them again.
+  for (fs::path p = fs::absolute(folder_, ec); !p.empty() && !fs::exists(p, ec); p = p.parent_path()) {
+    created_.push_back(p.string());
+    if (p == p.parent_path()) break;
+  }
+  fs::create_directories(folder_, ec);
   if (ec) throw IoError("cannot create output folder '" + folder_ + "': " + ec.message());
 }
 
@@ -32,7 +37,7 @@ StagedFiles::~StagedFiles() {
   if (committed_) return;
   std::error_code ec;
   for (const auto& [temporary, target] : files_) fs::remove(temporary, ec);
-  if (createdFolder_) fs::remove(folder_, ec);  // only if empty: never deletes what others wrote
+  for (const std::string& f : created_) fs::remove(f, ec);  // only if empty: never deletes what others wrote
 }
 
 std::string StagedFiles::target(const std::string& name) const { return (fs::path(folder_) / name).string(); }

@@ -24,6 +24,9 @@ Scene parseScene(const std::string& json);
 Scene loadScene(const std::string& path);
 /// @brief Serialises a scene to JSON text (every field written; stable key order).
 std::string sceneToJson(const Scene& scene, int indent = 2);
+/// @brief A document as JSON text with every field of its island section written (the section
+/// read and written back) and every other section as given; the current version.
+std::string normalizedDocument(const SceneDocument& document, int indent = 2);
 /// @brief The built-in default scene: a hand-drawn-looking atoll with a barrier reef,
 /// one wind stroke and a volcanic profile.
 Scene defaultScene();

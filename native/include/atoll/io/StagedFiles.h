@@ -32,7 +32,7 @@ public:
 
 private:
   std::string folder_;
-  bool createdFolder_ = false;
+  std::vector<std::string> created_;  ///< folders this created, deepest first
   bool committed_ = false;
   std::vector<std::pair<std::string, std::string>> files_;  // temporary, target
 };

@@ -1,0 +1,40 @@
+"""Typed view of the `atoll` package for editors and type checkers: the package loads its names
+lazily (PEP 562, see __init__.py), so they are re-exported here from the modules that define them."""
+
+from . import erosion, erosion_mesh, erosion_spec, files, island, island_surface, jobs, mesh_grid, regions, scene, sketch, terrain, worker
+
+from ._atoll import Cancelled as Cancelled
+from ._atoll import Job as Job
+from ._atoll import LIMITS as LIMITS
+from .erosion import EROSION_PRESETS as EROSION_PRESETS
+from .erosion import ErosionResult as ErosionResult
+from .erosion import erode as erode
+from .erosion import erosion_preset as erosion_preset
+from .erosion import resolve_erosion as resolve_erosion
+from .erosion import write_erosion_outputs as write_erosion_outputs
+from .island import Island as Island
+from .island import generate_island as generate_island
+from .island import heightfield_mesh as heightfield_mesh
+from .island import write_outputs as write_outputs
+from .regions import REGIONS as REGIONS
+from .regions import REGION_COLOURS as REGION_COLOURS
+from .regions import REGION_IDS as REGION_IDS
+from .regions import RESISTANCE_BANDS as RESISTANCE_BANDS
+from .regions import RING_REGIONS as RING_REGIONS
+from .scene import SCENE_SECTIONS as SCENE_SECTIONS
+from .scene import SCENE_VERSION as SCENE_VERSION
+from .scene import SceneError as SceneError
+from .scene import default_scene as default_scene
+from .scene import load_scene as load_scene
+from .scene import normalize_scene as normalize_scene
+from .scene import save_scene as save_scene
+from .scene import validate_scene as validate_scene
+from .terrain import sample_mesh_heights as sample_mesh_heights
+from .terrain import sky_exposure as sky_exposure
+from .terrain import vdb_summary as vdb_summary
+from .terrain import write_height_vdb as write_height_vdb
+
+__version__: str
+__all__: list[str]
+
+def native_loaded() -> bool: ...
