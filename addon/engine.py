@@ -28,9 +28,7 @@ def _load():
         # A legacy install of this add-on in a folder named `atoll` would shadow the
         # engine; recognise the engine by its API rather than by its name.
         if "generate_island" not in getattr(module, "__all__", ()):
-            raise ImportError(
-                f"the module found as 'atoll' ({getattr(module, '__file__', '?')}) "
-                "is not the Atoll engine")
+            raise ImportError(f"the module found as 'atoll' ({getattr(module, '__file__', '?')}) " "is not the Atoll engine")
         _atoll = module
     except Exception as err:  # ImportError, or a native library that fails to load
         _import_error = _python_mismatch() or f"{type(err).__name__}: {err}"
@@ -89,7 +87,8 @@ def get():
     if _atoll is None:
         raise EngineMissingError(
             "The Atoll engine (Python package 'atoll') is not installed: "
-            f"{_import_error}. Reinstall the Atoll extension for this platform.")
+            f"{_import_error}. Reinstall the Atoll extension for this platform."
+        )
     return _atoll
 
 

@@ -30,11 +30,11 @@ import numpy as np
 from . import engine, sketch
 from .scene_build import attribute_type
 
-ISLAND_SCENE_PROPERTY = "atoll_scene"          # the island's scene JSON (scene_build.SCENE_PROPERTY)
-EROSION_PROPERTY = "atoll_erosion"             # the scene dict of the run that made an object (JSON)
-REPORT_PROPERTY = "atoll_erosion_report"       # its mass balance (JSON)
-WATER_LEVEL_PROPERTY = "atoll_water_level"     # water level carried over to eroded objects [m]
-SOURCE_PROPERTY = "atoll_eroded_from"          # name of the object an eroded object came from
+ISLAND_SCENE_PROPERTY = "atoll_scene"  # the island's scene JSON (scene_build.SCENE_PROPERTY)
+EROSION_PROPERTY = "atoll_erosion"  # the scene dict of the run that made an object (JSON)
+REPORT_PROPERTY = "atoll_erosion_report"  # its mass balance (JSON)
+WATER_LEVEL_PROPERTY = "atoll_water_level"  # water level carried over to eroded objects [m]
+SOURCE_PROPERTY = "atoll_eroded_from"  # name of the object an eroded object came from
 VOLUME_MATERIAL_NAME = "Atoll Eroded Volume"
 _SUFFIX = {"NEW": " Eroded", "VOLUME": " Volume", "TRAJECTORIES": " Trajectories"}
 
@@ -46,6 +46,7 @@ class ErosionInputError(ValueError):
 # --------------------------------------------------------------------------------------
 # Reading the terrain
 # --------------------------------------------------------------------------------------
+
 
 def mesh_positions(mesh):
     """Vertex positions of a mesh in its own space, (n, 3) float64."""
@@ -66,11 +67,9 @@ def mesh_triangles(mesh):
 
 def check_mesh(obj):
     """Refuse meshes erosion cannot use; returns the world positions of the vertices."""
-    if obj is None or obj.type != 'MESH':
-        raise ErosionInputError(
-            f"'{getattr(obj, 'name', obj)}' is not a mesh: select an Atoll island or another mesh")
-    return engine.load().mesh_grid.surface_positions(mesh_positions(obj.data), obj.matrix_world,
-                                                    len(obj.data.polygons), obj.name)
+    if obj is None or obj.type != "MESH":
+        raise ErosionInputError(f"'{getattr(obj, 'name', obj)}' is not a mesh: select an Atoll island or another mesh")
+    return engine.load().mesh_grid.surface_positions(mesh_positions(obj.data), obj.matrix_world, len(obj.data.polygons), obj.name)
 
 
 def evaluated_triangles(context, obj):
@@ -134,26 +133,26 @@ def water_level_of(obj):
 # Flow
 # --------------------------------------------------------------------------------------
 
+
 def flow_overrides(context, values):
     """``(flow dict or None, note)`` for the chosen flow source. The note says what was read."""
     spec = engine.load().erosion_spec
-    source = values.get("flow_source", 'PRESET')
-    if source == 'PRESET':
+    source = values.get("flow_source", "PRESET")
+    if source == "PRESET":
         return None, ""
-    if source == 'NONE':
+    if source == "NONE":
         return spec.still_flow(), "still air and water"
-    if source == 'VDB':
+    if source == "VDB":
         if not values.get("vdb_path"):
             raise ErosionInputError("Flow from a VDB file: choose the file (VDB Flow File)")
         path = bpy.path.abspath(values["vdb_path"])
         grid = values.get("vdb_grid") or "vel"
-        medium = "air" if values.get("vdb_medium", 'WATER') == 'AIR' else "water"
+        medium = "air" if values.get("vdb_medium", "WATER") == "AIR" else "water"
         return spec.vdb_flow(path, grid, medium), f"{medium} from {os.path.basename(path)}:{grid}"
-    if source == 'SKETCH':
+    if source == "SKETCH":
         obj = sketch.find_flow_sketch(context)
         if obj is None:
-            raise ErosionInputError(
-                "Flow from the sketch: there is no Atoll Sketch with 'wind' or 'currents' layers")
+            raise ErosionInputError("Flow from the sketch: there is no Atoll Sketch with 'wind' or 'currents' layers")
         rules = sketch.layers()
         flow, notes = {}, []
         for layer, medium in ((rules.WIND_LAYER, "air"), (rules.CURRENTS_LAYER, "water")):
@@ -162,12 +161,15 @@ def flow_overrides(context, values):
             except ValueError as err:
                 raise ErosionInputError(f"Sketch '{obj.name}': {err}") from err
             if strokes:
-                flow[medium] = spec.strokes_flow(strokes, values.get("flow_width", 100.0),
-                                                 values.get("flow_speed", 5.0), values.get("flow_vertical_width", 0.0))
+                flow[medium] = spec.strokes_flow(
+                    strokes,
+                    values.get("flow_width", 100.0),
+                    values.get("flow_speed", 5.0),
+                    values.get("flow_vertical_width", 0.0),
+                )
                 notes.append(f"{medium}: {len(strokes)} '{layer}' stroke{'s' if len(strokes) != 1 else ''}")
         if not flow:
-            raise ErosionInputError(
-                f"Flow from the sketch: the layers 'wind' and 'currents' of '{obj.name}' have no strokes")
+            raise ErosionInputError(f"Flow from the sketch: the layers 'wind' and 'currents' of '{obj.name}' have no strokes")
         return flow, ", ".join(notes)
     raise ErosionInputError(f"Unknown flow source '{source}'")
 
@@ -176,15 +178,16 @@ def flow_overrides(context, values):
 # The plan
 # --------------------------------------------------------------------------------------
 
+
 @dataclass
 class ErosionPlan:
     """What one Erode will do, computed without touching bpy.data."""
 
-    inputs: object            # atoll.erosion_spec.ErosionInputs
+    inputs: object  # atoll.erosion_spec.ErosionInputs
     source_name: str
-    mode: str                 # 'REPLACE' or 'NEW'
-    grid: object              # atoll.mesh_grid.HeightGrid
-    representation: str       # what the resolved preset says
+    mode: str  # 'REPLACE' or 'NEW'
+    grid: object  # atoll.mesh_grid.HeightGrid
+    representation: str  # what the resolved preset says
     water_level: float
     show_trajectories: bool = False
     flow_note: str = ""
@@ -230,31 +233,42 @@ def plan_erosion(context, obj, values, export_folder="//atoll_export"):
     if not np.isfinite(water_level):
         raise ErosionInputError(f"Water level {water_level}: must be a finite height (m)")
     flow, note = flow_overrides(context, values)
-    scene = spec.erosion_scene(values, preset, water_level, flow=flow,
-                               overrides=spec.parse_overrides(values.get("overrides", "")))
+    scene = spec.erosion_scene(
+        values, preset, water_level, flow=flow, overrides=spec.parse_overrides(values.get("overrides", ""))
+    )
     folder = output_folder(context, export_folder)
     output = (folder, _file_stem(folder, obj.name))
-    if values.get("terrain") == 'MESH':
+    if values.get("terrain") == "MESH":
         vertices, faces = read_mesh_surface(obj)
         grid = atoll.mesh_grid.mesh_placeholder_grid(vertices)
         inputs = spec.ErosionInputs(scene=scene, output=output, mesh_vertices=vertices, mesh_faces=faces)
     else:
         grid = read_terrain(context, obj, values.get("resolution", 0))
-        inputs = spec.ErosionInputs(scene=scene, height=grid.height, origin=tuple(grid.origin),
-                                    cell_size=tuple(grid.cell_size), output=output)
+        inputs = spec.ErosionInputs(
+            scene=scene, height=grid.height, origin=tuple(grid.origin), cell_size=tuple(grid.cell_size), output=output
+        )
     try:
         resolved = atoll.resolve_erosion(scene)  # the engine's own validation of the parameters
     except ValueError as err:
         raise ErosionInputError(spec.explain_flow_error(err)) from err
     representation = (resolved.get("terrain") or {}).get("representation", "height_field")
-    return ErosionPlan(inputs=inputs, source_name=obj.name, mode=values.get("result_mode", 'REPLACE'),
-                       grid=grid, representation=representation, water_level=water_level,
-                       show_trajectories=bool(values.get("show_trajectories")), flow_note=note, resolved=resolved)
+    return ErosionPlan(
+        inputs=inputs,
+        source_name=obj.name,
+        mode=values.get("result_mode", "REPLACE"),
+        grid=grid,
+        representation=representation,
+        water_level=water_level,
+        show_trajectories=bool(values.get("show_trajectories")),
+        flow_note=note,
+        resolved=resolved,
+    )
 
 
 # --------------------------------------------------------------------------------------
 # Writing results
 # --------------------------------------------------------------------------------------
+
 
 def new_mesh(name, local_vertices, faces):
     """A mesh from (n, 3) positions and (m, k) faces (all with k corners)."""
@@ -272,15 +286,15 @@ def new_mesh(name, local_vertices, faces):
     return mesh
 
 
-def set_point_attribute(mesh, name, values, kind='FLOAT'):
+def set_point_attribute(mesh, name, values, kind="FLOAT"):
     """Create or overwrite a POINT attribute."""
     attribute = mesh.attributes.get(name)
-    if attribute is not None and (attribute.data_type != kind or attribute.domain != 'POINT'):
+    if attribute is not None and (attribute.data_type != kind or attribute.domain != "POINT"):
         mesh.attributes.remove(attribute)
         attribute = None
     if attribute is None:
-        attribute = mesh.attributes.new(name, kind, 'POINT')
-    dtype = np.int32 if kind == 'INT' else np.float32
+        attribute = mesh.attributes.new(name, kind, "POINT")
+    dtype = np.int32 if kind == "INT" else np.float32
     attribute.data.foreach_set("value", np.ascontiguousarray(values, dtype=dtype).ravel())
     return attribute
 
@@ -290,10 +304,15 @@ def _point_attributes(mesh):
     out = {}
     erosion_attributes = engine.get().erosion_mesh.EROSION_ATTRIBUTES
     for attribute in mesh.attributes:
-        if (attribute.domain != 'POINT' or attribute.name.startswith(".") or attribute.name == "position"
-                or attribute.name in erosion_attributes or attribute.data_type not in ('FLOAT', 'INT')):
+        if (
+            attribute.domain != "POINT"
+            or attribute.name.startswith(".")
+            or attribute.name == "position"
+            or attribute.name in erosion_attributes
+            or attribute.data_type not in ("FLOAT", "INT")
+        ):
             continue
-        values = np.zeros(len(attribute.data), dtype=np.int32 if attribute.data_type == 'INT' else np.float32)
+        values = np.zeros(len(attribute.data), dtype=np.int32 if attribute.data_type == "INT" else np.float32)
         attribute.data.foreach_get("value", values)
         out[attribute.name] = values
     return out
@@ -302,10 +321,15 @@ def _point_attributes(mesh):
 def prepare_result(plan, outcome, source_mesh=None):
     """The finished run as one mesh with attributes (``atoll.erosion_mesh.eroded_surface``), the
     source mesh's attributes carried over; no bpy.data writes. Raises ValueError."""
-    inherited = _point_attributes(source_mesh) if (source_mesh is not None and plan.grid.kind == 'GRID') else {}
+    inherited = _point_attributes(source_mesh) if (source_mesh is not None and plan.grid.kind == "GRID") else {}
     return engine.get().erosion_mesh.eroded_surface(
-        outcome.result, plan.grid, outcome.paths, inherited,
-        len(source_mesh.vertices) if source_mesh is not None else None, plan.show_trajectories)
+        outcome.result,
+        plan.grid,
+        outcome.paths,
+        inherited,
+        len(source_mesh.vertices) if source_mesh is not None else None,
+        plan.show_trajectories,
+    )
 
 
 def _volume_material():
@@ -335,11 +359,11 @@ def _volume_material():
 
 
 def _trajectory_curve(name, trajectories, bevel):
-    curve = bpy.data.curves.new(name, 'CURVE')
-    curve.dimensions = '3D'
+    curve = bpy.data.curves.new(name, "CURVE")
+    curve.dimensions = "3D"
     curve.bevel_depth = bevel
     for points in trajectories:
-        spline = curve.splines.new('POLY')
+        spline = curve.splines.new("POLY")
         spline.points.add(len(points) - 1)
         co = np.column_stack([points, np.ones(len(points))]).astype(np.float32)
         spline.points.foreach_set("co", co.ravel())
@@ -383,7 +407,7 @@ def apply_erosion(context, plan, prepared):
 
     scene = context.scene
     source = bpy.data.objects.get(plan.source_name)
-    if source is None or source.type != 'MESH':
+    if source is None or source.type != "MESH":
         raise ValueError(f"'{plan.source_name}' is gone: it was deleted while the erosion ran")
     grids = engine.get().mesh_grid
     m = grids.checked_matrix(source.matrix_world, source.name)
@@ -435,8 +459,8 @@ def apply_erosion(context, plan, prepared):
     collection = _collection_of(source, scene)
     scene_json = json.dumps(plan.inputs.scene)
     report_json = json.dumps(prepared.report, default=float)
-    if plan.mode == 'NEW':
-        target = _put(scene, collection, plan.source_name + _SUFFIX["NEW"], mesh, 'MESH', plan.source_name)
+    if plan.mode == "NEW":
+        target = _put(scene, collection, plan.source_name + _SUFFIX["NEW"], mesh, "MESH", plan.source_name)
         mesh.name = target.name
         target.matrix_world = source.matrix_world.copy()
         for other in context.selected_objects:
@@ -451,14 +475,12 @@ def apply_erosion(context, plan, prepared):
     target[WATER_LEVEL_PROPERTY] = float(plan.water_level)
     created = {"mesh": target, "volume": None, "trajectories": None}
     if volume is not None:
-        volume_object = _put(scene, collection, plan.source_name + _SUFFIX["VOLUME"], volume, 'VOLUME',
-                             plan.source_name)
+        volume_object = _put(scene, collection, plan.source_name + _SUFFIX["VOLUME"], volume, "VOLUME", plan.source_name)
         volume_object.matrix_world = Matrix.Identity(4)  # the VDB is in world coordinates
         volume_object[EROSION_PROPERTY] = scene_json
         created["volume"] = volume_object
     if curve is not None:
-        curve_object = _put(scene, collection, plan.source_name + _SUFFIX["TRAJECTORIES"], curve, 'CURVE',
-                            plan.source_name)
+        curve_object = _put(scene, collection, plan.source_name + _SUFFIX["TRAJECTORIES"], curve, "CURVE", plan.source_name)
         curve_object.matrix_world = Matrix.Identity(4)
         created["trajectories"] = curve_object
     return created

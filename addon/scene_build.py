@@ -23,12 +23,13 @@ SCENE_PROPERTY = "atoll_scene"
 
 def attribute_type(values):
     """Blender's attribute data type for per-vertex values: 'INT' for integers, else 'FLOAT'."""
-    return 'INT' if np.issubdtype(np.asarray(values).dtype, np.integer) else 'FLOAT'
+    return "INT" if np.issubdtype(np.asarray(values).dtype, np.integer) else "FLOAT"
 
 
 # --------------------------------------------------------------------------------------
 # Meshes
 # --------------------------------------------------------------------------------------
+
 
 def _mesh_from_arrays(name, coordinates, loop_vertices, loop_starts):
     mesh = bpy.data.meshes.new(name)
@@ -37,7 +38,7 @@ def _mesh_from_arrays(name, coordinates, loop_vertices, loop_starts):
     mesh.attributes["position"].data.foreach_set("vector", coordinates)
     mesh.loops.add(len(loop_vertices))
     corner_vert = mesh.attributes.get(".corner_vert")  # storage of loop.vertex_index since 4.0
-    if corner_vert is not None and corner_vert.data_type == 'INT' and corner_vert.domain == 'CORNER':
+    if corner_vert is not None and corner_vert.data_type == "INT" and corner_vert.domain == "CORNER":
         corner_vert.data.foreach_set("value", loop_vertices)
     else:
         mesh.loops.foreach_set("vertex_index", loop_vertices)
@@ -49,17 +50,15 @@ def _mesh_from_arrays(name, coordinates, loop_vertices, loop_starts):
 
 def _island_mesh(surface):
     quads = surface.quads
-    mesh = _mesh_from_arrays(ISLAND_NAME, surface.vertices.ravel(), quads.ravel(),
-                             np.arange(0, quads.size, 4, dtype=np.int32))
+    mesh = _mesh_from_arrays(ISLAND_NAME, surface.vertices.ravel(), quads.ravel(), np.arange(0, quads.size, 4, dtype=np.int32))
     for name, values in surface.attributes.items():
-        mesh.attributes.new(name, attribute_type(values), 'POINT').data.foreach_set("value", values)
+        mesh.attributes.new(name, attribute_type(values), "POINT").data.foreach_set("value", values)
     mesh.shade_smooth()
     return mesh
 
 
 def _water_mesh(surface):
-    return _mesh_from_arrays(WATER_NAME, surface.water_corners.ravel(),
-                             np.arange(4, dtype=np.int32), np.zeros(1, dtype=np.int32))
+    return _mesh_from_arrays(WATER_NAME, surface.water_corners.ravel(), np.arange(4, dtype=np.int32), np.zeros(1, dtype=np.int32))
 
 
 def ensure_collection(scene):
@@ -75,7 +74,7 @@ def ensure_collection(scene):
 def _put_mesh(scene, collection, name, mesh):
     """Give object *name* the new *mesh*; reuse the object, drop the old mesh if orphaned."""
     obj = bpy.data.objects.get(name)
-    if obj is not None and obj.type != 'MESH':
+    if obj is not None and obj.type != "MESH":
         obj.name = name + " (old)"
         obj = None
     if obj is None:
@@ -94,6 +93,7 @@ def _put_mesh(scene, collection, name, mesh):
 # --------------------------------------------------------------------------------------
 # Materials
 # --------------------------------------------------------------------------------------
+
 
 def _socket(sockets, identifier):
     for socket in sockets:
@@ -121,7 +121,7 @@ def _fresh_node_tree(name):
 
 def _attribute_node(tree, name, location):
     node = tree.nodes.new("ShaderNodeAttribute")
-    node.attribute_type = 'GEOMETRY'
+    node.attribute_type = "GEOMETRY"
     node.attribute_name = name
     node.label = f"Attribute '{name}'"
     node.location = location
@@ -144,17 +144,17 @@ def _math(tree, operation, location, a=None, b=None):
 # ``region`` label, which would show the grid's stair-steps at every band edge. Each band
 # of x̃ holds its region's colour and blends linearly into the next over 2 * BAND_BLEND.
 XTILDE_RAMP_MAX = 6.0  # the ramp reads x̃ / XTILDE_RAMP_MAX; the abyss colour holds from 5 on
-BAND_BLEND = 0.04      # half-width (in x̃) of the blend at each band edge
-ROCK_COLOUR = (0.24, 0.21, 0.17)       # bare rock on the island's steep or high ground
-VEGETATION_DEEP = (0.06, 0.14, 0.03)    # dense forest, mixed into the island green in patches
-CORAL_COLOUR = (0.95, 0.52, 0.50)      # live coral where it is thick in the photic zone
-SAND_NOISE_SCALE = 1.0 / 90.0          # 1/m: patches of vegetation, sand ripples, coral heads
+BAND_BLEND = 0.04  # half-width (in x̃) of the blend at each band edge
+ROCK_COLOUR = (0.24, 0.21, 0.17)  # bare rock on the island's steep or high ground
+VEGETATION_DEEP = (0.06, 0.14, 0.03)  # dense forest, mixed into the island green in patches
+CORAL_COLOUR = (0.95, 0.52, 0.50)  # live coral where it is thick in the photic zone
+SAND_NOISE_SCALE = 1.0 / 90.0  # 1/m: patches of vegetation, sand ripples, coral heads
 CORAL_NOISE_SCALE = 1.0 / 60.0
 
 # Water: a clear, slightly blue-green absorbing column (coefficients per metre of path).
 # The surface is a plane at the water level; a Solidify modifier gives it a bottom face
 # below the deepest ground, so that the volume lies between the surface and the seabed.
-WATER_ABSORPTION = (0.10, 0.025, 0.017)   # 1/m (red, green, blue)
+WATER_ABSORPTION = (0.10, 0.025, 0.017)  # 1/m (red, green, blue)
 WATER_DEEP_COLOUR = (0.008, 0.05, 0.16)  # radiance of a very deep column (in-scattering, faked)
 WATER_SLAB_MODIFIER = "Atoll Water Depth"
 
@@ -162,8 +162,15 @@ WATER_SLAB_MODIFIER = "Atoll Water Depth"
 def band_stops(crest_start=0.6):
     """The bands of x̃ as ``[(region, x̃ from, x̃ to), ...]`` (docs/regions.md)."""
     crest = 3.0 + min(max(float(crest_start), 0.0), 1.0)
-    return [("island", 0.0, 1.0), ("beach", 1.0, 2.0), ("lagoon", 2.0, 3.0), ("back_reef", 3.0, crest),
-            ("reef_crest", crest, 4.0), ("fore_reef", 4.0, 5.0), ("abyss", 5.0, XTILDE_RAMP_MAX)]
+    return [
+        ("island", 0.0, 1.0),
+        ("beach", 1.0, 2.0),
+        ("lagoon", 2.0, 3.0),
+        ("back_reef", 3.0, crest),
+        ("reef_crest", crest, 4.0),
+        ("fore_reef", 4.0, 5.0),
+        ("abyss", 5.0, XTILDE_RAMP_MAX),
+    ]
 
 
 def _ramp_stops(region_colours, crest_start):
@@ -186,14 +193,14 @@ def _colour_ramp(tree, location, stops, label):
     ramp = tree.nodes.new("ShaderNodeValToRGB")
     ramp.label = label
     ramp.location = location
-    ramp.color_ramp.interpolation = 'LINEAR'
+    ramp.color_ramp.interpolation = "LINEAR"
     elements = ramp.color_ramp.elements
     while len(elements) < len(stops):
         elements.new(1.0)
     # ascending assignments keep the elements in order (Blender re-sorts on every change)
-    for element, (position, _) in zip(elements, stops):
+    for element, (position, _) in zip(elements, stops, strict=False):
         element.position = position
-    for element, (_, colour) in zip(elements, stops):
+    for element, (_, colour) in zip(elements, stops, strict=False):
         element.color = colour
     return ramp
 
@@ -203,7 +210,7 @@ def _noise(tree, location, coordinates, scale, detail=3.0, label=""):
     node.location = location
     node.label = label
     if hasattr(node, "noise_dimensions"):
-        node.noise_dimensions = '3D'
+        node.noise_dimensions = "3D"
     tree.links.new(coordinates, node.inputs["Vector"])
     _set_input(node, "Scale", scale)
     _set_input(node, "Detail", detail)
@@ -228,7 +235,7 @@ def _mix(tree, location, label, factor, a, b):
 def _ranged(tree, location, value, from_min, from_max, to_min=0.0, to_max=1.0, label="", smooth=False):
     node = _map_range(tree, location, from_min, from_max, to_min, to_max, label=label)
     if smooth:
-        node.interpolation_type = 'SMOOTHSTEP'
+        node.interpolation_type = "SMOOTHSTEP"
     tree.links.new(value, node.inputs["Value"])
     return node.outputs["Result"]
 
@@ -262,7 +269,7 @@ def build_island_material(region_names, region_colours, water_level, photic_dept
 
     # x̃ -> band colour
     xtilde = _attribute_node(tree, "xtilde", (-1200, 400)).outputs["Fac"]
-    fac = _math(tree, 'DIVIDE', (-1000, 400), xtilde, XTILDE_RAMP_MAX)
+    fac = _math(tree, "DIVIDE", (-1000, 400), xtilde, XTILDE_RAMP_MAX)
     ramp = _colour_ramp(tree, (-800, 400), _ramp_stops(region_colours, crest_start), "Band colours")
     links.new(fac.outputs["Value"], ramp.inputs["Fac"])
 
@@ -272,7 +279,7 @@ def build_island_material(region_names, region_colours, water_level, photic_dept
     patches = _noise(tree, (-1200, 100), coordinates.outputs["Object"], SAND_NOISE_SCALE, 1.5, "Patches")
     variation = _ranged(tree, (-1000, 100), patches.outputs["Fac"], 0.3, 0.7, 0.84, 1.06, "Variation")
     varied = tree.nodes.new("ShaderNodeVectorMath")
-    varied.operation = 'SCALE'
+    varied.operation = "SCALE"
     varied.label = "Varied colour"
     varied.location = (-500, 300)
     links.new(ramp.outputs["Color"], varied.inputs[0])
@@ -283,20 +290,32 @@ def build_island_material(region_names, region_colours, water_level, photic_dept
     # display-only Z scale does not change it) and near the summit
     land = _ranged(tree, (-1000, -100), xtilde, 0.92, 1.0, 1.0, 0.0, "On the island")
     forest = _ranged(tree, (-1000, -250), patches.outputs["Fac"], 0.3, 0.6, 0.75, 0.1, "Forest patches")
-    dense = _math(tree, 'MULTIPLY', (-800, -200), land, forest)
+    dense = _math(tree, "MULTIPLY", (-800, -200), land, forest)
     colour = _mix(tree, (-300, 300), "Vegetation", dense.outputs["Value"], colour, VEGETATION_DEEP)
     normal_z = tree.nodes.new("ShaderNodeSeparateXYZ")
     normal_z.location = (-1200, -400)
     links.new(coordinates.outputs["Normal"], normal_z.inputs["Vector"])
     steep = _ranged(tree, (-1000, -400), normal_z.outputs["Z"], 0.8, 0.5, label="Steep", smooth=True)
-    steep = _math(tree, 'MULTIPLY', (-900, -450), steep, _ranged(
-        tree, (-1100, -550), patches.outputs["Fac"], 0.35, 0.6, 0.3, 1.0, "Rock patches")).outputs["Value"]
+    steep = _math(
+        tree,
+        "MULTIPLY",
+        (-900, -450),
+        steep,
+        _ranged(tree, (-1100, -550), patches.outputs["Fac"], 0.35, 0.6, 0.3, 1.0, "Rock patches"),
+    ).outputs["Value"]
     height = _attribute_node(tree, "height", (-1400, -700)).outputs["Fac"]
     top = float(peak) if peak is not None and peak > water_level else water_level + 1.0
-    high = _ranged(tree, (-1000, -600), height, water_level + 0.8 * (top - water_level),
-                   water_level + 1.0 * (top - water_level), label="High ground", smooth=True)
-    rocky = _math(tree, 'MAXIMUM', (-800, -450), steep, high)
-    rock = _math(tree, 'MULTIPLY', (-600, -300), rocky.outputs["Value"], land)
+    high = _ranged(
+        tree,
+        (-1000, -600),
+        height,
+        water_level + 0.8 * (top - water_level),
+        water_level + 1.0 * (top - water_level),
+        label="High ground",
+        smooth=True,
+    )
+    rocky = _math(tree, "MAXIMUM", (-800, -450), steep, high)
+    rock = _math(tree, "MULTIPLY", (-600, -300), rocky.outputs["Value"], land)
     colour = _mix(tree, (-100, 300), "Rock", rock.outputs["Value"], colour, ROCK_COLOUR)
 
     # depth below the water level (negative on land)
@@ -304,7 +323,7 @@ def build_island_material(region_names, region_colours, water_level, photic_dept
     level.label = level.name = "Water Level"
     level.location = (-1400, -900)
     level.outputs[0].default_value = water_level
-    depth = _math(tree, 'SUBTRACT', (-1200, -900), level.outputs[0], height).outputs["Value"]
+    depth = _math(tree, "SUBTRACT", (-1200, -900), level.outputs[0], height).outputs["Value"]
 
     # live coral: thick coral within the photic zone, in patches, brighter and pinker
     coral = _attribute_node(tree, "coral", (-1400, -1100)).outputs["Fac"]
@@ -312,8 +331,8 @@ def build_island_material(region_names, region_colours, water_level, photic_dept
     photic = _ranged(tree, (-1000, -1300), depth, 0.0, 0.5 * photic_depth, 1.0, 0.0, "Photic zone", smooth=True)
     heads = _noise(tree, (-1000, -1500), coordinates.outputs["Object"], CORAL_NOISE_SCALE, 1.0, "Coral heads")
     patchy = _ranged(tree, (-800, -1500), heads.outputs["Fac"], 0.4, 0.62, 0.35, 1.0, "Coral patches")
-    live = _math(tree, 'MULTIPLY', (-800, -1200), thick, photic)
-    live = _math(tree, 'MULTIPLY', (-600, -1200), live.outputs["Value"], patchy)
+    live = _math(tree, "MULTIPLY", (-800, -1200), thick, photic)
+    live = _math(tree, "MULTIPLY", (-600, -1200), live.outputs["Value"], patchy)
     colour = _mix(tree, (100, 300), "Live coral", live.outputs["Value"], colour, CORAL_COLOUR)
 
     # deeper ground fades towards the deep-sea colour
@@ -336,7 +355,7 @@ def _map_range(tree, location, from_min, from_max, to_min, to_max, label=""):
 
 def _mix_colour(tree, location, label):
     node = tree.nodes.new("ShaderNodeMix")
-    node.data_type = 'RGBA'
+    node.data_type = "RGBA"
     node.location = location
     node.label = label
     return node
@@ -355,11 +374,10 @@ def water_volume_settings(vertical_scale=1.0):
     sigma = [a / scale for a in WATER_ABSORPTION]
     density = max(sigma)
     absorption_colour = tuple(1.0 - s / density for s in sigma)
-    glow = [s * c for s, c in zip(sigma, WATER_DEEP_COLOUR)]
+    glow = [s * c for s, c in zip(sigma, WATER_DEEP_COLOUR, strict=False)]
     strength = max(glow)
     glow_colour = tuple(g / strength for g in glow) if strength > 0 else (0.0, 0.0, 0.0)
-    return {"absorption_colour": absorption_colour, "density": density,
-            "glow_colour": glow_colour, "glow_strength": strength}
+    return {"absorption_colour": absorption_colour, "density": density, "glow_colour": glow_colour, "glow_strength": strength}
 
 
 def set_water_vertical_scale(material, vertical_scale):
@@ -417,7 +435,7 @@ def build_water_material(vertical_scale=1.0, water_level=0.0, thickness=1.0):
     surface_level.label = surface_level.name = "Below the Surface"
     surface_level.location = (-400, -500)
     surface_level.outputs[0].default_value = water_level - 0.01 * max(thickness, 1e-3)
-    bottom = _math(tree, 'LESS_THAN', (-200, -300), position.outputs["Z"], surface_level.outputs[0])
+    bottom = _math(tree, "LESS_THAN", (-200, -300), position.outputs["Z"], surface_level.outputs[0])
     bottom.label = "Slab bottom or side"
     black = tree.nodes.new("ShaderNodeBsdfDiffuse")
     black.location = (0, -450)
@@ -449,10 +467,10 @@ def build_water_material(vertical_scale=1.0, water_level=0.0, thickness=1.0):
 def _water_slab(water, prepared):
     """Solidify the water plane downwards into a closed slab below the deepest ground."""
     modifier = water.modifiers.get(WATER_SLAB_MODIFIER)
-    if modifier is None or modifier.type != 'SOLIDIFY':
+    if modifier is None or modifier.type != "SOLIDIFY":
         if modifier is not None:
             water.modifiers.remove(modifier)
-        modifier = water.modifiers.new(WATER_SLAB_MODIFIER, 'SOLIDIFY')
+        modifier = water.modifiers.new(WATER_SLAB_MODIFIER, "SOLIDIFY")
     modifier.thickness = prepared.water_depth
     modifier.offset = -1.0  # below the surface (the plane's normal is +Z)
     # No rim faces: the sides lie a grid size beyond the terrain, where no light arrives
@@ -480,11 +498,17 @@ def build(scene, prepared, region_names, region_colours, island_scene):
         for name in (ISLAND_MATERIAL_NAME, WATER_MATERIAL_NAME):
             if bpy.data.materials.get(name) is None:
                 new_materials.append(bpy.data.materials.new(name))
-        island_mesh.materials.append(build_island_material(
-            region_names, region_colours, prepared.water_level, prepared.photic_depth,
-            crest_start=prepared.crest_start, peak=prepared.peak))
-        water_mesh.materials.append(build_water_material(
-            water_level=prepared.water_level, thickness=prepared.water_depth))
+        island_mesh.materials.append(
+            build_island_material(
+                region_names,
+                region_colours,
+                prepared.water_level,
+                prepared.photic_depth,
+                crest_start=prepared.crest_start,
+                peak=prepared.peak,
+            )
+        )
+        water_mesh.materials.append(build_water_material(water_level=prepared.water_level, thickness=prepared.water_depth))
     except Exception:
         for mesh in new_meshes:
             bpy.data.meshes.remove(mesh)

@@ -20,8 +20,7 @@ SKETCH_NAME = "Atoll Sketch"
 OBJECT_TYPE = "GREASEPENCIL"
 
 # Region whose colour a ring layer's strokes take in the viewport.
-_RING_COLOUR_REGION = {"island": "island", "beach": "beach", "lagoon": "lagoon",
-                       "reef": "reef_crest", "abyss": "abyss"}
+_RING_COLOUR_REGION = {"island": "island", "beach": "beach", "lagoon": "lagoon", "reef": "reef_crest", "abyss": "abyss"}
 _PROFILE_COLOUR = (0.9, 0.3, 0.1)
 _WIND_COLOUR = (0.85, 0.9, 1.0)
 _CURRENTS_COLOUR = (0.1, 0.55, 0.95)
@@ -39,6 +38,7 @@ def layers():
 # --------------------------------------------------------------------------------------
 # Version-tolerant access to Grease Pencil v3 data
 # --------------------------------------------------------------------------------------
+
 
 def grease_pencil_collection_name(data=None):
     """Name of the ``bpy.data`` collection holding Grease Pencil v3 data-blocks.
@@ -91,7 +91,7 @@ def _layer_to_world(obj, layer):
     if parent is not None:  # as Blender's Layer::to_world_space
         parent_to_world = parent.matrix_world
         bone_name = getattr(layer, "parent_bone", "")
-        if bone_name and parent.type == 'ARMATURE' and parent.pose is not None:
+        if bone_name and parent.type == "ARMATURE" and parent.pose is not None:
             bone = parent.pose.bones.get(bone_name)
             if bone is not None:
                 parent_to_world = parent_to_world @ bone.matrix
@@ -112,7 +112,7 @@ def _layer_drawing(layer, frame_number):
 def read_drawing_strokes(drawing):
     """Strokes of a drawing in its own space: a list of ``(points (n, 3) float64, cyclic)``."""
     # An empty drawing reports len(curve_offsets) == 1 but holds no offsets.
-    n_strokes = drawing.attributes.domain_size('CURVE')
+    n_strokes = drawing.attributes.domain_size("CURVE")
     if n_strokes <= 0:
         return []
     offsets = np.zeros(n_strokes + 1, dtype=np.int32)
@@ -127,7 +127,7 @@ def read_drawing_strokes(drawing):
     cyclic_attribute = drawing.attributes.get("cyclic")
     if cyclic_attribute is not None:
         cyclic_attribute.data.foreach_get("value", cyclic)
-    return [(points[offsets[k]:offsets[k + 1]], bool(cyclic[k])) for k in range(n_strokes)]
+    return [(points[offsets[k] : offsets[k + 1]], bool(cyclic[k])) for k in range(n_strokes)]
 
 
 def read_layer_strokes(obj, layer_name, frame_number=None):
@@ -154,7 +154,8 @@ def read_sketch(obj, frame_number=None):
     if not is_sketch_candidate(obj):
         raise SketchError(
             f"'{getattr(obj, 'name', obj)}' is not a grease-pencil object; "
-            "select the Atoll Sketch or create one with New Island Sketch")
+            "select the Atoll Sketch or create one with New Island Sketch"
+        )
     rules = layers()
     return rules.sketch_data(read_layers(obj, rules.SKETCH_LAYERS, frame_number))
 
@@ -168,6 +169,7 @@ def scene_from_sketch(obj, values, base_scene, frame_number=None):
 # Creating the default sketch
 # --------------------------------------------------------------------------------------
 
+
 def _sketch_material(name, colour):
     material = bpy.data.materials.get(name)
     if material is None or not material.is_grease_pencil:
@@ -180,7 +182,7 @@ def _sketch_material(name, colour):
 
 def write_layer_strokes(drawing, strokes, radius, material_index):
     """Replace a drawing's strokes with *strokes* (list of ``(points (n, 3), cyclic)``)."""
-    if drawing.attributes.domain_size('CURVE') > 0:
+    if drawing.attributes.domain_size("CURVE") > 0:
         drawing.remove_strokes()
     if not strokes:
         return
@@ -191,7 +193,7 @@ def write_layer_strokes(drawing, strokes, radius, material_index):
         stroke = drawing.strokes[index]
         stroke.cyclic = cyclic
         stroke.material_index = material_index
-    radii = drawing.attributes.get("radius") or drawing.attributes.new("radius", 'FLOAT', 'POINT')
+    radii = drawing.attributes.get("radius") or drawing.attributes.new("radius", "FLOAT", "POINT")
     radii.data.foreach_set("value", np.full(len(positions), radius, dtype=np.float32))
     drawing.tag_positions_changed()
 
@@ -211,8 +213,7 @@ def create_sketch(scene, region_colours, collection, name=SKETCH_NAME, frame_num
     data = grease_pencil_collection().new(name)
     obj = bpy.data.objects.new(name, data)
     collection.objects.link(obj)
-    colours = {layer: region_colours.get(_RING_COLOUR_REGION[layer], (0.5, 0.5, 0.5))
-               for layer in rules.RING_LAYERS}
+    colours = {layer: region_colours.get(_RING_COLOUR_REGION[layer], (0.5, 0.5, 0.5)) for layer in rules.RING_LAYERS}
     colours[rules.PROFILE_LAYER] = _PROFILE_COLOUR
     colours[rules.WIND_LAYER] = _WIND_COLOUR
     for index, layer_name in enumerate(rules.SKETCH_LAYERS):
@@ -236,6 +237,7 @@ def layer_point_counts(obj):
 # --------------------------------------------------------------------------------------
 # Flow strokes (erosion): wind and currents as 3D world-space polylines
 # --------------------------------------------------------------------------------------
+
 
 def find_flow_sketch(context):
     """The grease-pencil object whose ``wind``/``currents`` layers guide erosion: the object

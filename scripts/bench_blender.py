@@ -37,8 +37,10 @@ def main():
             times.append(time.perf_counter() - t0)
         mesh = bpy.data.objects["Atoll Island"].data
         assert len(mesh.vertices) == resolution * resolution
-        print(f"round trip {resolution}x{resolution}: median {1000 * statistics.median(times[1:]):.1f} ms "
-              f"(min {1000 * min(times[1:]):.1f}, {args.runs} runs, {len(mesh.attributes)} attributes)")
+        print(
+            f"round trip {resolution}x{resolution}: median {1000 * statistics.median(times[1:]):.1f} ms "
+            f"(min {1000 * min(times[1:]):.1f}, {args.runs} runs, {len(mesh.attributes)} attributes)"
+        )
     addon.unregister()
 
 

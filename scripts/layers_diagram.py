@@ -2,7 +2,7 @@
 """Draws the engine's layers as the build declares them (the atoll_layer() calls of
 native/CMakeLists.txt) into docs/images/layers.svg and .png, with graphviz's ``dot``.
 
-    python3 scripts/layers_diagram.py
+    python3 scripts/layers_diagram.py      # needs graphviz (Debian: apt-get install graphviz)
 """
 
 import re
@@ -49,8 +49,11 @@ def dot_source(graph):
                 below(u, seen)
         return seen
 
-    lines = ["digraph layers {", '  rankdir=BT; node [shape=box, style="rounded,filled", fillcolor="#eef5f8", fontname="Helvetica"];',
-             '  edge [color="#557788"];']
+    lines = [
+        "digraph layers {",
+        '  rankdir=BT; node [shape=box, style="rounded,filled", fillcolor="#eef5f8", fontname="Helvetica"];',
+        '  edge [color="#557788"];',
+    ]
     for n in graph:
         label = n + "/\\n" + WHAT.get(n, "").replace("\n", "\\n")
         lines.append(f'  "{n}" [label="{label}"];')

@@ -20,8 +20,13 @@ STUB = ROOT / "python" / "atoll" / "_atoll.pyi"
 
 def generate() -> str:
     with tempfile.TemporaryDirectory() as tmp:
-        subprocess.run([sys.executable, "-m", "pybind11_stubgen", "atoll._atoll", "-o", tmp, "--numpy-array-wrap-with-annotated"],
-                       check=True, capture_output=True, text=True, env=dict(os.environ))
+        subprocess.run(
+            [sys.executable, "-m", "pybind11_stubgen", "atoll._atoll", "-o", tmp, "--numpy-array-wrap-with-annotated"],
+            check=True,
+            capture_output=True,
+            text=True,
+            env=dict(os.environ),
+        )
         return (Path(tmp) / "atoll" / "_atoll.pyi").read_text()
 
 

@@ -33,16 +33,16 @@ import numpy as np  # noqa: E402
 from mathutils import Vector  # noqa: E402
 
 CAMERA_ELEVATION_DEG = 35.0
-CAMERA_AZIMUTH_DEG = -45.0   # direction from the island to the camera: south-east (+X east, +Y north)
+CAMERA_AZIMUTH_DEG = -45.0  # direction from the island to the camera: south-east (+X east, +Y north)
 CAMERA_LENS_MM = 40.0
 SUN_ELEVATION_DEG = 35.0
-SUN_AZIMUTH_DEG = -150.0     # direction from the island to the sun: south-south-west (side light)
-SUN_ANGLE_DEG = 4.0          # apparent size of the sun: soft shadow edges
+SUN_AZIMUTH_DEG = -150.0  # direction from the island to the sun: south-south-west (side light)
+SUN_ANGLE_DEG = 4.0  # apparent size of the sun: soft shadow edges
 SUN_STRENGTH = 4.0
 SKY_STRENGTH = 0.25
-FRAME_MARGIN = 1.2           # the framed radius, in reef-ring radii
+FRAME_MARGIN = 1.2  # the framed radius, in reef-ring radii
 DEFAULT_Z_SCALE = 3.0
-EXPOSURE = 0.35              # stops, with the Standard view transform
+EXPOSURE = 0.35  # stops, with the Standard view transform
 
 
 def reset_file():
@@ -53,6 +53,7 @@ def reset_file():
 def register_addon():
     """Register the add-on from this checkout (imported as the package `addon`)."""
     import addon
+
     addon.register()
     return addon
 
@@ -62,7 +63,7 @@ def build_island(scene_file=None, resolution=256):
     from addon import engine, scene_build, sketch
     from addon.ui import props
 
-    if bpy.ops.atoll.new_island_sketch() != {'FINISHED'}:
+    if bpy.ops.atoll.new_island_sketch() != {"FINISHED"}:
         raise RuntimeError("New Island Sketch failed")
     sketch_object = bpy.context.active_object
     settings = bpy.context.scene.atoll
@@ -77,7 +78,7 @@ def build_island(scene_file=None, resolution=256):
         for name, value in props.scene_defaults(scene).items():
             setattr(settings, name, value)
     settings.resolution = resolution
-    if bpy.ops.atoll.island_from_sketch() != {'FINISHED'}:
+    if bpy.ops.atoll.island_from_sketch() != {"FINISHED"}:
         raise RuntimeError("Island from Sketch failed")
     sketch_object.hide_viewport = True
     sketch_object.hide_render = True
@@ -86,13 +87,13 @@ def build_island(scene_file=None, resolution=256):
 
 def _direction(elevation_deg, azimuth_deg):
     elevation, azimuth = math.radians(elevation_deg), math.radians(azimuth_deg)
-    return Vector((math.cos(elevation) * math.cos(azimuth), math.cos(elevation) * math.sin(azimuth),
-                   math.sin(elevation)))
+    return Vector((math.cos(elevation) * math.cos(azimuth), math.cos(elevation) * math.sin(azimuth), math.sin(elevation)))
 
 
 def set_z_scale(island, z_scale):
     """Display-only vertical exaggeration: scales the island and water objects, not the data."""
     from addon import scene_build
+
     island.scale.z = z_scale
     water = bpy.data.objects.get(scene_build.WATER_NAME)
     if water is not None:
@@ -106,6 +107,7 @@ def reef_frame(island):
     """(centre, points to frame) in world space: the reef ring widened by FRAME_MARGIN,
     and the island's summit."""
     from addon import engine, scene_build
+
     scene = scene_build.stored_scene(island)
     cx, cy = engine.get().sketch.scene_centre(scene)
     rings = {ring["region"]: np.asarray(ring["points"], dtype=np.float64) for ring in scene["island"]["rings"]}
@@ -119,18 +121,25 @@ def reef_frame(island):
     return Vector((cx, cy, level)), points
 
 
-def add_camera(scene, centre, points, elevation_deg=CAMERA_ELEVATION_DEG, azimuth_deg=CAMERA_AZIMUTH_DEG,
-               lens=CAMERA_LENS_MM, name="Atoll Camera"):
+def add_camera(
+    scene,
+    centre,
+    points,
+    elevation_deg=CAMERA_ELEVATION_DEG,
+    azimuth_deg=CAMERA_AZIMUTH_DEG,
+    lens=CAMERA_LENS_MM,
+    name="Atoll Camera",
+):
     """A perspective camera looking down from (elevation, azimuth) towards *centre*, placed
     so that every one of *points* is in the picture."""
     data = bpy.data.cameras.new(name)
     data.lens = lens
-    data.sensor_fit = 'AUTO'
+    data.sensor_fit = "AUTO"
     camera = bpy.data.objects.new(name, data)
     scene.collection.objects.link(camera)
     scene.camera = camera
     direction = _direction(elevation_deg, azimuth_deg)
-    camera.rotation_euler = (-direction).to_track_quat('-Z', 'Y').to_euler()
+    camera.rotation_euler = (-direction).to_track_quat("-Z", "Y").to_euler()
     bpy.context.view_layer.update()
     # camera_fit_coords: where the camera, so turned, just sees all points; then 5 % farther back
     flat = [c for p in points for c in p]
@@ -144,13 +153,12 @@ def add_camera(scene, centre, points, elevation_deg=CAMERA_ELEVATION_DEG, azimut
     return camera
 
 
-def add_sun(scene, elevation_deg=SUN_ELEVATION_DEG, azimuth_deg=SUN_AZIMUTH_DEG, strength=SUN_STRENGTH,
-            angle_deg=SUN_ANGLE_DEG):
-    data = bpy.data.lights.new("Atoll Sun", 'SUN')
+def add_sun(scene, elevation_deg=SUN_ELEVATION_DEG, azimuth_deg=SUN_AZIMUTH_DEG, strength=SUN_STRENGTH, angle_deg=SUN_ANGLE_DEG):
+    data = bpy.data.lights.new("Atoll Sun", "SUN")
     data.energy = strength
     data.angle = math.radians(angle_deg)
     sun = bpy.data.objects.new("Atoll Sun", data)
-    sun.rotation_euler = (-_direction(elevation_deg, azimuth_deg)).to_track_quat('-Z', 'Y').to_euler()
+    sun.rotation_euler = (-_direction(elevation_deg, azimuth_deg)).to_track_quat("-Z", "Y").to_euler()
     scene.collection.objects.link(sun)
     return sun
 
@@ -203,8 +211,8 @@ def add_sky(scene, sun_elevation_deg=SUN_ELEVATION_DEG, sun_azimuth_deg=SUN_AZIM
 
 
 def colour_management(scene):
-    scene.view_settings.view_transform = 'Standard'  # keeps the lagoon's turquoise saturated
-    scene.view_settings.look = 'None'
+    scene.view_settings.view_transform = "Standard"  # keeps the lagoon's turquoise saturated
+    scene.view_settings.look = "None"
     scene.view_settings.exposure = EXPOSURE
 
 
@@ -226,9 +234,9 @@ def stage(island, width, height, z_scale=DEFAULT_Z_SCALE):
 def render(out, samples=16, denoise=True):
     """Render the current scene with Cycles on the CPU into the PNG *out*; returns its absolute path."""
     scene = bpy.context.scene
-    scene.render.engine = 'CYCLES'
+    scene.render.engine = "CYCLES"
     cycles = scene.cycles
-    cycles.device = 'CPU'
+    cycles.device = "CPU"
     cycles.samples = samples
     cycles.use_adaptive_sampling = False
     cycles.max_bounces = 4
@@ -243,15 +251,16 @@ def render(out, samples=16, denoise=True):
     cycles.caustics_refractive = False
     try:
         import _cycles
+
         denoise = denoise and bool(getattr(_cycles, "with_openimagedenoise", False))
     except ImportError:
         denoise = False
     cycles.use_denoising = denoise
     if denoise:
-        cycles.denoiser = 'OPENIMAGEDENOISE'
-    scene.render.image_settings.file_format = 'PNG'
-    scene.render.image_settings.color_mode = 'RGB'
-    scene.render.image_settings.color_depth = '8'
+        cycles.denoiser = "OPENIMAGEDENOISE"
+    scene.render.image_settings.file_format = "PNG"
+    scene.render.image_settings.color_mode = "RGB"
+    scene.render.image_settings.color_depth = "8"
     scene.render.image_settings.compression = 100
     scene.render.dither_intensity = 0.0  # dither noise would double the PNG's size
     path = os.path.abspath(out)
@@ -271,16 +280,23 @@ def render(out, samples=16, denoise=True):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--out", default=os.path.join(ROOT, "output", "island_render.png"),
-                        help="PNG to write (default: output/island_render.png)")
+    parser.add_argument(
+        "--out",
+        default=os.path.join(ROOT, "output", "island_render.png"),
+        help="PNG to write (default: output/island_render.png)",
+    )
     parser.add_argument("--scene", help="atoll scene file (JSON) to sketch instead of the default island")
     parser.add_argument("--resolution", type=int, default=256, help="height-field samples per side")
     parser.add_argument("--samples", type=int, default=16, help="Cycles samples per pixel")
     parser.add_argument("--width", type=int, default=960)
     parser.add_argument("--height", type=int, default=540)
-    parser.add_argument("--z-scale", type=float, default=DEFAULT_Z_SCALE,
-                        help="display-only vertical exaggeration: the Z scale of the island and water "
-                             f"objects, not of the data (default {DEFAULT_Z_SCALE:g})")
+    parser.add_argument(
+        "--z-scale",
+        type=float,
+        default=DEFAULT_Z_SCALE,
+        help="display-only vertical exaggeration: the Z scale of the island and water "
+        f"objects, not of the data (default {DEFAULT_Z_SCALE:g})",
+    )
     parser.add_argument("--no-denoise", action="store_true", help="skip OpenImageDenoise")
     args = parser.parse_args(argv)
 
@@ -303,6 +319,7 @@ def run_script(entry, name):
         status = entry()
     except Exception as error:  # report, then leave without bpy's teardown
         import traceback
+
         traceback.print_exc()
         print(f"{name}: {error}", file=sys.stderr)
         status = 1

@@ -36,20 +36,20 @@ for _path in (ROOT, os.path.join(ROOT, "build", "python"), os.path.join(ROOT, "s
 
 import bpy  # noqa: E402  (bpy before anything that may load native code)
 import numpy as np  # noqa: E402
-
 import render_demo as demo  # noqa: E402
 
 OUT = os.path.join(ROOT, "docs", "images")
-RESOLUTION = 384             # height-field samples per side for the docs' islands
-MAX_BYTES = 300 * 1024       # the docs' size limit for one picture
+RESOLUTION = 384  # height-field samples per side for the docs' islands
+MAX_BYTES = 300 * 1024  # the docs' size limit for one picture
 SKETCH_BACKGROUND = (0.012, 0.016, 0.026)
-STROKE_PIXELS = 2.2          # bevel radius of the sketch curves, in pixels
+STROKE_PIXELS = 2.2  # bevel radius of the sketch curves, in pixels
 WATER_LINE_COLOUR = (0.15, 0.35, 0.6)
 
 
 # --------------------------------------------------------------------------------------
 # Sketch strokes -> curves
 # --------------------------------------------------------------------------------------
+
 
 def _emission_material(name, colour, strength=1.0):
     material = bpy.data.materials.get(name) or bpy.data.materials.new(name)
@@ -63,7 +63,7 @@ def _emission_material(name, colour, strength=1.0):
     emission.inputs["Strength"].default_value = strength
     tree.links.new(emission.outputs["Emission"], output.inputs["Surface"])
     if hasattr(material, "cycles") and hasattr(material.cycles, "emission_sampling"):
-        material.cycles.emission_sampling = 'NONE'  # drawn strokes, not lights
+        material.cycles.emission_sampling = "NONE"  # drawn strokes, not lights
     return material
 
 
@@ -76,9 +76,10 @@ def _display_colour(colour):
 def layer_colour(sketch_object, layer_name):
     """Colour of a sketch layer: its strokes' grease-pencil material."""
     from addon import sketch
+
     drawing = sketch._layer_drawing(sketch_object.data.layers[layer_name], None)
     index = 0
-    if drawing is not None and drawing.attributes.domain_size('CURVE') > 0:
+    if drawing is not None and drawing.attributes.domain_size("CURVE") > 0:
         index = drawing.strokes[0].material_index
     materials = sketch_object.data.materials
     if index < len(materials) and materials[index] is not None and materials[index].grease_pencil:
@@ -88,8 +89,8 @@ def layer_colour(sketch_object, layer_name):
 
 def curve_object(name, strokes, radius, colour, collection, brighten=True):
     """A bevelled curve object through *strokes* (``[(points (n, 3), cyclic), ...]``, world)."""
-    data = bpy.data.curves.new(name, 'CURVE')
-    data.dimensions = '3D'
+    data = bpy.data.curves.new(name, "CURVE")
+    data.dimensions = "3D"
     data.bevel_depth = radius
     data.bevel_resolution = 2
     data.use_fill_caps = True
@@ -97,7 +98,7 @@ def curve_object(name, strokes, radius, colour, collection, brighten=True):
         points = np.asarray(points, dtype=np.float64)
         if len(points) < 2:
             continue
-        spline = data.splines.new('POLY')
+        spline = data.splines.new("POLY")
         spline.points.add(len(points) - 1)
         spline.points.foreach_set("co", np.column_stack([points, np.ones(len(points))]).ravel())
         spline.use_cyclic_u = bool(cyclic)
@@ -111,12 +112,14 @@ def curve_object(name, strokes, radius, colour, collection, brighten=True):
 def sketch_curves(sketch_object, layer_names, radius, collection):
     """One curve object per layer of the sketch, in its colour."""
     from addon import sketch
+
     objects = []
     for layer_name in layer_names:
         strokes = sketch.read_layer_strokes(sketch_object, layer_name)
         if strokes:
-            objects.append(curve_object(f"Sketch {layer_name}", strokes, radius,
-                                        layer_colour(sketch_object, layer_name), collection))
+            objects.append(
+                curve_object(f"Sketch {layer_name}", strokes, radius, layer_colour(sketch_object, layer_name), collection)
+            )
     return objects
 
 
@@ -127,7 +130,7 @@ def _bounds(objects_points):
 
 def ortho_camera(scene, name, location, rotation, ortho_scale):
     data = bpy.data.cameras.new(name)
-    data.type = 'ORTHO'
+    data.type = "ORTHO"
     data.ortho_scale = ortho_scale
     data.clip_start = 1.0
     data.clip_end = 1e5
@@ -174,6 +177,7 @@ def _remove(objects):
 def render_sketch_top(sketch_object, out, size, samples):
     """The ring and wind layers, from the top."""
     from addon import sketch
+
     scene = bpy.context.scene
     layers = sketch.layers().RING_LAYERS + (sketch.layers().WIND_LAYER,)
     points = [p for name in layers for p, _ in sketch.read_layer_strokes(sketch_object, name) or []]
@@ -192,6 +196,7 @@ def render_sketch_top(sketch_object, out, size, samples):
 def render_sketch_profile(sketch_object, out, width, height, samples, water_level=0.0):
     """The profile layer from the front (looking north), over a faint water-level line."""
     from addon import sketch
+
     scene = bpy.context.scene
     points = [p for p, _ in sketch.read_layer_strokes(sketch_object, sketch.layers().PROFILE_LAYER)]
     low, high = _bounds(points)
@@ -199,12 +204,16 @@ def render_sketch_profile(sketch_object, out, width, height, samples, water_leve
     scale = 1.1 * float(max(high[0] - low[0], (high[2] - low[2]) * width / height))
     radius = STROKE_PIXELS * scale / width
     y = float(centre[1])
-    line = curve_object("Sketch water level", [(np.array([[low[0] - scale, y + 2 * radius, water_level],
-                                                          [high[0] + scale, y + 2 * radius, water_level]]), False)],
-                        0.5 * radius, WATER_LINE_COLOUR, scene.collection, brighten=False)
+    line = curve_object(
+        "Sketch water level",
+        [(np.array([[low[0] - scale, y + 2 * radius, water_level], [high[0] + scale, y + 2 * radius, water_level]]), False)],
+        0.5 * radius,
+        WATER_LINE_COLOUR,
+        scene.collection,
+        brighten=False,
+    )
     curves = sketch_curves(sketch_object, (sketch.layers().PROFILE_LAYER,), radius, scene.collection) + [line]
-    camera = ortho_camera(scene, "Docs Front", (centre[0], low[1] - 1000.0, centre[2]),
-                          (math.radians(90.0), 0.0, 0.0), scale)
+    camera = ortho_camera(scene, "Docs Front", (centre[0], low[1] - 1000.0, centre[2]), (math.radians(90.0), 0.0, 0.0), scale)
     _size(scene, width, height)
     path = demo.render(out, samples, denoise=False)
     _remove(curves + [camera])
@@ -215,16 +224,18 @@ def render_sketch_profile(sketch_object, out, width, height, samples, water_leve
 # Islands
 # --------------------------------------------------------------------------------------
 
+
 def island_from_sketch(sketch_object, z_scale, **settings):
     """Island from Sketch on *sketch_object* with the sidebar values *settings*."""
     from addon import scene_build
+
     values = bpy.context.scene.atoll
     for name, value in settings.items():
         setattr(values, name, value)
     for other in bpy.context.selected_objects:
         other.select_set(False)
     bpy.context.view_layer.objects.active = sketch_object
-    if bpy.ops.atoll.island_from_sketch() != {'FINISHED'}:
+    if bpy.ops.atoll.island_from_sketch() != {"FINISHED"}:
         raise RuntimeError("Island from Sketch failed")
     island = bpy.data.objects[scene_build.ISLAND_NAME]
     demo.set_z_scale(island, z_scale)  # the water material is rebuilt with every island
@@ -234,6 +245,7 @@ def island_from_sketch(sketch_object, z_scale, **settings):
 def island_from_scene(scene_dict, z_scale):
     """Generate *scene_dict* with the atoll API and build it with the add-on's scene_build."""
     from addon import engine, scene_build
+
     atoll = engine.load()
     island = atoll.generate_island(scene_dict)
     prepared = atoll.island_surface.island_surface(island, scene_dict)
@@ -245,6 +257,7 @@ def island_from_scene(scene_dict, z_scale):
 def top_view(scene, island, size):
     """Orthographic camera straight down on the island, framing its abyss ring."""
     from addon import scene_build
+
     stored = scene_build.stored_scene(island)
     abyss = np.asarray(stored["island"]["rings"][-1]["points"], dtype=np.float64)
     low, high = abyss.min(axis=0), abyss.max(axis=0)
@@ -258,8 +271,9 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", default=OUT, help="folder for the PNGs (default: docs/images)")
     parser.add_argument("--quick", action="store_true", help="a quarter of the samples")
-    parser.add_argument("--z-scale", type=float, default=demo.DEFAULT_Z_SCALE,
-                        help="display-only vertical exaggeration of the islands")
+    parser.add_argument(
+        "--z-scale", type=float, default=demo.DEFAULT_Z_SCALE, help="display-only vertical exaggeration of the islands"
+    )
     args = parser.parse_args(argv)
     samples = (lambda n: max(2, n // 4)) if args.quick else (lambda n: n)
     os.makedirs(args.out, exist_ok=True)
@@ -277,7 +291,7 @@ def main(argv=None):
     addon = demo.register_addon()
     try:
         scene = bpy.context.scene
-        if bpy.ops.atoll.new_island_sketch() != {'FINISHED'}:
+        if bpy.ops.atoll.new_island_sketch() != {"FINISHED"}:
             raise RuntimeError("New Island Sketch failed")
         sketch_object = bpy.context.active_object
         demo.colour_management(scene)
@@ -288,8 +302,7 @@ def main(argv=None):
         started = time.perf_counter()
         done(render_sketch_top(sketch_object, os.path.join(args.out, "sketch_top.png"), 540, samples(24)), started)
         started = time.perf_counter()
-        done(render_sketch_profile(sketch_object, os.path.join(args.out, "sketch_profile.png"), 960, 400,
-                                   samples(24)), started)
+        done(render_sketch_profile(sketch_object, os.path.join(args.out, "sketch_profile.png"), 960, 400, samples(24)), started)
 
         # the demo island, staged as render_demo.py does
         started = time.perf_counter()
@@ -312,6 +325,7 @@ def main(argv=None):
 
         # wind: the default scene through the API, without and with its wind strokes
         from addon import engine
+
         atoll = engine.get()
         base = atoll.default_scene()
         base["island"]["grid"]["resolution"] = [RESOLUTION, RESOLUTION]
@@ -323,11 +337,14 @@ def main(argv=None):
         started = time.perf_counter()
         island = island_from_scene(base, args.z_scale)
         above = float(np.max(np.asarray(base["island"]["profile"]["points"])[:, 1])) * args.z_scale + 100.0
-        strokes = [(np.column_stack([np.asarray(w["points"], dtype=np.float64),
-                                     np.full(len(w["points"]), above)]), False) for w in base["island"]["wind"]]
+        strokes = [
+            (np.column_stack([np.asarray(w["points"], dtype=np.float64), np.full(len(w["points"]), above)]), False)
+            for w in base["island"]["wind"]
+        ]
         camera = scene.camera
-        curve_object("Wind strokes", strokes, STROKE_PIXELS * 0.6 * camera.data.ortho_scale / 540,
-                     (0.95, 0.97, 1.0), scene.collection)
+        curve_object(
+            "Wind strokes", strokes, STROKE_PIXELS * 0.6 * camera.data.ortho_scale / 540, (0.95, 0.97, 1.0), scene.collection
+        )
         done(demo.render(os.path.join(args.out, "wind_on.png"), samples(24)), started)
     finally:
         addon.unregister()

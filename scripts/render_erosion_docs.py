@@ -11,10 +11,9 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import render_demo as demo  # noqa: E402  (imports bpy first)
-
 import bpy  # noqa: E402
 import numpy as np  # noqa: E402
+import render_demo as demo  # noqa: E402  (imports bpy first)
 from mathutils import Vector  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -39,7 +38,7 @@ def main(argv=None):
         bpy.context.view_layer.objects.active = island
         island.select_set(True)
         result = bpy.ops.atoll.erode(preset="rain", particles=args.particles, iterations=args.iterations)
-        if result != {'FINISHED'}:
+        if result != {"FINISHED"}:
             raise RuntimeError(f"Erode returned {result}")
         after = demo.render(os.path.join(args.out, "erosion_after.png"), args.samples)
         print(after, flush=True)
@@ -85,8 +84,9 @@ def render_rock(args):
         co = co.reshape(-1, 3)
         unit = co / np.linalg.norm(co, axis=1, keepdims=True)
         rng = np.random.default_rng(7)
-        bumps = sum(a * np.sin(unit @ rng.normal(size=3) * f + rng.uniform(0, 6.3))
-                    for a, f in ((0.6, 2.0), (0.3, 4.0), (0.12, 9.0)))
+        bumps = sum(
+            a * np.sin(unit @ rng.normal(size=3) * f + rng.uniform(0, 6.3)) for a, f in ((0.6, 2.0), (0.3, 4.0), (0.12, 9.0))
+        )
         co = co * (1.0 + bumps[:, None] / 6.0) * np.array([1.3, 1.0, 0.8])
         rock.data.vertices.foreach_set("co", co.astype(np.float32).ravel())
         rock.data.update()
@@ -107,10 +107,18 @@ def render_rock(args):
         print(demo.render(os.path.join(args.out, "erosion_rock_before.png"), args.samples), flush=True)
         # Weathering rather than a storm: gentle drops, so the rock keeps its shape and shows where
         # the water wears it (the top and the ledges the drops run over).
-        result = bpy.ops.atoll.erode(terrain='MESH', preset="rain", particles=400, iterations=2, particle_radius=0.8,
-                                     erosion_factor=0.1, use_island_water_level=False, water_level=-100.0,
-                                     overrides='{"max_bounces": 40}')
-        if result != {'FINISHED'}:
+        result = bpy.ops.atoll.erode(
+            terrain="MESH",
+            preset="rain",
+            particles=400,
+            iterations=2,
+            particle_radius=0.8,
+            erosion_factor=0.1,
+            use_island_water_level=False,
+            water_level=-100.0,
+            overrides='{"max_bounces": 40}',
+        )
+        if result != {"FINISHED"}:
             raise RuntimeError(f"Erode returned {result}")
         print(demo.render(os.path.join(args.out, "erosion_rock_after.png"), args.samples), flush=True)
         print(bpy.context.scene.atoll_erosion.last_balance, flush=True)

@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
-# Runs every Atoll test: native (ctest), Python API (pytest) and Blender (pytest under bpy 4.5),
-# then the sanitizer build's native tests and a short fuzzing run (skip those two with
-# ATOLL_SKIP_SANITIZED=1). Does its own setup and builds first.
+# Runs every Atoll test: the style checks (clang-format, ruff), native (ctest), Python API (pytest)
+# and Blender (pytest under bpy 4.5), then the sanitizer build's native tests and a short fuzzing
+# run (skip those two with ATOLL_SKIP_SANITIZED=1). Does its own setup and builds first.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
+echo "== style (scripts/lint.sh: clang-format, ruff)"
+bash scripts/lint.sh
 bash scripts/build.sh
 echo "== native tests (ctest)"
 ctest --test-dir "${ATOLL_BUILD_DIR:-build}" --output-on-failure -j 2

@@ -7,6 +7,7 @@ engine, check its arrays) and only then write into bpy.data, so that an error le
 file exactly as it was.
 """
 
+import contextlib
 import json
 import os
 import time
@@ -19,8 +20,16 @@ from bpy.props import StringProperty
 from .. import engine, erosion_build, scene_build, sketch
 from .layout import draw_erosion_parameters, draw_parameters
 from .pref import export_directory, use_worker_process
-from .props import (EROSION_PARAMETER_NAMES, PARAMETER_NAMES, PRESET_PARAMETER_NAMES, erosion_parameters,
-                    erosion_preset_values, erosion_values, island_parameters, parameter_values)
+from .props import (
+    EROSION_PARAMETER_NAMES,
+    PARAMETER_NAMES,
+    PRESET_PARAMETER_NAMES,
+    erosion_parameters,
+    erosion_preset_values,
+    erosion_values,
+    island_parameters,
+    parameter_values,
+)
 
 
 class AtollInputError(ValueError):
@@ -54,7 +63,8 @@ def plan_island(context, values, sketch_object=None, use_worker=False):
     obj = sketch_object if sketch_object is not None else sketch.find_sketch(context)
     if obj is None:
         raise AtollInputError(
-            "No Atoll sketch: select the Atoll Sketch grease-pencil object or create one with New Island Sketch")
+            "No Atoll sketch: select the Atoll Sketch grease-pencil object or create one with New Island Sketch"
+        )
     try:
         scene = sketch.scene_from_sketch(obj, values, atoll.default_scene(), context.scene.frame_current)
     except ValueError as err:  # atoll.sketch.SketchError
@@ -65,8 +75,7 @@ def plan_island(context, values, sketch_object=None, use_worker=False):
         prepared = atoll.island_surface.island_surface(island, scene)
         engine_ms = 1000.0 * (time.perf_counter() - start)
     except MemoryError as err:
-        raise AtollInputError(
-            f"Not enough memory for a {values.get('resolution')}² island; lower the resolution") from err
+        raise AtollInputError(f"Not enough memory for a {values.get('resolution')}² island; lower the resolution") from err
     except ValueError as err:  # atoll.SceneError is a ValueError
         raise AtollInputError(f"Sketch '{obj.name}': {atoll.sketch.explain_scene_error(err)}") from err
     except RuntimeError as err:
@@ -95,13 +104,13 @@ class ATOLL_OT_new_island_sketch(bpy.types.Operator):
 
     bl_idname = "atoll.new_island_sketch"
     bl_label = "New Island Sketch"
-    bl_options = {'REGISTER', 'UNDO'}
+    bl_options = {"REGISTER", "UNDO"}
 
     @classmethod
     def poll(cls, context):
         if not _engine_poll(cls):
             return False
-        if context.mode != 'OBJECT':
+        if context.mode != "OBJECT":
             cls.poll_message_set("Switch to Object Mode to add a sketch")
             return False
         return True
@@ -112,8 +121,8 @@ class ATOLL_OT_new_island_sketch(bpy.types.Operator):
             scene = atoll.default_scene()
             atoll.sketch.sketch_strokes(scene)  # fails before anything is created
         except Exception as err:
-            self.report({'ERROR'}, f"Cannot create the sketch: {err}")
-            return {'CANCELLED'}
+            self.report({"ERROR"}, f"Cannot create the sketch: {err}")
+            return {"CANCELLED"}
         try:
             collection = scene_build.ensure_collection(context.scene)
             obj = sketch.create_sketch(scene, atoll.REGION_COLOURS, collection)
@@ -123,10 +132,10 @@ class ATOLL_OT_new_island_sketch(bpy.types.Operator):
             obj.select_set(True)
         except Exception as err:
             traceback.print_exc()
-            self.report({'ERROR'}, f"Cannot create the sketch: {type(err).__name__}: {err}")
-            return {'CANCELLED'}
-        self.report({'INFO'}, f"Created '{obj.name}': draw over its layers, then use Island from Sketch")
-        return {'FINISHED'}
+            self.report({"ERROR"}, f"Cannot create the sketch: {type(err).__name__}: {err}")
+            return {"CANCELLED"}
+        self.report({"INFO"}, f"Created '{obj.name}': draw over its layers, then use Island from Sketch")
+        return {"FINISHED"}
 
 
 class ATOLL_OT_island_from_sketch(bpy.types.Operator):
@@ -134,7 +143,7 @@ class ATOLL_OT_island_from_sketch(bpy.types.Operator):
 
     bl_idname = "atoll.island_from_sketch"
     bl_label = "Island from Sketch"
-    bl_options = {'REGISTER', 'UNDO'}
+    bl_options = {"REGISTER", "UNDO"}
 
     __annotations__ = island_parameters(for_operator=True)
 
@@ -143,8 +152,7 @@ class ATOLL_OT_island_from_sketch(bpy.types.Operator):
         if not _engine_poll(cls):
             return False
         if sketch.find_sketch(context) is None:
-            cls.poll_message_set(
-                "Select the Atoll Sketch grease-pencil object (or create one with New Island Sketch)")
+            cls.poll_message_set("Select the Atoll Sketch grease-pencil object (or create one with New Island Sketch)")
             return False
         return True
 
@@ -168,26 +176,25 @@ class ATOLL_OT_island_from_sketch(bpy.types.Operator):
             start = time.perf_counter()
             plan = plan_island(context, parameter_values(self), use_worker=use_worker_process(context))
         except AtollInputError as err:
-            self.report({'ERROR'}, str(err))
-            return {'CANCELLED'}
+            self.report({"ERROR"}, str(err))
+            return {"CANCELLED"}
         except Exception as err:
             traceback.print_exc()
-            self.report({'ERROR'}, f"Atoll failed before changing the scene: {type(err).__name__}: {err}")
-            return {'CANCELLED'}
+            self.report({"ERROR"}, f"Atoll failed before changing the scene: {type(err).__name__}: {err}")
+            return {"CANCELLED"}
         try:
             apply_plan(context, plan)
         except Exception as err:
             traceback.print_exc()
-            self.report({'ERROR'}, f"Atoll could not build the island: {type(err).__name__}: {err}")
-            return {'CANCELLED'}
+            self.report({"ERROR"}, f"Atoll could not build the island: {type(err).__name__}: {err}")
+            return {"CANCELLED"}
         total_ms = 1000.0 * (time.perf_counter() - start)
-        stats = (f"{plan.prepared.nx}×{plan.prepared.ny}, {total_ms:.0f} ms "
-                 f"(engine {plan.engine_ms:.0f} ms)")
+        stats = f"{plan.prepared.nx}×{plan.prepared.ny}, {total_ms:.0f} ms " f"(engine {plan.engine_ms:.0f} ms)"
         settings = getattr(context.scene, "atoll", None)
         if settings is not None:
             settings.last_stats = stats
-        self.report({'INFO'}, f"Atoll island {stats}")
-        return {'FINISHED'}
+        self.report({"INFO"}, f"Atoll island {stats}")
+        return {"FINISHED"}
 
     def draw(self, context):
         layout = self.layout
@@ -201,12 +208,10 @@ class ATOLL_OT_export_island(bpy.types.Operator):
 
     bl_idname = "atoll.export_island"
     bl_label = "Export Island Terrain"
-    bl_options = {'REGISTER'}
+    bl_options = {"REGISTER"}
 
-    directory: StringProperty(name="Folder", description="Folder to write the terrain files into",
-                              subtype='DIR_PATH')
-    stem: StringProperty(name="File Name", description="Name of the files, without extension",
-                         default="island")
+    directory: StringProperty(name="Folder", description="Folder to write the terrain files into", subtype="DIR_PATH")
+    stem: StringProperty(name="File Name", description="Name of the files, without extension", default="island")
 
     @staticmethod
     def _island(context):
@@ -229,7 +234,7 @@ class ATOLL_OT_export_island(bpy.types.Operator):
         if not self.directory:
             self.directory = export_directory(context)
         context.window_manager.fileselect_add(self)
-        return {'RUNNING_MODAL'}
+        return {"RUNNING_MODAL"}
 
     def execute(self, context):
         obj = self._island(context)
@@ -240,11 +245,10 @@ class ATOLL_OT_export_island(bpy.types.Operator):
             island = atoll.jobs.IslandJob(scene, worker=use_worker_process(context)).run().result
             paths = atoll.write_outputs(island, directory, stem=self.stem or "island")
         except Exception as err:
-            self.report({'ERROR'}, f"Export failed: {type(err).__name__}: {err}")
-            return {'CANCELLED'}
-        self.report({'INFO'}, "Wrote " + ", ".join(os.path.basename(p) for p in paths.values())
-                    + f" to {directory}")
-        return {'FINISHED'}
+            self.report({"ERROR"}, f"Export failed: {type(err).__name__}: {err}")
+            return {"CANCELLED"}
+        self.report({"INFO"}, "Wrote " + ", ".join(os.path.basename(p) for p in paths.values()) + f" to {directory}")
+        return {"FINISHED"}
 
 
 # --------------------------------------------------------------------------------------
@@ -262,10 +266,8 @@ def has_event_loop(context):
 def _set_status(context, text):
     workspace = getattr(context, "workspace", None)
     if workspace is not None:
-        try:
+        with contextlib.suppress(Exception):  # no status bar (background): nothing to show
             workspace.status_text_set(text)
-        except Exception:  # no status bar (background): nothing to show
-            pass
 
 
 class ATOLL_OT_erode(bpy.types.Operator):
@@ -274,23 +276,23 @@ class ATOLL_OT_erode(bpy.types.Operator):
 
     bl_idname = "atoll.erode"
     bl_label = "Erode"
-    bl_options = {'REGISTER', 'UNDO'}
+    bl_options = {"REGISTER", "UNDO"}
 
     __annotations__ = {
         **erosion_parameters(for_operator=True),
         # the preset whose values the parameters hold (a redo that changes the preset reloads them)
-        "loaded_preset": StringProperty(options={'HIDDEN', 'SKIP_SAVE'}),
+        "loaded_preset": StringProperty(options={"HIDDEN", "SKIP_SAVE"}),
     }
 
     @classmethod
     def poll(cls, context):
         if not _engine_poll(cls):
             return False
-        if context.mode != 'OBJECT':
+        if context.mode != "OBJECT":
             cls.poll_message_set("Switch to Object Mode to erode")
             return False
         obj = context.active_object
-        if obj is None or obj.type != 'MESH':
+        if obj is None or obj.type != "MESH":
             cls.poll_message_set("Select a mesh to erode: an Atoll island or any terrain mesh")
             return False
         if engine.running_jobs():
@@ -318,19 +320,18 @@ class ATOLL_OT_erode(bpy.types.Operator):
         self.loaded_preset = self.preset
 
     def _plan(self, context):
-        return erosion_build.plan_erosion(context, context.active_object, erosion_values(self),
-                                          export_directory(context))
+        return erosion_build.plan_erosion(context, context.active_object, erosion_values(self), export_directory(context))
 
     def _plan_or_report(self, context):
         try:
             return self._plan(context)
         except ValueError as err:  # ErosionInputError, atoll.SceneError and the engine's other refusals
-            self.report({'ERROR'}, str(err))
+            self.report({"ERROR"}, str(err))
         except MemoryError:
-            self.report({'ERROR'}, "Not enough memory to sample this mesh; lower the resolution")
+            self.report({"ERROR"}, "Not enough memory to sample this mesh; lower the resolution")
         except Exception as err:
             traceback.print_exc()
-            self.report({'ERROR'}, f"Atoll failed before changing the scene: {type(err).__name__}: {err}")
+            self.report({"ERROR"}, f"Atoll failed before changing the scene: {type(err).__name__}: {err}")
         return None
 
     def _new_job(self, context, plan):
@@ -342,18 +343,18 @@ class ATOLL_OT_erode(bpy.types.Operator):
             return self.execute(context)
         plan = self._plan_or_report(context)
         if plan is None:
-            return {'CANCELLED'}
+            return {"CANCELLED"}
         try:
             self._job = self._new_job(context, plan).start()
         except Exception as err:  # the worker process cannot start
-            self.report({'ERROR'}, f"Erosion failed: {err}")
-            return {'CANCELLED'}
+            self.report({"ERROR"}, f"Erosion failed: {err}")
+            return {"CANCELLED"}
         self._erosion_plan = plan
         wm = context.window_manager
         self._timer = wm.event_timer_add(0.1, window=context.window)
         wm.modal_handler_add(self)
         _set_status(context, STATUS_FORMAT.format(percent=0))
-        return {'RUNNING_MODAL'}
+        return {"RUNNING_MODAL"}
 
     def _end_modal(self, context):
         timer = getattr(self, "_timer", None)
@@ -363,17 +364,17 @@ class ATOLL_OT_erode(bpy.types.Operator):
         _set_status(context, None)
 
     def modal(self, context, event):
-        if event.type == 'ESC' and event.value == 'PRESS':
+        if event.type == "ESC" and event.value == "PRESS":
             self._job.cancel()  # returns at once; the run stops on its own and is dropped
             self._end_modal(context)
-            self.report({'INFO'}, "Erosion cancelled")
-            return {'CANCELLED'}
-        if event.type != 'TIMER':  # any timer: polling the job is cheap (events carry no timer id)
-            return {'PASS_THROUGH'}
+            self.report({"INFO"}, "Erosion cancelled")
+            return {"CANCELLED"}
+        if event.type != "TIMER":  # any timer: polling the job is cheap (events carry no timer id)
+            return {"PASS_THROUGH"}
         done, progress = self._job.poll()
         if not done:
             _set_status(context, STATUS_FORMAT.format(percent=int(100.0 * progress)))
-            return {'RUNNING_MODAL'}
+            return {"RUNNING_MODAL"}
         self._end_modal(context)
         return self.finish(context, self._erosion_plan, self._job)
 
@@ -387,14 +388,14 @@ class ATOLL_OT_erode(bpy.types.Operator):
         self._sync_from_scene(context)
         plan = self._plan_or_report(context)
         if plan is None:
-            return {'CANCELLED'}
+            return {"CANCELLED"}
         job = self._new_job(context, plan)
         try:
             job.run()
         except Exception as err:  # kept by the job, which finish() reports; or it could not start
             if not job.done:
-                self.report({'ERROR'}, f"Erosion failed: {err}")
-                return {'CANCELLED'}
+                self.report({"ERROR"}, f"Erosion failed: {err}")
+                return {"CANCELLED"}
         return self.finish(context, plan, job)
 
     def finish(self, context, plan, job):
@@ -404,28 +405,28 @@ class ATOLL_OT_erode(bpy.types.Operator):
             outcome = job.result()
         except Exception as err:
             if isinstance(err, atoll.Cancelled):
-                self.report({'INFO'}, "Erosion cancelled")
+                self.report({"INFO"}, "Erosion cancelled")
             elif isinstance(err, ValueError):  # atoll.SceneError
-                self.report({'ERROR'}, f"Erosion: {atoll.erosion_spec.explain_flow_error(err)}")
+                self.report({"ERROR"}, f"Erosion: {atoll.erosion_spec.explain_flow_error(err)}")
             elif isinstance(err, MemoryError):
-                self.report({'ERROR'}, "Erosion: not enough memory; lower the resolution or the voxel cells")
+                self.report({"ERROR"}, "Erosion: not enough memory; lower the resolution or the voxel cells")
             else:
-                self.report({'ERROR'}, f"Erosion failed: {type(err).__name__}: {err}")
-            return {'CANCELLED'}
+                self.report({"ERROR"}, f"Erosion failed: {type(err).__name__}: {err}")
+            return {"CANCELLED"}
         source = bpy.data.objects.get(plan.source_name)
         try:
             prepared = erosion_build.prepare_result(plan, outcome, source.data if source is not None else None)
             erosion_build.apply_erosion(context, plan, prepared)
         except Exception as err:
             traceback.print_exc()
-            self.report({'ERROR'}, f"Atoll could not write the erosion: {type(err).__name__}: {err}")
-            return {'CANCELLED'}
+            self.report({"ERROR"}, f"Atoll could not write the erosion: {type(err).__name__}: {err}")
+            return {"CANCELLED"}
         balance = atoll.erosion_spec.balance_text(prepared.report)
         settings = getattr(context.scene, "atoll_erosion", None)
         if settings is not None:
             settings.last_balance = balance
-        self.report({'INFO'}, balance)
-        return {'FINISHED'}
+        self.report({"INFO"}, balance)
+        return {"FINISHED"}
 
     def draw(self, context):
         layout = self.layout
@@ -439,7 +440,7 @@ class ATOLL_OT_add_currents_layer(bpy.types.Operator):
 
     bl_idname = "atoll.add_currents_layer"
     bl_label = "Add Currents Layer"
-    bl_options = {'REGISTER', 'UNDO'}
+    bl_options = {"REGISTER", "UNDO"}
 
     @classmethod
     def poll(cls, context):
@@ -461,12 +462,19 @@ class ATOLL_OT_add_currents_layer(bpy.types.Operator):
         try:
             sketch.ensure_flow_layer(obj, currents, context.scene.frame_current)
         except Exception as err:
-            self.report({'ERROR'}, f"Cannot add the layer: {type(err).__name__}: {err}")
-            return {'CANCELLED'}
-        self.report({'INFO'}, f"Added the '{currents}' layer to '{obj.name}': "
-                              "draw water currents on it, then Erode with Flow: Sketch Layers")
-        return {'FINISHED'}
+            self.report({"ERROR"}, f"Cannot add the layer: {type(err).__name__}: {err}")
+            return {"CANCELLED"}
+        self.report(
+            {"INFO"},
+            f"Added the '{currents}' layer to '{obj.name}': " "draw water currents on it, then Erode with Flow: Sketch Layers",
+        )
+        return {"FINISHED"}
 
 
-CLASSES = [ATOLL_OT_new_island_sketch, ATOLL_OT_island_from_sketch, ATOLL_OT_export_island,
-           ATOLL_OT_erode, ATOLL_OT_add_currents_layer]
+CLASSES = [
+    ATOLL_OT_new_island_sketch,
+    ATOLL_OT_island_from_sketch,
+    ATOLL_OT_export_island,
+    ATOLL_OT_erode,
+    ATOLL_OT_add_currents_layer,
+]

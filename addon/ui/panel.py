@@ -13,8 +13,8 @@ class ATOLL_PT_island(bpy.types.Panel):
 
     bl_label = "Atoll Island"
     bl_idname = "ATOLL_PT_island"
-    bl_space_type = 'VIEW_3D'
-    bl_region_type = 'UI'
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
     bl_category = "Atoll"
 
     def draw(self, context):
@@ -22,11 +22,11 @@ class ATOLL_PT_island(bpy.types.Panel):
         if not engine.available():
             box = layout.box()
             box.alert = True
-            box.label(text="Atoll engine not installed", icon='ERROR')
+            box.label(text="Atoll engine not installed", icon="ERROR")
             for line in _wrap(engine.import_error() or "", 40):
                 box.label(text=line)
             box.label(text="Reinstall the Atoll extension for this platform")
-        layout.operator("atoll.new_island_sketch", icon='GREASEPENCIL')
+        layout.operator("atoll.new_island_sketch", icon="GREASEPENCIL")
 
         settings = getattr(context.scene, "atoll", None)
         if settings is not None:
@@ -35,23 +35,23 @@ class ATOLL_PT_island(bpy.types.Panel):
             column.use_property_decorate = False
             draw_parameters(column, settings, sections=("grid",))
 
-        layout.operator("atoll.island_from_sketch", icon='MESH_GRID')
+        layout.operator("atoll.island_from_sketch", icon="MESH_GRID")
         if settings is not None and settings.last_stats:
-            layout.label(text=f"Last: {settings.last_stats}", icon='INFO')
-        layout.operator("atoll.export_island", icon='EXPORT')
+            layout.label(text=f"Last: {settings.last_stats}", icon="INFO")
+        layout.operator("atoll.export_island", icon="EXPORT")
         help_column = layout.column(align=True)
         help_column.scale_y = 0.8
-        help_column.label(text="Draw rings in top view (Numpad 7),", icon='QUESTION')
+        help_column.label(text="Draw rings in top view (Numpad 7),", icon="QUESTION")
         help_column.label(text="the profile in front view (Numpad 1);")
         help_column.label(text="tweak the result in the redo panel (F9)")
 
 
 class _SubPanel:
-    bl_space_type = 'VIEW_3D'
-    bl_region_type = 'UI'
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
     bl_category = "Atoll"
     bl_parent_id = "ATOLL_PT_island"
-    bl_options = {'DEFAULT_CLOSED'}
+    bl_options = {"DEFAULT_CLOSED"}
     section = ""
 
     @classmethod
@@ -94,8 +94,8 @@ class ATOLL_PT_erosion(bpy.types.Panel):
 
     bl_label = "Erosion"
     bl_idname = "ATOLL_PT_erosion"
-    bl_space_type = 'VIEW_3D'
-    bl_region_type = 'UI'
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
     bl_category = "Atoll"
     bl_parent_id = "ATOLL_PT_island"
 
@@ -110,20 +110,20 @@ class ATOLL_PT_erosion(bpy.types.Panel):
         column.use_property_split = True
         column.use_property_decorate = False
         draw_erosion_parameters(column, settings)
-        if settings.flow_source == 'SKETCH' and engine.available():
+        if settings.flow_source == "SKETCH" and engine.available():
             flow_sketch = sketch.find_flow_sketch(context)
             if flow_sketch is None or flow_sketch.data.layers.get(sketch.layers().CURRENTS_LAYER) is None:
-                layout.operator("atoll.add_currents_layer", icon='GREASEPENCIL')
+                layout.operator("atoll.add_currents_layer", icon="GREASEPENCIL")
 
         obj = context.active_object
-        if obj is None or obj.type != 'MESH':
-            layout.label(text="Select a mesh to erode", icon='INFO')
-        layout.operator("atoll.erode", icon='MOD_OCEAN')
+        if obj is None or obj.type != "MESH":
+            layout.label(text="Select a mesh to erode", icon="INFO")
+        layout.operator("atoll.erode", icon="MOD_OCEAN")
         if engine.running_jobs():
-            layout.label(text="Eroding… (Esc cancels)", icon='TIME')
+            layout.label(text="Eroding… (Esc cancels)", icon="TIME")
         if settings.last_balance:
             for index, line in enumerate(_wrap(settings.last_balance, 40)):
-                layout.label(text=line, icon='INFO' if index == 0 else 'BLANK1')
+                layout.label(text=line, icon="INFO" if index == 0 else "BLANK1")
 
 
 def _wrap(text, width):

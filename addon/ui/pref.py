@@ -16,16 +16,17 @@ class AtollPreferences(bpy.types.AddonPreferences):
 
     export_directory: StringProperty(
         name="Export Folder",
-        description="Default folder for exported island terrains (EXR, PNG, PLY); "
-                    "// means relative to the .blend file",
+        description="Default folder for exported island terrains (EXR, PNG, PLY); " "// means relative to the .blend file",
         default="//atoll_export",
-        subtype='DIR_PATH')
+        subtype="DIR_PATH",
+    )
 
     use_worker_process: BoolProperty(
         name="Run jobs in a separate process",
         description="Run islands and erosions in a child Python process (python -m atoll.worker) instead of "
-                    "Blender's: slower to start, but not even a native failure can take this Blender session down",
-        default=False)
+        "Blender's: slower to start, but not even a native failure can take this Blender session down",
+        default=False,
+    )
 
     def draw(self, context):
         layout = self.layout
@@ -34,9 +35,9 @@ class AtollPreferences(bpy.types.AddonPreferences):
         if engine.available():
             atoll = engine.get()
             state = "loaded" if engine.loaded() else "loads when a job first runs"
-            layout.label(text=f"Engine ({state}): {getattr(atoll, '__file__', 'atoll')}", icon='CHECKMARK')
+            layout.label(text=f"Engine ({state}): {getattr(atoll, '__file__', 'atoll')}", icon="CHECKMARK")
         else:
-            layout.label(text=f"Engine missing: {engine.import_error()}", icon='ERROR')
+            layout.label(text=f"Engine missing: {engine.import_error()}", icon="ERROR")
 
 
 def get_preferences(context=None):

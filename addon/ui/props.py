@@ -15,15 +15,36 @@ from .. import engine
 
 # The values of the engine's default scene (``atoll.default_scene()``), with Blender's own 256² grid.
 ISLAND_DEFAULTS = {
-    "seed": 0, "resolution": 256, "size": 0.0, "water_level": 0.0, "subsidence": 0.3,
-    "lagoon_depth": 6.0, "back_reef_depth": 3.0, "crest_depth": 0.5, "photic_depth": 30.0,
-    "crest_start": 0.6, "smoothness": 0.5, "use_corals": True, "wind_strength": 180.0, "wind_width": 240.0,
-    "resistance_island": 0.7, "resistance_beach": 0.2, "resistance_lagoon": 0.0,
-    "resistance_reef": 0.3, "resistance_fore_reef": 0.6, "resistance_abyss": 1.0,
+    "seed": 0,
+    "resolution": 256,
+    "size": 0.0,
+    "water_level": 0.0,
+    "subsidence": 0.3,
+    "lagoon_depth": 6.0,
+    "back_reef_depth": 3.0,
+    "crest_depth": 0.5,
+    "photic_depth": 30.0,
+    "crest_start": 0.6,
+    "smoothness": 0.5,
+    "use_corals": True,
+    "wind_strength": 180.0,
+    "wind_width": 240.0,
+    "resistance_island": 0.7,
+    "resistance_beach": 0.2,
+    "resistance_lagoon": 0.0,
+    "resistance_reef": 0.3,
+    "resistance_fore_reef": 0.6,
+    "resistance_abyss": 1.0,
 }
 
-RESISTANCE_REGIONS = (("island", "Island"), ("beach", "Beach"), ("lagoon", "Lagoon"),
-                      ("reef", "Reef"), ("fore_reef", "Fore Reef"), ("abyss", "Abyss"))
+RESISTANCE_REGIONS = (
+    ("island", "Island"),
+    ("beach", "Beach"),
+    ("lagoon", "Lagoon"),
+    ("reef", "Reef"),
+    ("fore_reef", "Fore Reef"),
+    ("abyss", "Abyss"),
+)
 
 
 def scene_defaults(scene=None):
@@ -46,9 +67,16 @@ def scene_defaults(scene=None):
 
 
 def _depth(name, description, default, options):
-    return FloatProperty(name=name, description=description + " (metres below the water level)",
-                         default=default, min=0.0, soft_max=200.0, subtype='DISTANCE', precision=2,
-                         options=options)
+    return FloatProperty(
+        name=name,
+        description=description + " (metres below the water level)",
+        default=default,
+        min=0.0,
+        soft_max=200.0,
+        subtype="DISTANCE",
+        precision=2,
+        options=options,
+    )
 
 
 def island_parameters(for_operator=False):
@@ -58,48 +86,102 @@ def island_parameters(for_operator=False):
     values but from the sidebar's (a redo still keeps the values being tweaked).
     """
     d = ISLAND_DEFAULTS
-    options = {'SKIP_SAVE'} if for_operator else {'ANIMATABLE'}
+    options = {"SKIP_SAVE"} if for_operator else {"ANIMATABLE"}
     parameters = {
         "resolution": IntProperty(
-            name="Resolution", description="Height-field samples along each side of the terrain",
-            default=d["resolution"], min=16, max=4096, soft_max=2048, options=options),
+            name="Resolution",
+            description="Height-field samples along each side of the terrain",
+            default=d["resolution"],
+            min=16,
+            max=4096,
+            soft_max=2048,
+            options=options,
+        ),
         "size": FloatProperty(
-            name="Size", description="Side of the square terrain (m); 0 fits the abyss ring with a margin",
-            default=d["size"], min=0.0, subtype='DISTANCE', options=options),
+            name="Size",
+            description="Side of the square terrain (m); 0 fits the abyss ring with a margin",
+            default=d["size"],
+            min=0.0,
+            subtype="DISTANCE",
+            options=options,
+        ),
         "water_level": FloatProperty(
-            name="Water Level", description="Height of the sea surface (m)",
-            default=d["water_level"], subtype='DISTANCE', options=options),
+            name="Water Level",
+            description="Height of the sea surface (m)",
+            default=d["water_level"],
+            subtype="DISTANCE",
+            options=options,
+        ),
         "subsidence": FloatProperty(
-            name="Subsidence", description="Subsidence factor λ of the volcanic island, from 0 to 1",
-            default=d["subsidence"], min=0.0, max=1.0, subtype='FACTOR', options=options),
+            name="Subsidence",
+            description="Subsidence factor λ of the volcanic island, from 0 to 1",
+            default=d["subsidence"],
+            min=0.0,
+            max=1.0,
+            subtype="FACTOR",
+            options=options,
+        ),
         "use_corals": BoolProperty(
-            name="Corals", description="Grow corals over the subsided island (off: the bare volcano)",
-            default=d["use_corals"], options=options),
+            name="Corals",
+            description="Grow corals over the subsided island (off: the bare volcano)",
+            default=d["use_corals"],
+            options=options,
+        ),
         "lagoon_depth": _depth("Lagoon Depth", "Depth of the lagoon floor", d["lagoon_depth"], options),
         "back_reef_depth": _depth("Back Reef Depth", "Depth of the back reef", d["back_reef_depth"], options),
         "crest_depth": _depth("Crest Depth", "Depth of the reef crest", d["crest_depth"], options),
         "photic_depth": _depth("Photic Depth", "Deepest water where corals grow", d["photic_depth"], options),
         "crest_start": FloatProperty(
-            name="Crest Start", description="Fraction of the reef band where the crest begins",
-            default=d["crest_start"], min=0.0, max=1.0, subtype='FACTOR', options=options),
+            name="Crest Start",
+            description="Fraction of the reef band where the crest begins",
+            default=d["crest_start"],
+            min=0.0,
+            max=1.0,
+            subtype="FACTOR",
+            options=options,
+        ),
         "smoothness": FloatProperty(
-            name="Smoothness (1/m)", description="Smoothness k of the coral blends, in 1/m",
-            default=d["smoothness"], min=0.0, soft_max=10.0, precision=3, options=options),
+            name="Smoothness (1/m)",
+            description="Smoothness k of the coral blends, in 1/m",
+            default=d["smoothness"],
+            min=0.0,
+            soft_max=10.0,
+            precision=3,
+            options=options,
+        ),
         "wind_strength": FloatProperty(
-            name="Wind Strength", description="Displacement (m) of the terrain on every wind stroke",
-            default=d["wind_strength"], min=0.0, soft_max=500.0, subtype='DISTANCE', options=options),
+            name="Wind Strength",
+            description="Displacement (m) of the terrain on every wind stroke",
+            default=d["wind_strength"],
+            min=0.0,
+            soft_max=500.0,
+            subtype="DISTANCE",
+            options=options,
+        ),
         "wind_width": FloatProperty(
-            name="Wind Width", description="Width σ (m) of the band each wind stroke affects",
-            default=d["wind_width"], min=0.01, soft_max=2000.0, subtype='DISTANCE', options=options),
+            name="Wind Width",
+            description="Width σ (m) of the band each wind stroke affects",
+            default=d["wind_width"],
+            min=0.01,
+            soft_max=2000.0,
+            subtype="DISTANCE",
+            options=options,
+        ),
     }
     for key, label in RESISTANCE_REGIONS:
         parameters[f"resistance_{key}"] = FloatProperty(
             name=f"{label} Resistance",
             description=f"Resistance ρ of the {label.lower()} band to the wind deformation, "
-                        "from 0 (follows the wind) to 1 (not deformed)",
-            default=d[f"resistance_{key}"], min=0.0, max=1.0, subtype='FACTOR', options=options)
+            "from 0 (follows the wind) to 1 (not deformed)",
+            default=d[f"resistance_{key}"],
+            min=0.0,
+            max=1.0,
+            subtype="FACTOR",
+            options=options,
+        )
     parameters["seed"] = IntProperty(
-        name="Seed", description="Seed of the engine's random processes", default=d["seed"], min=0, options=options)
+        name="Seed", description="Seed of the engine's random processes", default=d["seed"], min=0, options=options
+    )
     return parameters
 
 
@@ -124,9 +206,7 @@ class AtollSettings(bpy.types.PropertyGroup):
 
     __annotations__ = {
         **island_parameters(),
-        "last_stats": StringProperty(
-            name="Last Result", description="Statistics of the last generated island",
-            default=""),
+        "last_stats": StringProperty(name="Last Result", description="Statistics of the last generated island", default=""),
     }
 
 
@@ -137,22 +217,32 @@ class AtollSettings(bpy.types.PropertyGroup):
 DEFAULT_EROSION_PRESET = "rain"
 # The built-in presets (presets/erosion/*.json) and the default preset's values, for the
 # property definitions; the menu shows the engine's own presets once it is loaded.
-PRESET_NAMES = ("coastal", "karst", "landslide", "meanders", "multi", "rain", "river", "tunnel", "underwater",
-                "volcano", "wind")
-PRESET_DEFAULTS = {"particles": 100, "iterations": 10, "particle_radius": 20.0, "particle_density": 1000.0,
-                   "restitution": 1.0, "erosion_factor": 2.5, "deposition_factor": 0.3, "capacity": 10.0}
+PRESET_NAMES = ("coastal", "karst", "landslide", "meanders", "multi", "rain", "river", "tunnel", "underwater", "volcano", "wind")
+PRESET_DEFAULTS = {
+    "particles": 100,
+    "iterations": 10,
+    "particle_radius": 20.0,
+    "particle_density": 1000.0,
+    "restitution": 1.0,
+    "erosion_factor": 2.5,
+    "deposition_factor": 0.3,
+    "capacity": 10.0,
+}
 
 FLOW_SOURCES = (
-    ('PRESET', "Preset", "The air and water flow the preset defines"),
-    ('NONE', "None", "Still air and still water"),
-    ('SKETCH', "Sketch Layers",
-     "The 'wind' (air) and 'currents' (water) strokes of the Atoll Sketch, as 3D polylines; "
-     "a medium whose layer is missing or empty keeps the preset's flow"),
-    ('VDB', "VDB File", "A velocity grid from an OpenVDB file, for the air or the water"),
+    ("PRESET", "Preset", "The air and water flow the preset defines"),
+    ("NONE", "None", "Still air and still water"),
+    (
+        "SKETCH",
+        "Sketch Layers",
+        "The 'wind' (air) and 'currents' (water) strokes of the Atoll Sketch, as 3D polylines; "
+        "a medium whose layer is missing or empty keeps the preset's flow",
+    ),
+    ("VDB", "VDB File", "A velocity grid from an OpenVDB file, for the air or the water"),
 )
 RESULT_MODES = (
-    ('REPLACE', "Replace", "Replace the mesh data of the selected object with the eroded terrain (undo restores it)"),
-    ('NEW', "New Object", "Put the eroded terrain into a new object '<name> Eroded' (reused on the next run)"),
+    ("REPLACE", "Replace", "Replace the mesh data of the selected object with the eroded terrain (undo restores it)"),
+    ("NEW", "New Object", "Put the eroded terrain into a new object '<name> Eroded' (reused on the next run)"),
 )
 
 
@@ -186,11 +276,12 @@ def preset_items(self, context):
         if presets and preset is None:
             continue
         if preset is not None:
-            items.append((name, preset.get("title", name.title()),
-                          engine.get().erosion_spec.preset_tooltip(preset), 'NONE', number))
+            items.append(
+                (name, preset.get("title", name.title()), engine.get().erosion_spec.preset_tooltip(preset), "NONE", number)
+            )
         else:
             note = "" if engine.available() else " (the Atoll engine is missing)"
-            items.append((name, name.title(), f"Erosion preset{note}", 'NONE', number))
+            items.append((name, name.title(), f"Erosion preset{note}", "NONE", number))
     _ITEMS[:] = items
     return _ITEMS
 
@@ -205,8 +296,16 @@ def erosion_preset_values(name):
 
 
 # The parameters a preset sets (copied into the sidebar when its preset is chosen).
-PRESET_PARAMETER_NAMES = ("particles", "iterations", "particle_radius", "particle_density", "restitution",
-                          "erosion_factor", "deposition_factor", "capacity")
+PRESET_PARAMETER_NAMES = (
+    "particles",
+    "iterations",
+    "particle_radius",
+    "particle_density",
+    "restitution",
+    "erosion_factor",
+    "deposition_factor",
+    "capacity",
+)
 
 
 def load_erosion_preset(owner, name=None):
@@ -229,95 +328,206 @@ def erosion_parameters(for_operator=False):
     in whatever order Blender sets them) and does the same in its execute instead.
     """
     d = PRESET_DEFAULTS
-    options = {'SKIP_SAVE'} if for_operator else {'ANIMATABLE'}
+    options = {"SKIP_SAVE"} if for_operator else {"ANIMATABLE"}
     preset_kwargs = {} if for_operator else {"update": _preset_changed}
     return {
         "preset": EnumProperty(
-            name="Preset", description="Erosion phenomenon (thesis Table 5.1): its terrain representation, "
-                                       "emitter, flow and particle parameters",
-            items=preset_items, default=PRESET_NAMES.index(DEFAULT_EROSION_PRESET), options=options,
-            **preset_kwargs),
+            name="Preset",
+            description="Erosion phenomenon (thesis Table 5.1): its terrain representation, "
+            "emitter, flow and particle parameters",
+            items=preset_items,
+            default=PRESET_NAMES.index(DEFAULT_EROSION_PRESET),
+            options=options,
+            **preset_kwargs,
+        ),
         "particles": IntProperty(
-            name="Particles", description="Particles emitted per iteration (#P)",
-            default=d["particles"], min=0, max=1000000, soft_min=1, soft_max=100000, options=options),
+            name="Particles",
+            description="Particles emitted per iteration (#P)",
+            default=d["particles"],
+            min=0,
+            max=1000000,
+            soft_min=1,
+            soft_max=100000,
+            options=options,
+        ),
         "iterations": IntProperty(
-            name="Iterations", description="Iterations (#N); the terrain changes after each",
-            default=d["iterations"], min=0, max=10000, soft_min=1, soft_max=1000, options=options),
+            name="Iterations",
+            description="Iterations (#N); the terrain changes after each",
+            default=d["iterations"],
+            min=0,
+            max=10000,
+            soft_min=1,
+            soft_max=1000,
+            options=options,
+        ),
         "particle_radius": FloatProperty(
-            name="Particle Radius", description="Radius R of the ball each particle erodes and deposits in (m)",
-            default=d["particle_radius"], min=0.0, soft_max=200.0, subtype='DISTANCE', options=options),
+            name="Particle Radius",
+            description="Radius R of the ball each particle erodes and deposits in (m)",
+            default=d["particle_radius"],
+            min=0.0,
+            soft_max=200.0,
+            subtype="DISTANCE",
+            options=options,
+        ),
         "particle_density": FloatProperty(
-            name="Particle Density", description="Density of a particle (kg/m³): water 1000; lighter than the "
-                                                 "medium floats, heavier sinks",
-            default=d["particle_density"], min=0.0, soft_max=5000.0, options=options),
+            name="Particle Density",
+            description="Density of a particle (kg/m³): water 1000; lighter than the " "medium floats, heavier sinks",
+            default=d["particle_density"],
+            min=0.0,
+            soft_max=5000.0,
+            options=options,
+        ),
         "restitution": FloatProperty(
-            name="Restitution", description="Coefficient of restitution on bounces, 0 (sticks) to 1 (elastic)",
-            default=d["restitution"], min=0.0, max=1.0, subtype='FACTOR', options=options),
+            name="Restitution",
+            description="Coefficient of restitution on bounces, 0 (sticks) to 1 (elastic)",
+            default=d["restitution"],
+            min=0.0,
+            max=1.0,
+            subtype="FACTOR",
+            options=options,
+        ),
         "erosion_factor": FloatProperty(
-            name="Erosion", description="Erosion factor K (eq. 5.4): how much matter a contact detaches",
-            default=d["erosion_factor"], min=0.0, soft_max=20.0, options=options),
+            name="Erosion",
+            description="Erosion factor K (eq. 5.4): how much matter a contact detaches",
+            default=d["erosion_factor"],
+            min=0.0,
+            soft_max=20.0,
+            options=options,
+        ),
         "deposition_factor": FloatProperty(
-            name="Deposition", description="Deposition factor ω (eq. 5.6): how fast carried matter settles",
-            default=d["deposition_factor"], min=0.0, soft_max=20.0, options=options),
+            name="Deposition",
+            description="Deposition factor ω (eq. 5.6): how fast carried matter settles",
+            default=d["deposition_factor"],
+            min=0.0,
+            soft_max=20.0,
+            options=options,
+        ),
         "capacity": FloatProperty(
-            name="Capacity", description="Most sediment a particle carries, in particle volumes",
-            default=d["capacity"], min=0.0, soft_max=100.0, options=options),
+            name="Capacity",
+            description="Most sediment a particle carries, in particle volumes",
+            default=d["capacity"],
+            min=0.0,
+            soft_max=100.0,
+            options=options,
+        ),
         "use_island_water_level": BoolProperty(
             name="Island Water Level",
             description="Use the water level of the Atoll island (0 for other meshes) instead of the value below",
-            default=True, options=options),
+            default=True,
+            options=options,
+        ),
         "water_level": FloatProperty(
-            name="Water Level", description="Height of the water surface (m): water below, air above",
-            default=0.0, subtype='DISTANCE', options=options),
+            name="Water Level",
+            description="Height of the water surface (m): water below, air above",
+            default=0.0,
+            subtype="DISTANCE",
+            options=options,
+        ),
         "flow_source": EnumProperty(
-            name="Flow", description="Where the air and water velocities come from",
-            items=FLOW_SOURCES, default='PRESET', options=options),
+            name="Flow",
+            description="Where the air and water velocities come from",
+            items=FLOW_SOURCES,
+            default="PRESET",
+            options=options,
+        ),
         "flow_width": FloatProperty(
-            name="Stroke Width", description="Width σ of the flow around each sketched stroke (m)",
-            default=100.0, min=0.0, soft_max=2000.0, subtype='DISTANCE', options=options),
+            name="Stroke Width",
+            description="Width σ of the flow around each sketched stroke (m)",
+            default=100.0,
+            min=0.0,
+            soft_max=2000.0,
+            subtype="DISTANCE",
+            options=options,
+        ),
         "flow_speed": FloatProperty(
-            name="Stroke Speed", description="Flow speed on a sketched stroke, along its drawing direction (m/s)",
-            default=5.0, soft_min=-50.0, soft_max=50.0, options=options),
+            name="Stroke Speed",
+            description="Flow speed on a sketched stroke, along its drawing direction (m/s)",
+            default=5.0,
+            soft_min=-50.0,
+            soft_max=50.0,
+            options=options,
+        ),
         "flow_vertical_width": FloatProperty(
-            name="Vertical Width", description="Vertical width of the flow around the strokes (m); 0: the width",
-            default=0.0, min=0.0, soft_max=2000.0, subtype='DISTANCE', options=options),
+            name="Vertical Width",
+            description="Vertical width of the flow around the strokes (m); 0: the width",
+            default=0.0,
+            min=0.0,
+            soft_max=2000.0,
+            subtype="DISTANCE",
+            options=options,
+        ),
         "vdb_path": StringProperty(
-            name="VDB Flow File", description="OpenVDB file with a velocity (vector) grid in world coordinates",
-            default="", subtype='FILE_PATH', options=options),
+            name="VDB Flow File",
+            description="OpenVDB file with a velocity (vector) grid in world coordinates",
+            default="",
+            subtype="FILE_PATH",
+            options=options,
+        ),
         "vdb_grid": StringProperty(
-            name="Grid", description="Name of the velocity grid in the VDB file", default="vel", options=options),
+            name="Grid", description="Name of the velocity grid in the VDB file", default="vel", options=options
+        ),
         "vdb_medium": EnumProperty(
-            name="Medium", description="Which flow the VDB velocity replaces",
-            items=(('WATER', "Water", "The water's flow"), ('AIR', "Air", "The air's flow")),
-            default='WATER', options=options),
+            name="Medium",
+            description="Which flow the VDB velocity replaces",
+            items=(("WATER", "Water", "The water's flow"), ("AIR", "Air", "The air's flow")),
+            default="WATER",
+            options=options,
+        ),
         "terrain": EnumProperty(
-            name="Terrain", description="What the particles erode",
-            items=(('PRESET', "Preset's Representation",
-                    "The mesh sampled into the representation the preset names (height field, voxels ...)"),
-                   ('MESH', "Mesh Surface",
+            name="Terrain",
+            description="What the particles erode",
+            items=(
+                (
+                    "PRESET",
+                    "Preset's Representation",
+                    "The mesh sampled into the representation the preset names (height field, voxels ...)",
+                ),
+                (
+                    "MESH",
+                    "Mesh Surface",
                     "The mesh itself: its vertices move in and out of the surface, its topology, UVs and materials "
-                    "stay. A closed mesh needs outward normals, an open one must face up")),
-            default='PRESET', options=options),
+                    "stay. A closed mesh needs outward normals, an open one must face up",
+                ),
+            ),
+            default="PRESET",
+            options=options,
+        ),
         "resolution": IntProperty(
             name="Resolution",
             description="Samples along the longer side when a mesh is sampled from above; 0: an Atoll island's "
-                        "own grid (or any regular grid mesh's), 256 for other meshes",
-            default=0, min=0, max=4096, soft_max=1024, options=options),
+            "own grid (or any regular grid mesh's), 256 for other meshes",
+            default=0,
+            min=0,
+            max=4096,
+            soft_max=1024,
+            options=options,
+        ),
         "result_mode": EnumProperty(
-            name="Result", description="Where the eroded terrain goes", items=RESULT_MODES, default='REPLACE',
-            options=options),
+            name="Result", description="Where the eroded terrain goes", items=RESULT_MODES, default="REPLACE", options=options
+        ),
         "show_trajectories": BoolProperty(
-            name="Show Trajectories", description="Record some particle paths and show them as a curve object",
-            default=False, options=options),
+            name="Show Trajectories",
+            description="Record some particle paths and show them as a curve object",
+            default=False,
+            options=options,
+        ),
         "trajectory_count": IntProperty(
-            name="Paths per Iteration", description="Particle paths recorded per iteration",
-            default=20, min=1, max=100000, soft_max=500, options=options),
-        "seed": IntProperty(
-            name="Seed", description="Seed of the erosion's random draws", default=0, min=0, options=options),
+            name="Paths per Iteration",
+            description="Particle paths recorded per iteration",
+            default=20,
+            min=1,
+            max=100000,
+            soft_max=500,
+            options=options,
+        ),
+        "seed": IntProperty(name="Seed", description="Seed of the erosion's random draws", default=0, min=0, options=options),
         "overrides": StringProperty(
-            name="Overrides", description="Advanced: extra keys of the scene's erosion section as JSON, merged "
-                                          "last, e.g. {\"max_steps\": 500, \"terrain\": {\"cells\": [64, 64, 20]}}",
-            default="", options=options),
+            name="Overrides",
+            description="Advanced: extra keys of the scene's erosion section as JSON, merged "
+            'last, e.g. {"max_steps": 500, "terrain": {"cells": [64, 64, 20]}}',
+            default="",
+            options=options,
+        ),
     }
 
 
@@ -334,8 +544,7 @@ class AtollErosionSettings(bpy.types.PropertyGroup):
 
     __annotations__ = {
         **erosion_parameters(),
-        "last_balance": StringProperty(
-            name="Last Erosion", description="Mass balance of the last erosion", default=""),
+        "last_balance": StringProperty(name="Last Erosion", description="Mass balance of the last erosion", default=""),
     }
 
 

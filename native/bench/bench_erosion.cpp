@@ -8,14 +8,14 @@
 #include <string>
 
 #include "atoll/erosion/Emitters.h"
-#include "atoll/pipeline/SceneRun.h"
 #include "atoll/erosion/InitialTerrains.h"
+#include "atoll/pipeline/SceneRun.h"
 #include "atoll/terrain/HeightFieldTerrain.h"
 
 namespace {
 
-const char* kPresets[] = {"rain", "coastal", "meanders", "river", "landslide", "volcano",
-                          "karst", "tunnel", "wind", "underwater", "multi"};
+const char* kPresets[] = {"rain",  "coastal", "meanders", "river",      "landslide", "volcano",
+                          "karst", "tunnel",  "wind",     "underwater", "multi"};
 
 void ErosionPreset(benchmark::State& state) {
   const std::string name = kPresets[state.range(0)];
@@ -96,4 +96,8 @@ BENCHMARK(ErosionParticleLoop)
     ->UseRealTime()
     ->Iterations(3);
 BENCHMARK(ErosionPreset)->DenseRange(0, 10)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
-BENCHMARK(ErosionHeightFieldSteps)->ArgsProduct({{1000, 4000, 16000}, {1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
+BENCHMARK(ErosionHeightFieldSteps)
+    ->ArgsProduct({{1000, 4000, 16000}, {1, 2}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(2);

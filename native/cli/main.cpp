@@ -5,8 +5,8 @@
 //   atoll erode [SCENE.json] [--preset NAME] [-o DIR]     erode a terrain (preset's or the scene's) and write it
 //   atoll presets                                          list the erosion presets
 //   atoll run SCENE.json [-o DIR] [--stem NAME]           run every section of a scene in order and write them
-#include <CLI/CLI.hpp>
 #include <tbb/global_control.h>
+#include <CLI/CLI.hpp>
 
 #include <chrono>
 #include <csignal>
@@ -89,12 +89,12 @@ void printErosion(const Atoll::erosion::ErosionOutcome& o, double seconds) {
   const double s = seconds;
   const auto& r = o.report;
   std::printf("erosion '%s' on %s: %llu particles (%llu could not be placed), %llu steps, %llu contacts in %.2f s\n",
-              o.preset.c_str(), o.representation.c_str(), (unsigned long long)r.particles,
-              (unsigned long long)r.skippedEmissions, (unsigned long long)r.steps, (unsigned long long)r.contacts, s);
+              o.preset.c_str(), o.representation.c_str(), (unsigned long long)r.particles, (unsigned long long)r.skippedEmissions,
+              (unsigned long long)r.steps, (unsigned long long)r.contacts, s);
   std::printf("  matter: detached %.6g m3, deposited %.6g m3, in suspension %.6g m3, lost %.6g m3, not applied %.6g m3\n",
               r.detached, r.deposited, r.suspended, r.lost, r.notApplied);
-  std::printf("  terrain volume %.9g -> %.9g m3 (balance error %.3g m3)%s\n", r.volumeBefore, r.volumeAfter,
-              r.terrainBalance(), o.conservesMatter ? "" : "; this preset does not conserve matter by design (corrosion)");
+  std::printf("  terrain volume %.9g -> %.9g m3 (balance error %.3g m3)%s\n", r.volumeBefore, r.volumeAfter, r.terrainBalance(),
+              o.conservesMatter ? "" : "; this preset does not conserve matter by design (corrosion)");
 }
 
 // Checks every section of a scene file without running anything.
@@ -121,7 +121,8 @@ int runScene(const std::string& path, const std::string& outDir, const std::stri
   }
   if (r.erosion) {
     printErosion(*r.erosion, s);
-    for (const std::string& p : Atoll::io::writeErosionFiles(*r.erosion, outDir, stem + ".eroded")) std::printf("  wrote %s\n", p.c_str());
+    for (const std::string& p : Atoll::io::writeErosionFiles(*r.erosion, outDir, stem + ".eroded"))
+      std::printf("  wrote %s\n", p.c_str());
   }
   return 0;
 }
@@ -158,16 +159,18 @@ int main(int argc, char** argv) {
   auto* erode = app.add_subcommand("erode", "Erode a terrain with particles (thesis ch. 5)");
   erode->add_option("scene", erodeScene, "Scene file with an \"erosion\" section (docs/erosion.md)");
   erode->add_option("-p,--preset", erodePreset, "Erosion preset (atoll presets lists them)")
-      ->check(CLI::Validator([](const std::string& v) { return v.empty() ? std::string("a preset name is needed") : std::string(); },
-                             "NAME"));
+      ->check(CLI::Validator(
+          [](const std::string& v) { return v.empty() ? std::string("a preset name is needed") : std::string(); }, "NAME"));
   erode->add_option("-o,--out", erodeOut, "Output folder")->capture_default_str();
   erode->add_option("--particles", erodeParticles, "Particles per iteration (overrides the preset; 0: the terrain as built)")
       ->check(CLI::Range(0, Atoll::limits::kMaxParticlesPerIteration));
-  erode->add_option("--iterations", erodeIterations, "Iterations (overrides the preset; 0: the terrain as built)")->check(CLI::Range(0, Atoll::limits::kMaxIterations));
+  erode->add_option("--iterations", erodeIterations, "Iterations (overrides the preset; 0: the terrain as built)")
+      ->check(CLI::Range(0, Atoll::limits::kMaxIterations));
   auto* presets = app.add_subcommand("presets", "List the erosion presets");
 
   std::string runPath, runOut = "output", runStem = "scene";
-  auto* run = app.add_subcommand("run", "Run every section of a scene file in order (island, then erosion) and write the results");
+  auto* run =
+      app.add_subcommand("run", "Run every section of a scene file in order (island, then erosion) and write the results");
   run->add_option("scene", runPath, "Scene file (docs/scene-file.md)")->required();
   run->add_option("-o,--out", runOut, "Output folder")->capture_default_str();
   run->add_option("--stem", runStem, "Base name of the output files")->capture_default_str();

@@ -5,12 +5,12 @@
 #include <map>
 #include <optional>
 
-#include "atoll/pipeline/SceneRun.h"
-#include "atoll/io/Presets.h"
 #include "atoll/io/Exr.h"
 #include "atoll/io/Ply.h"
+#include "atoll/io/Presets.h"
 #include "atoll/io/StagedFiles.h"
 #include "atoll/io/Vdb.h"
+#include "atoll/pipeline/SceneRun.h"
 #include "convert.h"
 
 namespace Atoll::python {
@@ -30,15 +30,16 @@ TriangleMesh meshFromNumpy(const FloatArray& vertices, const IndexArray& faces) 
   const std::int64_t nv = vertices.shape(0);
   for (py::ssize_t k = 0; k < faces.size(); ++k) {
     const std::int64_t v = faces.data()[k];
-    if (v < 0 || v >= nv) throw InputError("mesh_faces", "index " + std::to_string(v) + " is not a vertex (0.." + std::to_string(nv - 1) + ")");
+    if (v < 0 || v >= nv)
+      throw InputError("mesh_faces", "index " + std::to_string(v) + " is not a vertex (0.." + std::to_string(nv - 1) + ")");
     m.triangles.push_back(static_cast<std::uint32_t>(v));
   }
   return m;
 }
 
-erosion::ErosionOutcome erode(const std::string& sceneJson, const std::optional<FloatArray>& height, std::pair<double, double> origin,
-               std::pair<double, double> cell, JobControl* job, int threads, const std::optional<FloatArray>& meshVertices,
-               const std::optional<IndexArray>& meshFaces) {
+erosion::ErosionOutcome erode(const std::string& sceneJson, const std::optional<FloatArray>& height,
+                              std::pair<double, double> origin, std::pair<double, double> cell, JobControl* job, int threads,
+                              const std::optional<FloatArray>& meshVertices, const std::optional<IndexArray>& meshFaces) {
   std::optional<Grid<float>> given;
   if (height) given = fromNumpy<float>(*height, "height", origin, cell);
   if (meshVertices.has_value() != meshFaces.has_value())
@@ -51,7 +52,8 @@ erosion::ErosionOutcome erode(const std::string& sceneJson, const std::optional<
     py::gil_scoped_release release;
     // An arena of its own: the thread count applies to this call only, not to concurrent ones.
     tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
-    arena.execute([&] { o = pipeline::runErosionScene(sceneJson, given ? &*given : nullptr, job, givenMesh ? &*givenMesh : nullptr); });
+    arena.execute(
+        [&] { o = pipeline::runErosionScene(sceneJson, given ? &*given : nullptr, job, givenMesh ? &*givenMesh : nullptr); });
   }
   return o;
 }
@@ -99,7 +101,8 @@ void bindErosion(py::module_& m) {
       py::arg("material") = py::none(), "Writes density (and erosion/deposition/material) voxels as sparse VDB float grids");
   m.def(
       "write_height_exr",
-      [](const std::string& path, const std::vector<std::pair<std::string, py::array_t<float, py::array::c_style | py::array::forcecast>>>& channels,
+      [](const std::string& path,
+         const std::vector<std::pair<std::string, py::array_t<float, py::array::c_style | py::array::forcecast>>>& channels,
          std::pair<double, double> origin, std::pair<double, double> cell) {
         std::vector<Grid<float>> grids;
         for (const auto& [name, array] : channels) grids.push_back(fromNumpy<float>(array, name, origin, cell));

@@ -3,9 +3,9 @@
 // the same io::writeErosionFiles as the CLI's, and picklable (the worker process sends it back).
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <cstring>
-#include <algorithm>
 #include <iterator>
 
 #include "atoll/erosion/ErosionRun.h"
@@ -16,7 +16,6 @@ namespace Atoll::python {
 namespace {
 
 using erosion::ErosionOutcome;
-
 
 template <class T>
 std::optional<py::array_t<T>> gridView(const std::optional<Grid<T>>& g, const py::object& owner) {
@@ -47,7 +46,8 @@ py::dict reportDict(const ErosionOutcome& o) {
   d["skipped_emissions"] = r.skippedEmissions;
   d["conserves_matter"] = o.conservesMatter;
   const double scale = std::max({1e-12, r.detached, r.deposited, 1e-9 * r.volumeBefore});
-  d["balanced"] = std::abs(r.particleBalance()) <= 1e-6 * scale && std::abs(r.terrainBalance()) <= 1e-6 * scale + 1e-9 * r.volumeBefore;
+  d["balanced"] =
+      std::abs(r.particleBalance()) <= 1e-6 * scale && std::abs(r.terrainBalance()) <= 1e-6 * scale + 1e-9 * r.volumeBefore;
   d["flow_refreshes"] = o.flowRefreshes;
   return d;
 }
@@ -57,14 +57,16 @@ template <class T>
 py::object gridState(const std::optional<Grid<T>>& g) {
   if (!g) return py::none();
   const GridGeometry& q = g->geometry();
-  return py::make_tuple(q.nx, q.ny, q.origin.x, q.origin.y, q.cellSize.x, q.cellSize.y, py::bytes(reinterpret_cast<const char*>(g->data()), g->size() * sizeof(T)));
+  return py::make_tuple(q.nx, q.ny, q.origin.x, q.origin.y, q.cellSize.x, q.cellSize.y,
+                        py::bytes(reinterpret_cast<const char*>(g->data()), g->size() * sizeof(T)));
 }
 
 template <class T>
 std::optional<Grid<T>> gridFromState(const py::object& s) {
   if (s.is_none()) return std::nullopt;
   const auto t = s.cast<py::tuple>();
-  GridGeometry q{t[0].cast<int>(), t[1].cast<int>(), {t[2].cast<double>(), t[3].cast<double>()}, {t[4].cast<double>(), t[5].cast<double>()}};
+  GridGeometry q{
+      t[0].cast<int>(), t[1].cast<int>(), {t[2].cast<double>(), t[3].cast<double>()}, {t[4].cast<double>(), t[5].cast<double>()}};
   Grid<T> g(q);
   const std::string bytes = t[6].cast<std::string>();
   if (bytes.size() != g.size() * sizeof(T)) throw InputError("state", "a grid's values do not match its size");
@@ -84,8 +86,8 @@ template <class T>
 std::optional<Grid3<T>> grid3FromState(const py::object& s) {
   if (s.is_none()) return std::nullopt;
   const auto t = s.cast<py::tuple>();
-  Grid3Geometry v{t[0].cast<int>(), t[1].cast<int>(), t[2].cast<int>(), Vec3(t[3].cast<double>(), t[4].cast<double>(), t[5].cast<double>()),
-                  t[6].cast<double>()};
+  Grid3Geometry v{t[0].cast<int>(), t[1].cast<int>(), t[2].cast<int>(),
+                  Vec3(t[3].cast<double>(), t[4].cast<double>(), t[5].cast<double>()), t[6].cast<double>()};
   Grid3<T> g(v);
   const std::string bytes = t[7].cast<std::string>();
   if (bytes.size() != g.size() * sizeof(T)) throw InputError("state", "a voxel grid's values do not match its size");
@@ -186,9 +188,26 @@ std::vector<float> floatsArg(const py::kwargs& kw, const char* name) {
 }
 
 ErosionOutcome outcomeFromFields(const py::kwargs& kw) {
-  static const char* known[] = {"preset", "representation", "report", "scene", "height", "erosion", "deposition", "origin",
-                                "cell_size", "density", "voxel_erosion", "voxel_deposition", "voxel_material", "voxel_origin",
-                                "voxel_size", "mesh_vertices", "mesh_faces", "vertex_erosion", "vertex_deposition", "trajectories"};
+  static const char* known[] = {"preset",
+                                "representation",
+                                "report",
+                                "scene",
+                                "height",
+                                "erosion",
+                                "deposition",
+                                "origin",
+                                "cell_size",
+                                "density",
+                                "voxel_erosion",
+                                "voxel_deposition",
+                                "voxel_material",
+                                "voxel_origin",
+                                "voxel_size",
+                                "mesh_vertices",
+                                "mesh_faces",
+                                "vertex_erosion",
+                                "vertex_deposition",
+                                "trajectories"};
   for (const auto& [k, v] : kw) {
     const std::string key = k.cast<std::string>();
     if (std::find_if(std::begin(known), std::end(known), [&](const char* n) { return key == n; }) == std::end(known))
@@ -198,8 +217,9 @@ ErosionOutcome outcomeFromFields(const py::kwargs& kw) {
   o.preset = kw.contains("preset") ? kw["preset"].cast<std::string>() : "";
   o.representation = kw.contains("representation") ? kw["representation"].cast<std::string>() : "";
   if (kw.contains("scene") && !kw["scene"].is_none())
-    o.sceneJson = py::isinstance<py::str>(kw["scene"]) ? kw["scene"].cast<std::string>()
-                                                        : py::module_::import("json").attr("dumps")(kw["scene"], py::arg("indent") = 2).cast<std::string>();
+    o.sceneJson = py::isinstance<py::str>(kw["scene"])
+                      ? kw["scene"].cast<std::string>()
+                      : py::module_::import("json").attr("dumps")(kw["scene"], py::arg("indent") = 2).cast<std::string>();
   if (kw.contains("report") && !kw["report"].is_none()) {
     const auto r = kw["report"].cast<py::dict>();
     auto num = [&](const char* k) { return r.contains(k) ? r[k].cast<double>() : 0.0; };
@@ -277,9 +297,13 @@ void bindErosionResult(py::module_& m) {
       .def_property_readonly(
           "scene", [](const O& o) { return py::module_::import("json").attr("loads")(o.sceneJson); },
           "The resolved erosion section (the preset with the scene's overrides), as a dict")
-      .def_property_readonly("height", [](py::object self) { return gridView(self.cast<const O&>().height, self); }, "Final heights (ny, nx) [m]")
-      .def_property_readonly("erosion", [](py::object self) { return gridView(self.cast<const O&>().erosion, self); }, "Height removed (ny, nx) [m]")
-      .def_property_readonly("deposition", [](py::object self) { return gridView(self.cast<const O&>().deposition, self); }, "Height added (ny, nx) [m]")
+      .def_property_readonly(
+          "height", [](py::object self) { return gridView(self.cast<const O&>().height, self); }, "Final heights (ny, nx) [m]")
+      .def_property_readonly(
+          "erosion", [](py::object self) { return gridView(self.cast<const O&>().erosion, self); }, "Height removed (ny, nx) [m]")
+      .def_property_readonly(
+          "deposition", [](py::object self) { return gridView(self.cast<const O&>().deposition, self); },
+          "Height added (ny, nx) [m]")
       .def_property_readonly(
           "origin",
           [](const O& o) -> std::optional<std::pair<double, double>> {
@@ -294,11 +318,18 @@ void bindErosionResult(py::module_& m) {
             return std::pair{o.height->geometry().cellSize.x, o.height->geometry().cellSize.y};
           },
           "Spacing of the height samples [m]")
-      .def_property_readonly("density", [](py::object self) { return grid3View(self.cast<const O&>().density, self); }, "Final density (nz, ny, nx) [0, 1]")
-      .def_property_readonly("voxel_erosion", [](py::object self) { return grid3View(self.cast<const O&>().voxelErosion, self); }, "Density removed (nz, ny, nx)")
-      .def_property_readonly("voxel_deposition", [](py::object self) { return grid3View(self.cast<const O&>().voxelDeposition, self); }, "Density added (nz, ny, nx)")
-      .def_property_readonly("voxel_material", [](py::object self) { return grid3View(self.cast<const O&>().voxelMaterial, self); },
-                             "Hardness per voxel (1 = reference rock), when the terrain has one")
+      .def_property_readonly(
+          "density", [](py::object self) { return grid3View(self.cast<const O&>().density, self); },
+          "Final density (nz, ny, nx) [0, 1]")
+      .def_property_readonly(
+          "voxel_erosion", [](py::object self) { return grid3View(self.cast<const O&>().voxelErosion, self); },
+          "Density removed (nz, ny, nx)")
+      .def_property_readonly(
+          "voxel_deposition", [](py::object self) { return grid3View(self.cast<const O&>().voxelDeposition, self); },
+          "Density added (nz, ny, nx)")
+      .def_property_readonly(
+          "voxel_material", [](py::object self) { return grid3View(self.cast<const O&>().voxelMaterial, self); },
+          "Hardness per voxel (1 = reference rock), when the terrain has one")
       .def_property_readonly(
           "voxel_origin",
           [](const O& o) -> std::optional<std::tuple<double, double, double>> {
@@ -363,10 +394,14 @@ void bindErosionResult(py::module_& m) {
             return paths;
           },
           "Recorded particle paths, (k, 3) float32 each [m] (record_trajectories)")
-      .def_property_readonly("height_based", [](const O& o) { return o.height.has_value(); }, "True when the result is a height field")
-      .def_property_readonly("mesh_based", [](const O& o) { return !o.vertexErosion.empty(); }, "True for the \"mesh\" representation")
+      .def_property_readonly(
+          "height_based", [](const O& o) { return o.height.has_value(); }, "True when the result is a height field")
+      .def_property_readonly(
+          "mesh_based", [](const O& o) { return !o.vertexErosion.empty(); }, "True for the \"mesh\" representation")
       .def(py::pickle([](const O& o) { return outcomeState(o); }, [](const py::tuple& t) { return outcomeFromState(t); }))
-      .def("__repr__", [](const O& o) { return "<atoll.ErosionResult preset='" + o.preset + "' representation='" + o.representation + "'>"; });
+      .def("__repr__", [](const O& o) {
+        return "<atoll.ErosionResult preset='" + o.preset + "' representation='" + o.representation + "'>";
+      });
 
   m.def(
       "write_erosion_files",

@@ -32,8 +32,7 @@ void bindIsland(py::module_& m) {
       "island_grid",
       [](const std::string& s) {
         const GridGeometry g = island::islandGrid(io::parseScene(s).island);
-        return py::make_tuple(g.nx, g.ny, py::make_tuple(g.origin.x, g.origin.y),
-                              py::make_tuple(g.cellSize.x, g.cellSize.y));
+        return py::make_tuple(g.nx, g.ny, py::make_tuple(g.origin.x, g.origin.y), py::make_tuple(g.cellSize.x, g.cellSize.y));
       },
       py::arg("scene_json"), "Validates the island of a scene; returns (nx, ny, origin, cell_size)");
   m.def("generate_island", &generate, py::arg("scene_json"), py::arg("job") = nullptr,

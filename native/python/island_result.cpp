@@ -53,8 +53,8 @@ py::tuple islandState(const IslandFields& f) {
 
 IslandFields islandFromState(const py::tuple& t) {
   if (t.size() != 13) throw InputError("state", "is not the state of an Island");
-  const GridGeometry g{t[0].cast<int>(), t[1].cast<int>(), {t[2].cast<double>(), t[3].cast<double>()},
-                       {t[4].cast<double>(), t[5].cast<double>()}};
+  const GridGeometry g{
+      t[0].cast<int>(), t[1].cast<int>(), {t[2].cast<double>(), t[3].cast<double>()}, {t[4].cast<double>(), t[5].cast<double>()}};
   IslandFields f;
   f.waterLevel = t[6].cast<double>();
   f.center = {t[7].cast<double>(), t[8].cast<double>()};
@@ -82,21 +82,41 @@ void bindIslandResult(py::module_& m) {
       .def(py::init(&islandFromFields), py::arg("height"), py::arg("regions"), py::arg("coral"), py::arg("xtilde"),
            py::arg("origin"), py::arg("cell_size"), py::arg("water_level"), py::arg("center"),
            "An island from its fields (arrays read back from a file)")
-      .def_property_readonly("height", [](py::object self) { return gridView(self, &F::height); }, "float32, terrain height [m]")
-      .def_property_readonly("regions", [](py::object self) { return gridView(self, &F::regions); }, "uint8, region id (atoll.REGIONS)")
-      .def_property_readonly("coral", [](py::object self) { return gridView(self, &F::coral); },
-                             "float32, coral thickness above the subsided terrain [m]")
-      .def_property_readonly("xtilde", [](py::object self) { return gridView(self, &F::xtilde); },
-                             "float32, piecewise parametric distance x~ (eq. 2.1)")
       .def_property_readonly(
-          "origin", [](const F& f) { return std::pair{f.height.geometry().origin.x, f.height.geometry().origin.y}; },
+          "height", [](py::object self) { return gridView(self, &F::height); }, "float32, terrain height [m]")
+      .def_property_readonly(
+          "regions", [](py::object self) { return gridView(self, &F::regions); }, "uint8, region id (atoll.REGIONS)")
+      .def_property_readonly(
+          "coral", [](py::object self) { return gridView(self, &F::coral); },
+          "float32, coral thickness above the subsided terrain [m]")
+      .def_property_readonly(
+          "xtilde", [](py::object self) { return gridView(self, &F::xtilde); },
+          "float32, piecewise parametric distance x~ (eq. 2.1)")
+      .def_property_readonly(
+          "origin",
+          [](const F& f) {
+            return std::pair{f.height.geometry().origin.x, f.height.geometry().origin.y};
+          },
           "World (x, y) of sample [0, 0] [m]")
       .def_property_readonly(
-          "cell_size", [](const F& f) { return std::pair{f.height.geometry().cellSize.x, f.height.geometry().cellSize.y}; },
+          "cell_size",
+          [](const F& f) {
+            return std::pair{f.height.geometry().cellSize.x, f.height.geometry().cellSize.y};
+          },
           "Sample spacing (dx, dy) [m]")
       .def_readonly("water_level", &F::waterLevel, "L [m]")
-      .def_property_readonly("center", [](const F& f) { return std::pair{f.center.x, f.center.y}; }, "Island centre (x, y) [m]")
-      .def_property_readonly("shape", [](const F& f) { return std::pair{f.height.ny(), f.height.nx()}; }, "(ny, nx)")
+      .def_property_readonly(
+          "center",
+          [](const F& f) {
+            return std::pair{f.center.x, f.center.y};
+          },
+          "Island centre (x, y) [m]")
+      .def_property_readonly(
+          "shape",
+          [](const F& f) {
+            return std::pair{f.height.ny(), f.height.nx()};
+          },
+          "(ny, nx)")
       .def(
           "positions",
           [](const F& f) {
@@ -131,7 +151,8 @@ void bindIslandResult(py::module_& m) {
         d["ply"] = p.ply;
         return d;
       },
-      py::arg("island"), py::arg("folder"), py::arg("stem"), "Writes <folder>/<stem>.exr/.png/.ply (the CLI's writer); returns their paths");
+      py::arg("island"), py::arg("folder"), py::arg("stem"),
+      "Writes <folder>/<stem>.exr/.png/.ply (the CLI's writer); returns their paths");
 }
 
 }  // namespace Atoll::python

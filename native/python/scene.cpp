@@ -13,10 +13,13 @@ void bindScene(py::module_& m) {
   py::list sections;
   for (const io::SectionKind& k : io::sceneSections()) sections.append(std::string(k.name));
   m.attr("SCENE_SECTIONS") = py::tuple(sections);
-  m.def("default_scene_json", [] { return io::sceneToJson(io::defaultScene()); }, "The built-in default scene as JSON text");
   m.def(
-      "normalize_scene_json", [](const std::string& s) { return io::normalizedDocument(io::parseDocument(s)); }, py::arg("scene_json"),
-      "Parses and migrates a scene document; returns it with every field of its island section written and its other sections as given");
+      "default_scene_json", [] { return io::sceneToJson(io::defaultScene()); }, "The built-in default scene as JSON text");
+  m.def(
+      "normalize_scene_json", [](const std::string& s) { return io::normalizedDocument(io::parseDocument(s)); },
+      py::arg("scene_json"),
+      "Parses and migrates a scene document; returns it with every field of its island section written and its other sections as "
+      "given");
   m.def(
       "check_scene",
       [](const std::string& s) {

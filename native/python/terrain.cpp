@@ -19,10 +19,11 @@ void bindTerrain(py::module_& m) {
          std::pair<double, double> cell, const std::string& path, double voxelSize, double bottom) {
         const Grid<float> h = fromNumpy<float>(height, "height", origin, cell);
         py::gil_scoped_release release;
-        io::writeAtomically(path, [&](const std::string& temporary) { io::writeHeightFieldVdb(temporary, h, voxelSize, bottom); });
+        io::writeAtomically(path,
+                            [&](const std::string& temporary) { io::writeHeightFieldVdb(temporary, h, voxelSize, bottom); });
       },
-      py::arg("height"), py::arg("origin"), py::arg("cell_size"), py::arg("path"), py::arg("voxel_size"),
-      py::arg("bottom"), "Writes the ground under a height field as a VDB 'density' grid");
+      py::arg("height"), py::arg("origin"), py::arg("cell_size"), py::arg("path"), py::arg("voxel_size"), py::arg("bottom"),
+      "Writes the ground under a height field as a VDB 'density' grid");
   m.def(
       "vdb_summary",
       [](const std::string& path) {

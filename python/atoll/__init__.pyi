@@ -1,11 +1,22 @@
 """Typed view of the `atoll` package for editors and type checkers: the package loads its names
 lazily (PEP 562, see __init__.py), so they are re-exported here from the modules that define them."""
 
-from . import erosion, erosion_mesh, erosion_spec, files, island, island_surface, jobs, mesh_grid, regions, scene, sketch, terrain, worker
-
+from . import erosion as erosion
+from . import erosion_mesh as erosion_mesh
+from . import erosion_spec as erosion_spec
+from . import files as files
+from . import island as island
+from . import island_surface as island_surface
+from . import jobs as jobs
+from . import mesh_grid as mesh_grid
+from . import regions as regions
+from . import scene as scene
+from . import sketch as sketch
+from . import terrain as terrain
+from . import worker as worker
+from ._atoll import LIMITS as LIMITS
 from ._atoll import Cancelled as Cancelled
 from ._atoll import Job as Job
-from ._atoll import LIMITS as LIMITS
 from .erosion import EROSION_PRESETS as EROSION_PRESETS
 from .erosion import ErosionResult as ErosionResult
 from .erosion import erode as erode
@@ -16,9 +27,9 @@ from .island import Island as Island
 from .island import generate_island as generate_island
 from .island import heightfield_mesh as heightfield_mesh
 from .island import write_outputs as write_outputs
-from .regions import REGIONS as REGIONS
 from .regions import REGION_COLOURS as REGION_COLOURS
 from .regions import REGION_IDS as REGION_IDS
+from .regions import REGIONS as REGIONS
 from .regions import RESISTANCE_BANDS as RESISTANCE_BANDS
 from .regions import RING_REGIONS as RING_REGIONS
 from .scene import SCENE_SECTIONS as SCENE_SECTIONS

@@ -3,6 +3,7 @@ and implicit terrains, in air and under water, guided by flow fields (docs/erosi
 
 import json
 import os
+
 import numpy as np
 
 from . import _atoll

@@ -7,7 +7,6 @@ import numpy as np
 from . import _atoll
 from .scene import _to_json
 
-
 #: A generated island: the engine's result type, bound once (native/python/island_result.cpp).
 #: Arrays are (ny, nx): row j is the world-Y index, column i the world-X index. height (float32,
 #: terrain height [m]), regions (uint8, atoll.REGIONS), coral (float32, coral thickness above the

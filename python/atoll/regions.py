@@ -11,4 +11,4 @@ RING_REGIONS = tuple(_atoll.RING_REGIONS)
 #: Bands that take a wind resistance value, centre outwards.
 RESISTANCE_BANDS = tuple(_atoll.RESISTANCE_BANDS)
 #: Region name -> linear RGB colour (0..1) used by previews and the default material.
-REGION_COLOURS = {name: tuple(c) for name, c in zip(REGIONS, _atoll.REGION_COLOURS)}
+REGION_COLOURS = {name: tuple(c) for name, c in zip(REGIONS, _atoll.REGION_COLOURS, strict=False)}

@@ -17,6 +17,8 @@ def scene_error(path, detail):
     error = SceneError(f"{path}: {detail}")
     error.path, error.detail = path, detail
     return error
+
+
 #: Newest scene-file version this Atoll reads and writes.
 SCENE_VERSION = _atoll.SCENE_VERSION
 #: The sections a scene document may hold, in the order `atoll run` runs them.
@@ -93,6 +95,8 @@ def save_scene(scene: dict | str, path: str | os.PathLike) -> None:
     text = _atoll.normalize_scene_json(_to_json(scene)) + "\n"
     _atoll.check_scene(text)  # every value of every section, not only the syntax
     path = os.fspath(path)
-    with staged_files(os.path.dirname(os.path.abspath(path))) as out:
-        with open(out.stage(os.path.basename(path)), "w", encoding="utf-8") as f:
-            f.write(text)
+    with (
+        staged_files(os.path.dirname(os.path.abspath(path))) as out,
+        open(out.stage(os.path.basename(path)), "w", encoding="utf-8") as f,
+    ):
+        f.write(text)

@@ -209,8 +209,13 @@ def island_cases(S):
     bad("center_three_numbers", "island.center", [0, 0, 0], None, expect_path="island.center")
     typed("center_string", "island.center", "origin")
     bad("center_element_string", "island.center", ["0", 0], "string", expect_path="island.center[0]")
-    bad("center_outside_rings", "island.center", [5000, 0], "5000",
-        note="a centre outside the rings is the user's island.center (the field the user set), not a ring")
+    bad(
+        "center_outside_rings",
+        "island.center",
+        [5000, 0],
+        "5000",
+        note="a centre outside the rings is the user's island.center (the field the user set), not a ring",
+    )
     island_case("unknown_island_key", set_at(S, "island.centre", [0, 0]), "island.centre")
 
     # rings
@@ -243,18 +248,31 @@ def island_cases(S):
     bad("ring_point_beyond_world", "island.rings[4].points[0][0]", 2e7, "2e+07")
     ring0 = get_at(S, "island.rings[0].points")
     bad("ring_points_repeated", "island.rings[0].points", [ring0[0]] * 50, None)
-    bad("ring_points_collinear", "island.rings[0].points", [[x, 0] for x in range(-400, 401, 20)], None,
-        expect_path=["island.rings[0]", "island.rings[0].points"], note="zero extent across the ring: a shape error of the ring")
+    bad(
+        "ring_points_collinear",
+        "island.rings[0].points",
+        [[x, 0] for x in range(-400, 401, 20)],
+        None,
+        expect_path=["island.rings[0]", "island.rings[0].points"],
+        note="zero extent across the ring: a shape error of the ring",
+    )
     bad("ring_points_all_zero", "island.rings[0].points", [[0, 0]] * 5, None)
     typed("ring_closed_string", "island.rings[0].closed", "yes")
     typed("ring_closed_number", "island.rings[0].closed", 1)
     half = get_at(S, "island.rings[1].points")
     half = half[: len(half) // 2]
     open_ring = set_at(S, "island.rings[1].points", half)
-    island_case("ring_open", set_at(open_ring, "island.rings[1].closed", False),
-                ["island.rings[1]", "island.rings[1].points", "island.rings[1].closed"])
-    island_case("ring_half_closed", set_at(S, "island.rings[1].points", half), "island.rings[1]",
-                note="a half ring marked closed: its closing edge crosses the island ring")
+    island_case(
+        "ring_open",
+        set_at(open_ring, "island.rings[1].closed", False),
+        ["island.rings[1]", "island.rings[1].points", "island.rings[1].closed"],
+    )
+    island_case(
+        "ring_half_closed",
+        set_at(S, "island.rings[1].points", half),
+        "island.rings[1]",
+        note="a half ring marked closed: its closing edge crosses the island ring",
+    )
     # a bow tie: the lagoon ring crosses itself
     lag = get_at(S, "island.rings[2].points")
     bow = [[p[0], p[1] if p[0] < 0 else -p[1]] for p in lag]
@@ -264,14 +282,23 @@ def island_cases(S):
     bad("ring_crosses_previous", "island.rings[2].points", dip, None, expect_path="island.rings[2]")
     # the reef ring moved 5 km east: it no longer surrounds the centre
     reef = get_at(S, "island.rings[3].points")
-    bad("ring_not_around_center", "island.rings[3].points", [[p[0] + 5000, p[1]] for p in reef], None,
-        expect_path="island.rings[3]")
+    bad(
+        "ring_not_around_center",
+        "island.rings[3].points",
+        [[p[0] + 5000, p[1]] for p in reef],
+        None,
+        expect_path="island.rings[3]",
+    )
     # beach and abyss swapped: the beach ring is the outermost
     swapped = copy.deepcopy(S)
     r = swapped["island"]["rings"]
     r[1]["points"], r[4]["points"] = r[4]["points"], r[1]["points"]
-    island_case("rings_swapped", swapped, ["island.rings[1]", "island.rings[2]", "island.rings[4]"],
-                note="either ring of the first crossing pair")
+    island_case(
+        "rings_swapped",
+        swapped,
+        ["island.rings[1]", "island.rings[2]", "island.rings[4]"],
+        note="either ring of the first crossing pair",
+    )
     # the whole sketch a million times larger: coordinates beyond the world
     big = copy.deepcopy(S)
     for ring in big["island"]["rings"]:
@@ -319,15 +346,35 @@ def island_cases(S):
     bad("wind_width_huge", "island.wind[0].width", HUGE, "1e+308")
     bad("wind_width_beyond_world", "island.wind[0].width", 3e7, "3e+07")
     typed("wind_width_string", "island.wind[0].width", "wide")
-    bad("wind_width_tiny", "island.wind[0].width", 1e-300, "1e-300",
-        note="length / (width / 4) samples: ~1e304 > 1e6; the error names the width")
-    bad("wind_width_too_many_samples", "island.wind[0].width", 0.001, "0.001",
-        note="a 3.5 km stroke sampled every 0.25 mm: 1.4e7 samples > 1e6")
+    bad(
+        "wind_width_tiny",
+        "island.wind[0].width",
+        1e-300,
+        "1e-300",
+        note="length / (width / 4) samples: ~1e304 > 1e6; the error names the width",
+    )
+    bad(
+        "wind_width_too_many_samples",
+        "island.wind[0].width",
+        0.001,
+        "0.001",
+        note="a 3.5 km stroke sampled every 0.25 mm: 1.4e7 samples > 1e6",
+    )
     long_wind = set_at(S, "island.wind[0].points", [[-9e6, 0], [9e6, 0]])
-    island_case("wind_long_stroke_narrow", set_at(long_wind, "island.wind[0].width", 10), "island.wind[0].width", "10",
-                note="1.8e7 m / 2.5 m = 7.2e6 samples > 1e6")
-    bad("wind_strength_huge", "island.wind[0].strength", HUGE, "1e+308",
-        note="strength is a displacement in metres: a length, <= 2e7 m")
+    island_case(
+        "wind_long_stroke_narrow",
+        set_at(long_wind, "island.wind[0].width", 10),
+        "island.wind[0].width",
+        "10",
+        note="1.8e7 m / 2.5 m = 7.2e6 samples > 1e6",
+    )
+    bad(
+        "wind_strength_huge",
+        "island.wind[0].strength",
+        HUGE,
+        "1e+308",
+        note="strength is a displacement in metres: a length, <= 2e7 m",
+    )
     typed("wind_strength_string", "island.wind[0].strength", "strong")
 
     # resistance, water level, subsidence
@@ -385,7 +432,13 @@ def island_cases(S):
     bad("grid_resolution_pair_huge", "island.grid.resolution", [64, 10000], "10000", expect_path="island.grid.resolution[1]")
     bad("grid_resolution_pair_fraction", "island.grid.resolution", [64.5, 64], "64.5", expect_path="island.grid.resolution[0]")
     bad("grid_resolution_pair_negative", "island.grid.resolution", [64, -64], "-64", expect_path="island.grid.resolution[1]")
-    bad("grid_resolution_pair_2_pow_32", "island.grid.resolution", [2**32, 2], "4.29497e+09", expect_path="island.grid.resolution[0]")
+    bad(
+        "grid_resolution_pair_2_pow_32",
+        "island.grid.resolution",
+        [2**32, 2],
+        "4.29497e+09",
+        expect_path="island.grid.resolution[0]",
+    )
     bad("grid_size_zero", "island.grid.size", 0, "0")
     bad("grid_size_negative", "island.grid.size", -10, "-10")
     bad("grid_size_huge", "island.grid.size", HUGE, "1e+308")
@@ -433,15 +486,30 @@ def validate_cases(S):
     erosion_picks = [
         ("erosion_cells_100000", set_at(E, "erosion.terrain.cells", [100000, 24]), "erosion.terrain.cells[0]", "100000"),
         ("erosion_cell_size_huge", set_at(E, "erosion.terrain.cell_size", HUGE), "erosion.terrain.cell_size", "1e+308"),
-        ("erosion_source_jitter_negative",
-         set_at(E, "erosion.emitter", {"kind": "source", "position": [5, 5], "jitter": -1}), "erosion.emitter.jitter", "-1"),
-        ("erosion_fluid_cells_2000",
-         set_at(E, "erosion.flow", {"water": {"kind": "stable_fluids", "inflow": [1, 0, 0], "cells": [2000, 2000, 200]}}),
-         "erosion.flow.water.cells[0]", "2000"),
-        ("erosion_air_stroke_far", set_at(E, "erosion.flow", {"air": stroke}), "erosion.flow.air.strokes[0].points[1][1]",
-         "2.14748e+09"),
-        ("erosion_contact_work", set_at(erosion_base("wind", particles=100000, iterations=10), "erosion.particle", {"radius": 5.0}),
-         "erosion.particle.radius", "5"),
+        (
+            "erosion_source_jitter_negative",
+            set_at(E, "erosion.emitter", {"kind": "source", "position": [5, 5], "jitter": -1}),
+            "erosion.emitter.jitter",
+            "-1",
+        ),
+        (
+            "erosion_fluid_cells_2000",
+            set_at(E, "erosion.flow", {"water": {"kind": "stable_fluids", "inflow": [1, 0, 0], "cells": [2000, 2000, 200]}}),
+            "erosion.flow.water.cells[0]",
+            "2000",
+        ),
+        (
+            "erosion_air_stroke_far",
+            set_at(E, "erosion.flow", {"air": stroke}),
+            "erosion.flow.air.strokes[0].points[1][1]",
+            "2.14748e+09",
+        ),
+        (
+            "erosion_contact_work",
+            set_at(erosion_base("wind", particles=100000, iterations=10), "erosion.particle", {"radius": 5.0}),
+            "erosion.particle.radius",
+            "5",
+        ),
     ]
     for name, doc, path, value in erosion_picks:
         add(f"validate/{name}.json", doc, run=["validate"], path=path, value=value, python=None)
@@ -460,8 +528,12 @@ def erosion_cases(S):
     erosion_case("erosion_array", {"erosion": [{"preset": "rain"}]}, "erosion", "array")
     erosion_case("erosion_string", {"erosion": "rain"}, "erosion", "string")
     erosion_case("unknown_key", set_at(erosion_base(), "erosion.particel", {"radius": 1}), "erosion.particel")
-    erosion_case("unknown_section", set_at(erosion_base(), "eroison", {"preset": "rain"}), "eroison",
-                 note="a misspelt section next to a valid one must not pass silently")
+    erosion_case(
+        "unknown_section",
+        set_at(erosion_base(), "eroison", {"preset": "rain"}),
+        "eroison",
+        note="a misspelt section next to a valid one must not pass silently",
+    )
     erosion_case("top_level_array", [erosion_base()], None, "array", contains=["object"], python_arg="text")
     bad("preset_unknown", "erosion.preset", "nosuch", "nosuch")
     bad("preset_empty", "erosion.preset", "", None)
@@ -470,8 +542,13 @@ def erosion_cases(S):
     # with an island section: the island's errors come first, named as in the island reader
     isl = set_at(S, "island.water_level", HUGE)
     isl["erosion"] = erosion_base(terrain={"initial": "island", "cells": [24, 24]})["erosion"]
-    erosion_case("island_terrain_bad_island", isl, "island.water_level", "1e+308",
-                 note="a scene with island and erosion sections, terrain.initial = island")
+    erosion_case(
+        "island_terrain_bad_island",
+        isl,
+        "island.water_level",
+        "1e+308",
+        note="a scene with island and erosion sections, terrain.initial = island",
+    )
     isl2 = copy.deepcopy(S)
     isl2["erosion"] = erosion_base(terrain={"initial": "island"}, particles=-5)["erosion"]
     erosion_case("island_terrain_bad_particles", isl2, "erosion.particles", "-5")
@@ -489,10 +566,18 @@ def erosion_cases(S):
         bad(f"iterations_{name}", "erosion.iterations", v, g(v))
     bad("iterations_fraction", "erosion.iterations", 1.5, "1.5")
     typed("iterations_string", "erosion.iterations", "1")
-    erosion_case("particles_times_iterations", set_at(erosion_base(particles=1000000), "erosion.iterations", 11),
-                 ["erosion.particles", "erosion.iterations"], note="1.1e7 particles in all > 1e7")
-    erosion_case("particles_times_iterations_2", set_at(erosion_base(particles=10000), "erosion.iterations", 10000),
-                 ["erosion.particles", "erosion.iterations"], note="1e8 particles in all > 1e7")
+    erosion_case(
+        "particles_times_iterations",
+        set_at(erosion_base(particles=1000000), "erosion.iterations", 11),
+        ["erosion.particles", "erosion.iterations"],
+        note="1.1e7 particles in all > 1e7",
+    )
+    erosion_case(
+        "particles_times_iterations_2",
+        set_at(erosion_base(particles=10000), "erosion.iterations", 10000),
+        ["erosion.particles", "erosion.iterations"],
+        note="1e8 particles in all > 1e7",
+    )
     for name, v in (("zero", 0), ("negative", -1), ("100001", 100001)):
         bad(f"max_steps_{name}", "erosion.max_steps", v, g(v))
     bad("max_steps_fraction", "erosion.max_steps", 2.5, "2.5")
@@ -567,43 +652,78 @@ def erosion_cases(S):
     bad("terrain_initial_voxel_kind_on_height_field", "erosion.terrain.initial", "cliff", "cliff")
     typed("terrain_initial_number", "erosion.terrain.initial", 3)
     bad("terrain_implicit_voxel_kind", "erosion.terrain.initial", "tunnel", "tunnel", preset="meanders")
-    for name, v, p, val in (("first_1", [1, 24], "erosion.terrain.cells[0]", "1"),
-                            ("first_0", [0, 24], "erosion.terrain.cells[0]", "0"),
-                            ("negative", [24, -5], "erosion.terrain.cells[1]", "-5"),
-                            ("fraction", [24.5, 24], "erosion.terrain.cells[0]", "24.5"),
-                            ("string_element", ["24", 24], "erosion.terrain.cells[0]", "string"),
-                            ("huge_element", [HUGE, 24], "erosion.terrain.cells[0]", "1e+308"),
-                            ("one", [24], "erosion.terrain.cells", None),
-                            ("four", [24, 24, 24, 24], "erosion.terrain.cells", None),
-                            ("number", 24, "erosion.terrain.cells", "number")):
+    for name, v, p, val in (
+        ("first_1", [1, 24], "erosion.terrain.cells[0]", "1"),
+        ("first_0", [0, 24], "erosion.terrain.cells[0]", "0"),
+        ("negative", [24, -5], "erosion.terrain.cells[1]", "-5"),
+        ("fraction", [24.5, 24], "erosion.terrain.cells[0]", "24.5"),
+        ("string_element", ["24", 24], "erosion.terrain.cells[0]", "string"),
+        ("huge_element", [HUGE, 24], "erosion.terrain.cells[0]", "1e+308"),
+        ("one", [24], "erosion.terrain.cells", None),
+        ("four", [24, 24, 24, 24], "erosion.terrain.cells", None),
+        ("number", 24, "erosion.terrain.cells", "number"),
+    ):
         bad(f"terrain_cells_{name}", "erosion.terrain.cells", v, val, expect_path=p)
-    bad("terrain_cells_1e10", "erosion.terrain.cells", [100000, 100000], None,
-        note="1e10 height samples (40 GB): refused before allocating (memory estimate names the field)")
-    bad("terrain_cells_layered_1e10", "erosion.terrain.cells", [100000, 100000], None,
-        note="a layered stack of 1e10 columns")
+    bad(
+        "terrain_cells_1e10",
+        "erosion.terrain.cells",
+        [100000, 100000],
+        None,
+        note="1e10 height samples (40 GB): refused before allocating (memory estimate names the field)",
+    )
+    bad("terrain_cells_layered_1e10", "erosion.terrain.cells", [100000, 100000], None, note="a layered stack of 1e10 columns")
     d = set_at(erosion_base(), "erosion.terrain.representation", "layered")
     erosion_case("terrain_layered_cells_1e10", set_at(d, "erosion.terrain.cells", [100000, 100000]), "erosion.terrain.cells")
-    erosion_case("terrain_layered_sand_negative", set_at(d, "erosion.terrain.sand_thickness", -1),
-                 "erosion.terrain.sand_thickness", "-1")
-    erosion_case("terrain_layered_sand_huge", set_at(d, "erosion.terrain.sand_thickness", HUGE),
-                 "erosion.terrain.sand_thickness", "1e+308")
-    bad("terrain_density_voxels_2_pow_28", "erosion.terrain.cells", [1024, 1024, 256], None, preset="coastal",
-        note="2^28 voxels > 2^27")
-    bad("terrain_binary_voxels_too_many", "erosion.terrain.cells", [600, 600, 600], None, preset="karst",
-        note="2.16e8 voxels > 2^27")
+    erosion_case(
+        "terrain_layered_sand_negative", set_at(d, "erosion.terrain.sand_thickness", -1), "erosion.terrain.sand_thickness", "-1"
+    )
+    erosion_case(
+        "terrain_layered_sand_huge", set_at(d, "erosion.terrain.sand_thickness", HUGE), "erosion.terrain.sand_thickness", "1e+308"
+    )
+    bad(
+        "terrain_density_voxels_2_pow_28",
+        "erosion.terrain.cells",
+        [1024, 1024, 256],
+        None,
+        preset="coastal",
+        note="2^28 voxels > 2^27",
+    )
+    bad(
+        "terrain_binary_voxels_too_many",
+        "erosion.terrain.cells",
+        [600, 600, 600],
+        None,
+        preset="karst",
+        note="2.16e8 voxels > 2^27",
+    )
     d = set_at(erosion_base(), "erosion.terrain.representation", "density_voxels")
-    erosion_case("terrain_voxelised_height_too_many", set_at(d, "erosion.terrain.cells", [8192, 8192]), "erosion.terrain.cells",
-                 note="mountains voxelised into density voxels: 2^26 columns x tens of layers > 2^27 voxels")
+    erosion_case(
+        "terrain_voxelised_height_too_many",
+        set_at(d, "erosion.terrain.cells", [8192, 8192]),
+        "erosion.terrain.cells",
+        note="mountains voxelised into density voxels: 2^26 columns x tens of layers > 2^27 voxels",
+    )
     for name, v in (("zero", 0), ("negative", -1), ("huge", HUGE), ("beyond_world", 3e7)):
         bad(f"terrain_cell_size_{name}", "erosion.terrain.cell_size", v, g(v))
     typed("terrain_cell_size_string", "erosion.terrain.cell_size", "20")
-    bad("terrain_extent_beyond_world", "erosion.terrain.cell_size", 1e6, "1e+06",
-        note="24 cells of 1e6 m: the terrain spans 2.4e7 m, coordinates beyond 1e7 m")
+    bad(
+        "terrain_extent_beyond_world",
+        "erosion.terrain.cell_size",
+        1e6,
+        "1e+06",
+        note="24 cells of 1e6 m: the terrain spans 2.4e7 m, coordinates beyond 1e7 m",
+    )
     bad("terrain_voxel_cell_size_huge", "erosion.terrain.cell_size", HUGE, "1e+308", preset="coastal")
     d = set_at(erosion_base(), "erosion.terrain.representation", "mesh")
     erosion_case("terrain_mesh_number", set_at(d, "erosion.terrain.mesh", 5), "erosion.terrain.mesh", "number")
-    erosion_case("terrain_mesh_missing_file", set_at(d, "erosion.terrain.mesh", "nosuch.ply"),
-                 "erosion.terrain.mesh", "nosuch.ply", exit=1, rewrite=["erosion.terrain.mesh"])
+    erosion_case(
+        "terrain_mesh_missing_file",
+        set_at(d, "erosion.terrain.mesh", "nosuch.ply"),
+        "erosion.terrain.mesh",
+        "nosuch.ply",
+        exit=1,
+        rewrite=["erosion.terrain.mesh"],
+    )
 
     # emitters
     typed("emitter_number", "erosion.emitter", 5)
@@ -612,18 +732,41 @@ def erosion_cases(S):
     bad("emitter_kind_number", "erosion.emitter", {"kind": 1}, "number", expect_path="erosion.emitter.kind")
     bad("emitter_rain_unknown_key", "erosion.emitter.rate", 3, None)
     bad("emitter_rain_area_one_corner", "erosion.emitter.area", [[0, 0]], None)
-    bad("emitter_rain_area_huge", "erosion.emitter.area", [[0, 0], [HUGE, 100]], "1e+308", expect_path="erosion.emitter.area[1][0]")
-    bad("emitter_rain_area_beyond_world", "erosion.emitter.area", [[-2e7, 0], [100, 100]], "-2e+07",
-        expect_path="erosion.emitter.area[0][0]")
+    bad(
+        "emitter_rain_area_huge",
+        "erosion.emitter.area",
+        [[0, 0], [HUGE, 100]],
+        "1e+308",
+        expect_path="erosion.emitter.area[1][0]",
+    )
+    bad(
+        "emitter_rain_area_beyond_world",
+        "erosion.emitter.area",
+        [[-2e7, 0], [100, 100]],
+        "-2e+07",
+        expect_path="erosion.emitter.area[0][0]",
+    )
     bad("emitter_rain_area_inverted", "erosion.emitter.area", [[400, 400], [0, 0]], None)
     bad("emitter_rain_area_zero_width", "erosion.emitter.area", [[100, 0], [100, 400]], None)
     typed("emitter_rain_area_string", "erosion.emitter.area", "all")
-    bad("emitter_rain_area_corner_triple", "erosion.emitter.area", [[0, 0, 0], [100, 100]], None, expect_path="erosion.emitter.area[0]")
+    bad(
+        "emitter_rain_area_corner_triple",
+        "erosion.emitter.area",
+        [[0, 0, 0], [100, 100]],
+        None,
+        expect_path="erosion.emitter.area[0]",
+    )
     bad("emitter_rain_altitude_huge", "erosion.emitter.altitude", HUGE, "1e+308")
     typed("emitter_rain_altitude_string", "erosion.emitter.altitude", "high")
     bad("emitter_rain_height_above_water_huge", "erosion.emitter.height_above_water", HUGE, "1e+308")
     bad("emitter_rain_velocity_pair", "erosion.emitter.velocity", [0, 0], None)
-    bad("emitter_rain_velocity_string", "erosion.emitter.velocity", ["0", 0, 0], "string", expect_path="erosion.emitter.velocity[0]")
+    bad(
+        "emitter_rain_velocity_string",
+        "erosion.emitter.velocity",
+        ["0", 0, 0],
+        "string",
+        expect_path="erosion.emitter.velocity[0]",
+    )
 
     def src(**kw):
         e = {"kind": "source", "position": [240, 240]}
@@ -631,20 +774,58 @@ def erosion_cases(S):
         return e
 
     bad("emitter_source_position_missing", "erosion.emitter", {"kind": "source"}, None, expect_path="erosion.emitter.position")
-    bad("emitter_source_position_huge", "erosion.emitter", src(position=[HUGE, 0]), "1e+308", expect_path="erosion.emitter.position[0]")
-    bad("emitter_source_position_z_huge", "erosion.emitter", src(position=[0, 0, HUGE]), "1e+308",
-        expect_path="erosion.emitter.position[2]")
-    bad("emitter_source_position_beyond_world", "erosion.emitter", src(position=[0, 2e7]), "2e+07",
-        expect_path="erosion.emitter.position[1]")
+    bad(
+        "emitter_source_position_huge",
+        "erosion.emitter",
+        src(position=[HUGE, 0]),
+        "1e+308",
+        expect_path="erosion.emitter.position[0]",
+    )
+    bad(
+        "emitter_source_position_z_huge",
+        "erosion.emitter",
+        src(position=[0, 0, HUGE]),
+        "1e+308",
+        expect_path="erosion.emitter.position[2]",
+    )
+    bad(
+        "emitter_source_position_beyond_world",
+        "erosion.emitter",
+        src(position=[0, 2e7]),
+        "2e+07",
+        expect_path="erosion.emitter.position[1]",
+    )
     bad("emitter_source_position_one", "erosion.emitter", src(position=[1]), None, expect_path="erosion.emitter.position")
-    bad("emitter_source_position_string", "erosion.emitter", src(position="spring"), "string", expect_path="erosion.emitter.position")
+    bad(
+        "emitter_source_position_string",
+        "erosion.emitter",
+        src(position="spring"),
+        "string",
+        expect_path="erosion.emitter.position",
+    )
     bad("emitter_source_jitter_negative", "erosion.emitter", src(jitter=-1), "-1", expect_path="erosion.emitter.jitter")
     bad("emitter_source_jitter_huge", "erosion.emitter", src(jitter=HUGE), "1e+308", expect_path="erosion.emitter.jitter")
-    bad("emitter_source_above_ground_huge", "erosion.emitter", src(above_ground=HUGE), "1e+308",
-        expect_path="erosion.emitter.above_ground")
-    bad("emitter_source_spread_negative", "erosion.emitter", src(above_ground=1, spread=-1), "-1", expect_path="erosion.emitter.spread")
-    bad("emitter_source_spread_string", "erosion.emitter", src(above_ground=1, spread="wide"), "string",
-        expect_path="erosion.emitter.spread")
+    bad(
+        "emitter_source_above_ground_huge",
+        "erosion.emitter",
+        src(above_ground=HUGE),
+        "1e+308",
+        expect_path="erosion.emitter.above_ground",
+    )
+    bad(
+        "emitter_source_spread_negative",
+        "erosion.emitter",
+        src(above_ground=1, spread=-1),
+        "-1",
+        expect_path="erosion.emitter.spread",
+    )
+    bad(
+        "emitter_source_spread_string",
+        "erosion.emitter",
+        src(above_ground=1, spread="wide"),
+        "string",
+        expect_path="erosion.emitter.spread",
+    )
     bad("emitter_source_unknown_key", "erosion.emitter", src(rate=3), None, expect_path="erosion.emitter.rate")
     bad("emitter_source_jitter_on_river", "erosion.emitter.jitter", -5, "-5", preset="river")
     bad("emitter_source_spread_on_volcano", "erosion.emitter.spread", -90, "-90", preset="volcano")
@@ -664,37 +845,94 @@ def erosion_cases(S):
     bad("emitter_stroke_points_missing", "erosion.emitter", {"kind": "stroke"}, None, expect_path="erosion.emitter.points")
     bad("emitter_stroke_points_empty", "erosion.emitter", stroke(points=[]), None, expect_path="erosion.emitter.points")
     bad("emitter_stroke_one_point", "erosion.emitter", stroke(points=[[10, 10, 100]]), None, expect_path="erosion.emitter.points")
-    bad("emitter_stroke_repeated_points", "erosion.emitter", stroke(points=[[10, 10, 100]] * 5), None,
-        expect_path="erosion.emitter.points")
-    bad("emitter_stroke_point_pair", "erosion.emitter", stroke(points=[[10, 10], [400, 400, 100]]), None,
-        expect_path="erosion.emitter.points[0]")
-    bad("emitter_stroke_point_huge", "erosion.emitter", stroke(points=[[10, 10, 100], [HUGE, 400, 100]]), "1e+308",
-        expect_path="erosion.emitter.points[1][0]")
+    bad(
+        "emitter_stroke_repeated_points",
+        "erosion.emitter",
+        stroke(points=[[10, 10, 100]] * 5),
+        None,
+        expect_path="erosion.emitter.points",
+    )
+    bad(
+        "emitter_stroke_point_pair",
+        "erosion.emitter",
+        stroke(points=[[10, 10], [400, 400, 100]]),
+        None,
+        expect_path="erosion.emitter.points[0]",
+    )
+    bad(
+        "emitter_stroke_point_huge",
+        "erosion.emitter",
+        stroke(points=[[10, 10, 100], [HUGE, 400, 100]]),
+        "1e+308",
+        expect_path="erosion.emitter.points[1][0]",
+    )
     bad("emitter_stroke_jitter_negative", "erosion.emitter", stroke(jitter=-1), "-1", expect_path="erosion.emitter.jitter")
-    bad("emitter_stroke_tangent_speed_string", "erosion.emitter", stroke(tangent_speed="x"), "string",
-        expect_path="erosion.emitter.tangent_speed")
+    bad(
+        "emitter_stroke_tangent_speed_string",
+        "erosion.emitter",
+        stroke(tangent_speed="x"),
+        "string",
+        expect_path="erosion.emitter.tangent_speed",
+    )
 
     # flows
     typed("flow_number", "erosion.flow", 5)
     typed("flow_array", "erosion.flow", [])
     bad("flow_unknown_medium", "erosion.flow.wind", {"kind": "none"}, None)
     typed("flow_air_number", "erosion.flow.air", 5)
-    bad("flow_air_key_of_another_kind", "erosion.flow.air", {"velocity": [1, 0, 0]}, None, expect_path="erosion.flow.air.velocity",
-        note="merged into the preset's air flow of kind none, which has no velocity")
+    bad(
+        "flow_air_key_of_another_kind",
+        "erosion.flow.air",
+        {"velocity": [1, 0, 0]},
+        None,
+        expect_path="erosion.flow.air.velocity",
+        note="merged into the preset's air flow of kind none, which has no velocity",
+    )
     bad("flow_air_kind_unknown", "erosion.flow.air", {"kind": "tornado"}, "tornado", expect_path="erosion.flow.air.kind")
     bad("flow_none_unknown_key", "erosion.flow.air", {"kind": "none", "speed": 1}, None, expect_path="erosion.flow.air.speed")
-    bad("flow_refresh_every_negative", "erosion.flow.air", {"kind": "uniform", "velocity": [1, 0, 0], "refresh_every": -1}, "-1",
-        expect_path="erosion.flow.air.refresh_every")
-    bad("flow_refresh_every_fraction", "erosion.flow.air", {"kind": "uniform", "velocity": [1, 0, 0], "refresh_every": 1.5},
-        "1.5", expect_path="erosion.flow.air.refresh_every")
+    bad(
+        "flow_refresh_every_negative",
+        "erosion.flow.air",
+        {"kind": "uniform", "velocity": [1, 0, 0], "refresh_every": -1},
+        "-1",
+        expect_path="erosion.flow.air.refresh_every",
+    )
+    bad(
+        "flow_refresh_every_fraction",
+        "erosion.flow.air",
+        {"kind": "uniform", "velocity": [1, 0, 0], "refresh_every": 1.5},
+        "1.5",
+        expect_path="erosion.flow.air.refresh_every",
+    )
     bad("flow_uniform_velocity_missing", "erosion.flow.air", {"kind": "uniform"}, None, expect_path="erosion.flow.air.velocity")
-    bad("flow_uniform_velocity_pair", "erosion.flow.air", {"kind": "uniform", "velocity": [1, 0]}, None,
-        expect_path="erosion.flow.air.velocity")
-    bad("flow_uniform_velocity_string", "erosion.flow.water", {"kind": "uniform", "velocity": [1, "0", 0]}, "string",
-        expect_path="erosion.flow.water.velocity[1]")
-    bad("flow_meander_wavenumber_string", "erosion.flow.air", {"kind": "meander", "wavenumber": "one"}, "string",
-        expect_path="erosion.flow.air.wavenumber")
-    bad("flow_meander_unknown_key", "erosion.flow.air", {"kind": "meander", "phase": 1}, None, expect_path="erosion.flow.air.phase")
+    bad(
+        "flow_uniform_velocity_pair",
+        "erosion.flow.air",
+        {"kind": "uniform", "velocity": [1, 0]},
+        None,
+        expect_path="erosion.flow.air.velocity",
+    )
+    bad(
+        "flow_uniform_velocity_string",
+        "erosion.flow.water",
+        {"kind": "uniform", "velocity": [1, "0", 0]},
+        "string",
+        expect_path="erosion.flow.water.velocity[1]",
+    )
+    bad(
+        "flow_meander_wavenumber_string",
+        "erosion.flow.air",
+        {"kind": "meander", "wavenumber": "one"},
+        "string",
+        expect_path="erosion.flow.air.wavenumber",
+    )
+    bad(
+        "flow_meander_unknown_key",
+        "erosion.flow.air",
+        {"kind": "meander", "phase": 1},
+        None,
+        expect_path="erosion.flow.air.phase",
+    )
 
     line = [[0, 240, 50], [480, 240, 50]]
 
@@ -705,59 +943,146 @@ def erosion_cases(S):
 
     sp = "erosion.flow.air.strokes[0]"
     bad("flow_strokes_missing", "erosion.flow.air", {"kind": "strokes"}, None, expect_path="erosion.flow.air.strokes")
-    bad("flow_strokes_number", "erosion.flow.air", {"kind": "strokes", "strokes": 5}, "number", expect_path="erosion.flow.air.strokes")
+    bad(
+        "flow_strokes_number",
+        "erosion.flow.air",
+        {"kind": "strokes", "strokes": 5},
+        "number",
+        expect_path="erosion.flow.air.strokes",
+    )
     bad("flow_stroke_number", "erosion.flow.air", {"kind": "strokes", "strokes": [5]}, "number", expect_path=sp)
-    bad("flow_stroke_points_missing", "erosion.flow.air", {"kind": "strokes", "strokes": [{"width": 5}]}, None,
-        expect_path=sp + ".points")
+    bad(
+        "flow_stroke_points_missing",
+        "erosion.flow.air",
+        {"kind": "strokes", "strokes": [{"width": 5}]},
+        None,
+        expect_path=sp + ".points",
+    )
     bad("flow_stroke_one_point", "erosion.flow.air", strokes(points=line[:1]), None, expect_path=sp + ".points")
     bad("flow_stroke_repeated_points", "erosion.flow.air", strokes(points=[line[0]] * 4), None, expect_path=sp + ".points")
     bad("flow_stroke_point_pair", "erosion.flow.air", strokes(points=[[0, 240], [480, 240]]), None, expect_path=sp + ".points[0]")
-    bad("flow_stroke_point_huge", "erosion.flow.air", strokes(points=[[0, 240, 50], [480, 240, 50], [480, HUGE, 50]]), "1e+308",
-        expect_path=sp + ".points[2][1]")
-    bad("flow_stroke_point_beyond_world", "erosion.flow.air", strokes(points=[[0, 240, 50], [480, 240, 2e7]], width=1000), "2e+07",
-        expect_path=sp + ".points[1][2]")
+    bad(
+        "flow_stroke_point_huge",
+        "erosion.flow.air",
+        strokes(points=[[0, 240, 50], [480, 240, 50], [480, HUGE, 50]]),
+        "1e+308",
+        expect_path=sp + ".points[2][1]",
+    )
+    bad(
+        "flow_stroke_point_beyond_world",
+        "erosion.flow.air",
+        strokes(points=[[0, 240, 50], [480, 240, 2e7]], width=1000),
+        "2e+07",
+        expect_path=sp + ".points[1][2]",
+    )
     bad("flow_stroke_width_zero", "erosion.flow.air", strokes(width=0), "0", expect_path=sp + ".width")
     bad("flow_stroke_width_negative", "erosion.flow.air", strokes(width=-1), "-1", expect_path=sp + ".width")
     bad("flow_stroke_width_huge", "erosion.flow.air", strokes(width=HUGE), "1e+308", expect_path=sp + ".width")
-    bad("flow_stroke_width_tiny", "erosion.flow.air", strokes(width=1e-6), "1e-06", expect_path=sp + ".width",
-        note="a 480 m stroke of width 1e-6 m: ~2e9 samples at a quarter width")
-    bad("flow_stroke_long_narrow", "erosion.flow.air", strokes(points=[[-9e6, 240, 50], [9e6, 240, 50]], width=1), "1",
-        expect_path=sp + ".width", note="1.8e7 m at 0.25 m spacing: 7.2e7 samples")
+    bad(
+        "flow_stroke_width_tiny",
+        "erosion.flow.air",
+        strokes(width=1e-6),
+        "1e-06",
+        expect_path=sp + ".width",
+        note="a 480 m stroke of width 1e-6 m: ~2e9 samples at a quarter width",
+    )
+    bad(
+        "flow_stroke_long_narrow",
+        "erosion.flow.air",
+        strokes(points=[[-9e6, 240, 50], [9e6, 240, 50]], width=1),
+        "1",
+        expect_path=sp + ".width",
+        note="1.8e7 m at 0.25 m spacing: 7.2e7 samples",
+    )
     bad("flow_stroke_speed_string", "erosion.flow.air", strokes(speed="fast"), "string", expect_path=sp + ".speed")
     bad("flow_stroke_unknown_key", "erosion.flow.air", strokes(colour=1), None, expect_path=sp + ".colour")
-    bad("flow_strokes_vertical_width_negative", "erosion.flow.air", dict(strokes(), vertical_width=-1), "-1",
-        expect_path="erosion.flow.air.vertical_width")
+    bad(
+        "flow_strokes_vertical_width_negative",
+        "erosion.flow.air",
+        dict(strokes(), vertical_width=-1),
+        "-1",
+        expect_path="erosion.flow.air.vertical_width",
+    )
     wp = "erosion.flow.air"
     bad("flow_wind_direction_zero", wp + ".direction", [0, 0], None, preset="wind")
     bad("flow_wind_direction_one", wp + ".direction", [1], None, preset="wind")
-    bad("flow_wind_direction_huge", wp + ".direction", [HUGE, 0], "1e+308", preset="wind", expect_path=wp + ".direction[0]",
-        note="normalising a 1e308 direction overflows; a direction is a coordinate pair, |v| <= 1e7")
+    bad(
+        "flow_wind_direction_huge",
+        wp + ".direction",
+        [HUGE, 0],
+        "1e+308",
+        preset="wind",
+        expect_path=wp + ".direction[0]",
+        note="normalising a 1e308 direction overflows; a direction is a coordinate pair, |v| <= 1e7",
+    )
     typed("flow_wind_speed_string", wp + ".speed", "fast", preset="wind")
     bad("flow_wind_venturi_negative", wp + ".venturi", -1, "-1", preset="wind")
     bad("flow_wind_scales_empty", wp + ".scales", [], None, preset="wind")
     bad("flow_wind_scale_number", wp + ".scales", [5], "number", preset="wind", expect_path=wp + ".scales[0]")
-    bad("flow_wind_scale_radius_missing", wp + ".scales", [{"weight": 1, "deviation": 1}], None, preset="wind",
-        expect_path=wp + ".scales[0].radius")
+    bad(
+        "flow_wind_scale_radius_missing",
+        wp + ".scales",
+        [{"weight": 1, "deviation": 1}],
+        None,
+        preset="wind",
+        expect_path=wp + ".scales[0].radius",
+    )
     for name, v in (("zero", 0), ("negative", -1), ("huge", HUGE), ("beyond_world", 3e7)):
-        bad(f"flow_wind_scale_radius_{name}", wp + ".scales", [{"radius": v, "weight": 1, "deviation": 1}], g(v),
-            preset="wind", expect_path=wp + ".scales[0].radius")
-    bad("flow_wind_scale_weight_string", wp + ".scales", [{"radius": 50, "weight": "x", "deviation": 1}], "string",
-        preset="wind", expect_path=wp + ".scales[0].weight")
-    bad("flow_wind_scale_unknown_key", wp + ".scales", [{"radius": 50, "weight": 1, "deviation": 1, "angle": 3}], None,
-        preset="wind", expect_path=wp + ".scales[0].angle")
+        bad(
+            f"flow_wind_scale_radius_{name}",
+            wp + ".scales",
+            [{"radius": v, "weight": 1, "deviation": 1}],
+            g(v),
+            preset="wind",
+            expect_path=wp + ".scales[0].radius",
+        )
+    bad(
+        "flow_wind_scale_weight_string",
+        wp + ".scales",
+        [{"radius": 50, "weight": "x", "deviation": 1}],
+        "string",
+        preset="wind",
+        expect_path=wp + ".scales[0].weight",
+    )
+    bad(
+        "flow_wind_scale_unknown_key",
+        wp + ".scales",
+        [{"radius": 50, "weight": 1, "deviation": 1, "angle": 3}],
+        None,
+        preset="wind",
+        expect_path=wp + ".scales[0].angle",
+    )
     bad("flow_wind_unknown_key", wp + ".gust", 2, None, preset="wind")
     fp = "erosion.flow.water"
     sf = {"kind": "stable_fluids", "inflow": [1.5, 0, 0], "cells": [16, 16, 4], "steps": 4}
-    bad("flow_sf_inflow_missing", "erosion.flow.air", {k: v for k, v in sf.items() if k != "inflow"}, None, preset="underwater",
-        expect_path="erosion.flow.air.inflow", note="on the air: a new kind replaces the preset's flow, so no inflow is inherited")
+    bad(
+        "flow_sf_inflow_missing",
+        "erosion.flow.air",
+        {k: v for k, v in sf.items() if k != "inflow"},
+        None,
+        preset="underwater",
+        expect_path="erosion.flow.air.inflow",
+        note="on the air: a new kind replaces the preset's flow, so no inflow is inherited",
+    )
     bad("flow_sf_inflow_vertical", fp, dict(sf, inflow=[0, 0, 1]), None, preset="underwater", expect_path=fp + ".inflow")
     bad("flow_sf_inflow_pair", fp, dict(sf, inflow=[1, 0]), None, preset="underwater", expect_path=fp + ".inflow")
-    for name, cells, p, val in (("side_1", [1, 16, 4], "[0]", "1"), ("side_0", [16, 0, 4], "[1]", "0"),
-                                ("side_negative", [16, 16, -4], "[2]", "-4"), ("side_300", [300, 16, 4], "[0]", "300"),
-                                ("fraction", [16.5, 16, 4], "[0]", "16.5")):
+    for name, cells, p, val in (
+        ("side_1", [1, 16, 4], "[0]", "1"),
+        ("side_0", [16, 0, 4], "[1]", "0"),
+        ("side_negative", [16, 16, -4], "[2]", "-4"),
+        ("side_300", [300, 16, 4], "[0]", "300"),
+        ("fraction", [16.5, 16, 4], "[0]", "16.5"),
+    ):
         bad(f"flow_sf_cells_{name}", fp, dict(sf, cells=cells), val, preset="underwater", expect_path=fp + ".cells" + p)
-    bad("flow_sf_cells_too_many", fp, dict(sf, cells=[256, 256, 256]), None, preset="underwater", expect_path=fp + ".cells",
-        note="2^24 cells > 2^22")
+    bad(
+        "flow_sf_cells_too_many",
+        fp,
+        dict(sf, cells=[256, 256, 256]),
+        None,
+        preset="underwater",
+        expect_path=fp + ".cells",
+        note="2^24 cells > 2^22",
+    )
     bad("flow_sf_cells_pair", fp, dict(sf, cells=[16, 16]), None, preset="underwater", expect_path=fp + ".cells")
     for name, v in (("zero", 0), ("negative", -1), ("20000", 20000)):
         bad(f"flow_sf_steps_{name}", fp, dict(sf, steps=v), g(v), preset="underwater", expect_path=fp + ".steps")
@@ -767,7 +1092,16 @@ def erosion_cases(S):
     bad("flow_vdb_path_missing", fp, {"kind": "vdb"}, None, preset="underwater", expect_path=fp + ".path")
     bad("flow_vdb_path_number", fp, {"kind": "vdb", "path": 5}, "number", preset="underwater", expect_path=fp + ".path")
     bad("flow_vdb_unknown_key", fp, dict(vdb, format="dense"), None, preset="underwater", expect_path=fp + ".format")
-    bad("flow_vdb_missing_file", fp, vdb, "nosuch.vdb", preset="underwater", expect_path=fp + ".path", exit=1, rewrite=[fp + ".path"])
+    bad(
+        "flow_vdb_missing_file",
+        fp,
+        vdb,
+        "nosuch.vdb",
+        preset="underwater",
+        expect_path=fp + ".path",
+        exit=1,
+        rewrite=[fp + ".path"],
+    )
 
 
 class Text(str):
@@ -807,69 +1141,206 @@ def document_cases(S):
     doc("single_quotes.json", s_text.replace('"schema"', "'schema'"), **invalid)
     doc("nan_literal.json", s_text.replace('"water_level":0.0', '"water_level":NaN'), **invalid)
     doc("infinity_literal.json", s_text.replace('"water_level":0.0', '"water_level":-Infinity'), **invalid)
-    doc("nan_literal_erode.json", e_text.replace('"particles":10', '"particles":NaN'), run=["erode"], python="erode",
-        python_arg="text", **invalid)
+    doc(
+        "nan_literal_erode.json",
+        e_text.replace('"particles":10', '"particles":NaN'),
+        run=["erode"],
+        python="erode",
+        python_arg="text",
+        **invalid,
+    )
     doc("control_character_in_string.json", s_text.replace('"atoll.scene"', '"atoll\x01.scene"'), **invalid)
-    doc("non_utf8_in_string.json", s_text.encode().replace(b'"beach"', b'"be\xffch"'), **invalid,
-        note="Python's load_scene must give the engine's message, not a UnicodeDecodeError")
+    doc(
+        "non_utf8_in_string.json",
+        s_text.encode().replace(b'"beach"', b'"be\xffch"'),
+        **invalid,
+        note="Python's load_scene must give the engine's message, not a UnicodeDecodeError",
+    )
     doc("non_utf8_in_key.json", s_text.encode().replace(b'"seed"', b'"se\xc3\x28d"'), **invalid)
     doc("latin1_file.json", s_text.replace('"beach"', '"plage é"').encode("latin-1"), **invalid)
     doc("utf16_file.json", s_text.encode("utf-16"), **invalid)
     doc("non_utf8_erode.json", e_text.encode().replace(b'"rain"', b'"r\xe9in"'), run=["erode"], python=None, **invalid)
     doc("bom_twice.json", b"\xef\xbb\xbf\xef\xbb\xbf" + s_text.encode(), **invalid)
     doc("bom_inside.json", s_text.encode().replace(b'"seed"', b'\xef\xbb\xbf"seed"'), **invalid)
-    doc("bom_then_bad_value.json", b"\xef\xbb\xbf" + json.dumps(set_at(S, "island.subsidence", 1.5)).encode(),
-        path="island.subsidence", value="1.5", note="a leading BOM is tolerated; the bad value after it is still named")
-    doc("bom_then_bad_value_erode.json", b"\xef\xbb\xbf" + json.dumps(erosion_base(particles=-5)).encode(), run=["erode"],
-        python="erode", python_arg="text", path="erosion.particles", value="-5")
+    doc(
+        "bom_then_bad_value.json",
+        b"\xef\xbb\xbf" + json.dumps(set_at(S, "island.subsidence", 1.5)).encode(),
+        path="island.subsidence",
+        value="1.5",
+        note="a leading BOM is tolerated; the bad value after it is still named",
+    )
+    doc(
+        "bom_then_bad_value_erode.json",
+        b"\xef\xbb\xbf" + json.dumps(erosion_base(particles=-5)).encode(),
+        run=["erode"],
+        python="erode",
+        python_arg="text",
+        path="erosion.particles",
+        value="-5",
+    )
     for name, value in (("array", [S]), ("number", 5), ("string", "atoll"), ("null", None), ("true", True)):
-        doc(f"top_level_{name}.json", json.dumps(value), contains=["object", type_name(value)],
-            python="generate_island", python_arg="text")
-    doc("top_level_array_erode.json", json.dumps([erosion_base()]), run=["erode"], python="erode", python_arg="text",
-        contains=["object", "array"])
-    doc("duplicate_key.json", s_text.replace('"water_level":0.0', '"water_level":0.0,"water_level":1.0'),
-        path="island.water_level", note="a duplicate key is an error naming it (nlohmann and Python keep the last silently)")
+        doc(
+            f"top_level_{name}.json",
+            json.dumps(value),
+            contains=["object", type_name(value)],
+            python="generate_island",
+            python_arg="text",
+        )
+    doc(
+        "top_level_array_erode.json",
+        json.dumps([erosion_base()]),
+        run=["erode"],
+        python="erode",
+        python_arg="text",
+        contains=["object", "array"],
+    )
+    doc(
+        "duplicate_key.json",
+        s_text.replace('"water_level":0.0', '"water_level":0.0,"water_level":1.0'),
+        path="island.water_level",
+        note="a duplicate key is an error naming it (nlohmann and Python keep the last silently)",
+    )
     doc("duplicate_section.json", s_text[:-1] + ',"island":{}}', path="island")
-    doc("duplicate_key_erode.json", e_text.replace('"particles":10', '"particles":10,"particles":20'), run=["erode"],
-        python="erode", python_arg="text", path="erosion.particles")
+    doc(
+        "duplicate_key_erode.json",
+        e_text.replace('"particles":10', '"particles":10,"particles":20'),
+        run=["erode"],
+        python="erode",
+        python_arg="text",
+        path="erosion.particles",
+    )
     over = {"contains": ["line", "column"]}
     doc("number_1e400.json", s_text.replace('"water_level":0.0', '"water_level":1e400'), value="1e400", **over)
     doc("number_minus_1e400.json", s_text.replace('"subsidence":0.3', '"subsidence":-1e400'), value="-1e400", **over)
-    doc("number_1e400_erode.json", e_text.replace('"particles":10', '"particles":10,"time_step":1e400'), run=["erode"],
-        python="erode", python_arg="text", value="1e400", **over)
-    doc("number_1e400_validate.json", s_text.replace('"water_level":0.0', '"water_level":1e400'), run=["validate"], value="1e400",
-        python="validate_scene", python_arg="text", **over)
-    doc("integer_30_digits.json", s_text.replace('"resolution":[64,64]', '"resolution":123456789012345678901234567890'),
-        path="island.grid.resolution", value="1.23457e+29")
-    doc("integer_30_digits_erode.json", e_text.replace('"particles":10', '"particles":123456789012345678901234567890'),
-        run=["erode"], python="erode", python_arg="text", path="erosion.particles", value="1.23457e+29")
+    doc(
+        "number_1e400_erode.json",
+        e_text.replace('"particles":10', '"particles":10,"time_step":1e400'),
+        run=["erode"],
+        python="erode",
+        python_arg="text",
+        value="1e400",
+        **over,
+    )
+    doc(
+        "number_1e400_validate.json",
+        s_text.replace('"water_level":0.0', '"water_level":1e400'),
+        run=["validate"],
+        value="1e400",
+        python="validate_scene",
+        python_arg="text",
+        **over,
+    )
+    doc(
+        "integer_30_digits.json",
+        s_text.replace('"resolution":[64,64]', '"resolution":123456789012345678901234567890'),
+        path="island.grid.resolution",
+        value="1.23457e+29",
+    )
+    doc(
+        "integer_30_digits_erode.json",
+        e_text.replace('"particles":10', '"particles":123456789012345678901234567890'),
+        run=["erode"],
+        python="erode",
+        python_arg="text",
+        path="erosion.particles",
+        value="1.23457e+29",
+    )
     deep = 100000
-    doc("deep_100000_arrays_unknown_key.json", s_text[:-1] + ',"zzz":' + "[" * deep + "]" * deep + "}",
-        contains=["64"], note="depth limit 64; Python's json cannot even parse it (RecursionError), so the path is passed")
-    doc("deep_100000_objects_unknown_key.json", s_text[:-1] + ',"zzz":' + '{"a":' * deep + "1" + "}" * deep + "}",
-        contains=["64"])
-    doc("deep_100000_particle.json",
-        e_text.replace('"particles":10', '"particle":{"radius":' + "[" * deep + "]" * deep + "},\"particles\":10"),
-        run=["erode"], python="erode", python_arg="text", contains=["64"])
+    doc(
+        "deep_100000_arrays_unknown_key.json",
+        s_text[:-1] + ',"zzz":' + "[" * deep + "]" * deep + "}",
+        contains=["64"],
+        note="depth limit 64; Python's json cannot even parse it (RecursionError), so the path is passed",
+    )
+    doc(
+        "deep_100000_objects_unknown_key.json", s_text[:-1] + ',"zzz":' + '{"a":' * deep + "1" + "}" * deep + "}", contains=["64"]
+    )
+    doc(
+        "deep_100000_particle.json",
+        e_text.replace('"particles":10', '"particle":{"radius":' + "[" * deep + "]" * deep + '},"particles":10'),
+        run=["erode"],
+        python="erode",
+        python_arg="text",
+        contains=["64"],
+    )
     doc("deep_100000_unclosed.json", "[" * deep, contains=["64"], note="unclosed as well as too deep: either limit")
-    doc("deep_65_unknown_key.json", s_text[:-1] + ',"zzz":' + "[" * 64 + "]" * 64 + "}", contains_any=["64", "zzz"],
-        note="65 levels (the root object and 64 arrays): refused for depth or as an unknown key")
-    doc("deep_65_particle.json",
-        e_text.replace('"particles":10', '"particle":{"radius":' + "[" * 62 + "]" * 62 + "},\"particles\":10"),
-        run=["erode"], python="erode", python_arg="text", contains_any=["64", "erosion.particle.radius"])
-    add("document/huge_65mib.json", None, run=["island"], exit=2, python="load_scene", python_arg="path",
-        path=None, contains_any=["MiB", "67108864", "bytes"], generated="huge_65mib",
-        note="65 MiB (a long string under an unknown key): refused by size, generated at test time")
-    add("document/ring_100001_points.json", None, run=["island"], exit=2, python="generate_island", path="island.rings[4].points",
-        value="100001", generated="ring_100001_points", note="at most 100000 points per stroke; generated at test time")
-    add("document/wind_100001_points.json", None, run=["island"], exit=2, python="generate_island", path="island.wind[0].points",
-        value="100001", generated="wind_100001_points")
-    add("document/profile_100001_points.json", None, run=["island"], exit=2, python="generate_island",
-        path="island.profile.points", value="100001", generated="profile_100001_points")
-    add("document/flow_stroke_100001_points.json", None, run=["erode"], exit=2, python="erode",
-        path="erosion.flow.air.strokes[0].points", value="100001", generated="flow_stroke_100001_points")
-    add("document/emitter_stroke_100001_points.json", None, run=["erode"], exit=2, python="erode",
-        path="erosion.emitter.points", value="100001", generated="emitter_stroke_100001_points")
+    doc(
+        "deep_65_unknown_key.json",
+        s_text[:-1] + ',"zzz":' + "[" * 64 + "]" * 64 + "}",
+        contains_any=["64", "zzz"],
+        note="65 levels (the root object and 64 arrays): refused for depth or as an unknown key",
+    )
+    doc(
+        "deep_65_particle.json",
+        e_text.replace('"particles":10', '"particle":{"radius":' + "[" * 62 + "]" * 62 + '},"particles":10'),
+        run=["erode"],
+        python="erode",
+        python_arg="text",
+        contains_any=["64", "erosion.particle.radius"],
+    )
+    add(
+        "document/huge_65mib.json",
+        None,
+        run=["island"],
+        exit=2,
+        python="load_scene",
+        python_arg="path",
+        path=None,
+        contains_any=["MiB", "67108864", "bytes"],
+        generated="huge_65mib",
+        note="65 MiB (a long string under an unknown key): refused by size, generated at test time",
+    )
+    add(
+        "document/ring_100001_points.json",
+        None,
+        run=["island"],
+        exit=2,
+        python="generate_island",
+        path="island.rings[4].points",
+        value="100001",
+        generated="ring_100001_points",
+        note="at most 100000 points per stroke; generated at test time",
+    )
+    add(
+        "document/wind_100001_points.json",
+        None,
+        run=["island"],
+        exit=2,
+        python="generate_island",
+        path="island.wind[0].points",
+        value="100001",
+        generated="wind_100001_points",
+    )
+    add(
+        "document/profile_100001_points.json",
+        None,
+        run=["island"],
+        exit=2,
+        python="generate_island",
+        path="island.profile.points",
+        value="100001",
+        generated="profile_100001_points",
+    )
+    add(
+        "document/flow_stroke_100001_points.json",
+        None,
+        run=["erode"],
+        exit=2,
+        python="erode",
+        path="erosion.flow.air.strokes[0].points",
+        value="100001",
+        generated="flow_stroke_100001_points",
+    )
+    add(
+        "document/emitter_stroke_100001_points.json",
+        None,
+        run=["erode"],
+        exit=2,
+        python="erode",
+        path="erosion.emitter.points",
+        value="100001",
+        generated="emitter_stroke_100001_points",
+    )
 
 
 def generated_document(name, S=None):
@@ -905,11 +1376,15 @@ def generated_document(name, S=None):
 # broken files: PLY terrains, VDB flows, scene paths, outputs
 
 
-def ply(vertices, faces, per_face=3, header_extra="", vertex_count=None, face_count=None, body_cut=None, fmt="binary_little_endian"):
+def ply(
+    vertices, faces, per_face=3, header_extra="", vertex_count=None, face_count=None, body_cut=None, fmt="binary_little_endian"
+):
     vc = len(vertices) if vertex_count is None else vertex_count
     fc = len(faces) if face_count is None else face_count
-    head = (f"ply\nformat {fmt} 1.0\n{header_extra}element vertex {vc}\nproperty float x\nproperty float y\nproperty float z\n"
-            f"element face {fc}\nproperty list uchar uint vertex_indices\nend_header\n").encode()
+    head = (
+        f"ply\nformat {fmt} 1.0\n{header_extra}element vertex {vc}\nproperty float x\nproperty float y\nproperty float z\n"
+        f"element face {fc}\nproperty list uchar uint vertex_indices\nend_header\n"
+    ).encode()
     body = b"".join(struct.pack("<fff", *v) for v in vertices)
     for f in faces:
         body += struct.pack("<B", len(f)) + struct.pack(f"<{len(f)}I", *f)
@@ -936,8 +1411,17 @@ def file_cases(S):
         doc = set_at(erosion_base(), "erosion.terrain", {"representation": "mesh", "mesh": f"{name}.ply"})
         extra = {"note": note} if note else {}
         extra.update(kw)
-        add(f"files/{name}.json", doc, run=["erode"], path=path, value=f"{name}.ply", exit=exit, python="erode",
-            rewrite=["erosion.terrain.mesh"], **extra)
+        add(
+            f"files/{name}.json",
+            doc,
+            run=["erode"],
+            path=path,
+            value=f"{name}.ply",
+            exit=exit,
+            python="erode",
+            rewrite=["erosion.terrain.mesh"],
+            **extra,
+        )
 
     vs, fs = sheet()
     mesh_case("ply_empty", b"")
@@ -946,9 +1430,13 @@ def file_cases(S):
     mesh_case("ply_no_end_header", ply(vs, fs).replace(b"end_header\n", b""))
     mesh_case("ply_truncated_vertices", ply(vs, fs, body_cut=30))
     mesh_case("ply_truncated_faces", ply(vs, fs, body_cut=len(vs) * 12 + 20))
-    mesh_case("ply_vertex_count_4e9", ply(vs, fs, vertex_count=4000000000), note="the header's count must not be trusted for allocation")
+    mesh_case(
+        "ply_vertex_count_4e9", ply(vs, fs, vertex_count=4000000000), note="the header's count must not be trusted for allocation"
+    )
     mesh_case("ply_face_count_4e9", ply(vs, fs, face_count=4000000000))
-    mesh_case("ply_face_count_2_pow_22_plus_1", ply(vs, fs, face_count=2**22 + 1), note="more than 2^22 triangles (and truncated)")
+    mesh_case(
+        "ply_face_count_2_pow_22_plus_1", ply(vs, fs, face_count=2**22 + 1), note="more than 2^22 triangles (and truncated)"
+    )
     mesh_case("ply_vertex_count_negative", ply(vs, fs, vertex_count=-1))
     mesh_case("ply_vertex_count_word", ply(vs, fs).replace(b"element vertex 25", b"element vertex many"))
     mesh_case("ply_ascii", ply(vs, fs, fmt="ascii"))
@@ -960,20 +1448,36 @@ def file_cases(S):
     mesh_case("ply_index_huge", ply(vs, fs + [(0, 1, 0xFFFFFFFF)]))
     mesh_case("ply_nan_vertex", ply([(float("nan"), 0, 0)] + vs[1:], fs))
     mesh_case("ply_inf_vertex", ply(vs[:-1] + [(0, float("inf"), 0)], fs))
-    mesh_case("ply_huge_coordinates", ply([(x * 1e30, y * 1e30, z) for x, y, z in vs], fs),
-              note="vertices at 1e31 m: beyond the world's extent (1e7 m)")
+    mesh_case(
+        "ply_huge_coordinates",
+        ply([(x * 1e30, y * 1e30, z) for x, y, z in vs], fs),
+        note="vertices at 1e31 m: beyond the world's extent (1e7 m)",
+    )
     mesh_case("ply_no_faces", ply(vs, []))
     mesh_case("ply_no_vertices", ply([], []))
-    mesh_case("ply_degenerate", ply([(x, 0.0, 0.0) for x, y, z in vs], fs),
-              note="a sheet squashed onto a line: consistent triangles, every one of zero area")
+    mesh_case(
+        "ply_degenerate",
+        ply([(x, 0.0, 0.0) for x, y, z in vs], fs),
+        note="a sheet squashed onto a line: consistent triangles, every one of zero area",
+    )
     mesh_case("ply_faces_down", ply(vs, [(a, c, b) for a, b, c in fs]), note="an open sheet facing down")
     tet_v = [(0, 0, 0), (10, 0, 0), (0, 10, 0), (0, 0, 10)]
-    mesh_case("ply_inside_out", ply(tet_v, [(0, 1, 2), (0, 3, 1), (0, 2, 3), (1, 3, 2)]), note="a closed tetrahedron, normals inwards")
+    mesh_case(
+        "ply_inside_out", ply(tet_v, [(0, 1, 2), (0, 3, 1), (0, 2, 3), (1, 3, 2)]), note="a closed tetrahedron, normals inwards"
+    )
     mesh_case("ply_non_manifold", ply(tet_v + [(5, 5, -10)], [(0, 2, 1), (0, 1, 3), (0, 3, 2), (1, 2, 3), (0, 1, 4), (0, 1, 2)]))
     mesh_case("ply_unknown_element", ply(vs, fs, header_extra="element edge 3\nproperty int vertex1\n"))
     d = set_at(erosion_base(), "erosion.terrain", {"representation": "mesh", "mesh": "."})
-    add("files/ply_is_directory.json", d, run=["erode"], path="erosion.terrain.mesh", exit=1, python="erode",
-        rewrite=["erosion.terrain.mesh"], note="the mesh path names a folder (the case folder)")
+    add(
+        "files/ply_is_directory.json",
+        d,
+        run=["erode"],
+        path="erosion.terrain.mesh",
+        exit=1,
+        python="erode",
+        rewrite=["erosion.terrain.mesh"],
+        note="the mesh path names a folder (the case folder)",
+    )
 
     # VDB flows: a density-only VDB (a small island's ground) and broken ones
     sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(CLI)), "python"))
@@ -995,43 +1499,111 @@ def file_cases(S):
             flow["grid"] = grid
         doc = set_at(erosion_base("underwater"), "erosion.flow.water", flow)
         extra = {"note": note} if note else {}
-        add(f"files/{name}.json", doc, run=["erode"], path=path, value=value or f"{name}.vdb", exit=exit, python="erode",
-            rewrite=["erosion.flow.water.path"], **extra)
+        add(
+            f"files/{name}.json",
+            doc,
+            run=["erode"],
+            path=path,
+            value=value or f"{name}.vdb",
+            exit=exit,
+            python="erode",
+            rewrite=["erosion.flow.water.path"],
+            **extra,
+        )
 
     vdb_case("vdb_empty", b"")
     vdb_case("vdb_text", b"not a vdb file\n")
     vdb_case("vdb_garbage", bytes((i * 97 + 13) % 256 for i in range(4096)))
     vdb_case("vdb_truncated", density_vdb[: len(density_vdb) // 2], path=["erosion.flow.water.path", "erosion.flow.water.grid"])
     vdb_case("vdb_header_only", density_vdb[:64])
-    vdb_case("vdb_no_vel_grid", density_vdb, path=["erosion.flow.water.grid", "erosion.flow.water.path"], value="vel",
-             note="the file holds only a float grid 'density'; the default grid 'vel' is missing")
-    vdb_case("vdb_float_grid", density_vdb, grid="density", path="erosion.flow.water.grid", value="density",
-             note="a float grid is not a vector grid")
+    vdb_case(
+        "vdb_no_vel_grid",
+        density_vdb,
+        path=["erosion.flow.water.grid", "erosion.flow.water.path"],
+        value="vel",
+        note="the file holds only a float grid 'density'; the default grid 'vel' is missing",
+    )
+    vdb_case(
+        "vdb_float_grid",
+        density_vdb,
+        grid="density",
+        path="erosion.flow.water.grid",
+        value="density",
+        note="a float grid is not a vector grid",
+    )
     vdb_case("vdb_grid_empty_name", density_vdb, grid="", path="erosion.flow.water.grid")
     d = set_at(erosion_base("underwater"), "erosion.flow.water", {"kind": "vdb", "path": "."})
-    add("files/vdb_is_directory.json", d, run=["erode"], path="erosion.flow.water.path", exit=1, python="erode",
-        rewrite=["erosion.flow.water.path"])
+    add(
+        "files/vdb_is_directory.json",
+        d,
+        run=["erode"],
+        path="erosion.flow.water.path",
+        exit=1,
+        python="erode",
+        rewrite=["erosion.flow.water.path"],
+    )
 
     # scene files that are not there
     for run in (["island"], ["validate"], ["erode"]):
-        add(f"files/missing_scene_{run[0]}.json", None, run=run, path=None, value="missing_scene_" + run[0] + ".json", exit=1,
-            python="load_scene" if run[0] != "erode" else None, python_arg="path", no_file=True)
+        add(
+            f"files/missing_scene_{run[0]}.json",
+            None,
+            run=run,
+            path=None,
+            value="missing_scene_" + run[0] + ".json",
+            exit=1,
+            python="load_scene" if run[0] != "erode" else None,
+            python_arg="path",
+            no_file=True,
+        )
     for run in (["island"], ["validate"], ["erode"]):
-        add(f"files/scene_is_dir_{run[0]}", None, run=run, path=None, value="scene_is_dir_" + run[0], exit=1,
-            python="load_scene" if run[0] != "erode" else None, python_arg="path", scene_is_dir=True,
-            note="a folder given as the scene: a file error, not 'is not valid JSON'")
+        add(
+            f"files/scene_is_dir_{run[0]}",
+            None,
+            run=run,
+            path=None,
+            value="scene_is_dir_" + run[0],
+            exit=1,
+            python="load_scene" if run[0] != "erode" else None,
+            python_arg="path",
+            scene_is_dir=True,
+            note="a folder given as the scene: a file error, not 'is not valid JSON'",
+        )
 
     # outputs that cannot be written: the target exists as a folder
     island_outputs = ("island.exr", "island.png", "island.ply", "island.scene.json")
     for target in island_outputs:
-        add(f"files/out_{target.replace('.', '_')}_is_dir.json", S, run=["island"], path=target, exit=1, python=None,
-            out_dirs=[target], note="nothing is written: the folder stays as it was")
+        add(
+            f"files/out_{target.replace('.', '_')}_is_dir.json",
+            S,
+            run=["island"],
+            path=target,
+            exit=1,
+            python=None,
+            out_dirs=[target],
+            note="nothing is written: the folder stays as it was",
+        )
     for preset, targets in (("rain", ("rain.exr", "rain.ply", "rain.erosion.json")), ("coastal", ("coastal.vdb", "coastal.ply"))):
         for target in targets:
-            add(f"files/out_{target.replace('.', '_')}_is_dir.json", erosion_base(preset), run=["erode"], path=target, exit=1,
-                python=None, out_dirs=[target])
-    add("files/out_is_file_island.json", S, run=["island"], path="sentinel.txt", exit=1, python=None, out_is_file=True,
-        note="-o names an existing file")
+            add(
+                f"files/out_{target.replace('.', '_')}_is_dir.json",
+                erosion_base(preset),
+                run=["erode"],
+                path=target,
+                exit=1,
+                python=None,
+                out_dirs=[target],
+            )
+    add(
+        "files/out_is_file_island.json",
+        S,
+        run=["island"],
+        path="sentinel.txt",
+        exit=1,
+        python=None,
+        out_is_file=True,
+        note="-o names an existing file",
+    )
     add("files/out_is_file_erode.json", erosion_base(), run=["erode"], path="sentinel.txt", exit=1, python=None, out_is_file=True)
 
 
@@ -1041,21 +1613,56 @@ def cli_cases(S):
 
     def cli(name, run, scene, args, contains_any, value=None, note=None):
         extra = {"note": note} if note else {}
-        add(f"cli/{name}", None, run=run, args=args, path=None, contains_any=contains_any, value=value, exit=None, python=None,
-            scene=scene, **extra)
+        add(
+            f"cli/{name}",
+            None,
+            run=run,
+            args=args,
+            path=None,
+            contains_any=contains_any,
+            value=value,
+            exit=None,
+            python=None,
+            scene=scene,
+            **extra,
+        )
 
-    for name, v in (("0", "0"), ("negative", "-5"), ("1", "1"), ("8193", "8193"), ("100000", "100000"),
-                    ("word", "abc"), ("fraction", "64.5"), ("empty", "")):
+    for name, v in (
+        ("0", "0"),
+        ("negative", "-5"),
+        ("1", "1"),
+        ("8193", "8193"),
+        ("100000", "100000"),
+        ("word", "abc"),
+        ("fraction", "64.5"),
+        ("empty", ""),
+    ):
         cli(f"island_resolution_{name}", ["island"], "cli/scene.json", ["-r", v], ["resolution"], v or None)
-    for name, flag, v in (("particles_negative", "--particles", "-5"),
-                          ("particles_2e6", "--particles", "2000000"), ("particles_word", "--particles", "many"),
-                          ("iterations_negative", "--iterations", "-1"),
-                          ("iterations_20000", "--iterations", "20000")):
+    for name, flag, v in (
+        ("particles_negative", "--particles", "-5"),
+        ("particles_2e6", "--particles", "2000000"),
+        ("particles_word", "--particles", "many"),
+        ("iterations_negative", "--iterations", "-1"),
+        ("iterations_20000", "--iterations", "20000"),
+    ):
         cli(f"erode_{name}", ["erode"], "cli/erosion.json", [flag, v], [flag[2:]], v)
-    cli("erode_preset_empty", ["erode"], "cli/erosion.json", ["-p", ""], ["preset"], note="an empty preset name is not 'no preset'")
+    cli(
+        "erode_preset_empty",
+        ["erode"],
+        "cli/erosion.json",
+        ["-p", ""],
+        ["preset"],
+        note="an empty preset name is not 'no preset'",
+    )
     cli("erode_preset_unknown", ["erode"], "cli/erosion.json", ["-p", "nosuchpreset"], ["preset"], "nosuchpreset")
-    cli("erode_particles_times_iterations", ["erode"], "cli/erosion.json", ["--particles", "1000000", "--iterations", "11"],
-        ["particles", "iterations"], note="1.1e7 > 1e7 particles in all")
+    cli(
+        "erode_particles_times_iterations",
+        ["erode"],
+        "cli/erosion.json",
+        ["--particles", "1000000", "--iterations", "11"],
+        ["particles", "iterations"],
+        note="1.1e7 > 1e7 particles in all",
+    )
     for name, v in (("0", "0"), ("negative", "-1"), ("2000", "2000"), ("word", "all")):
         cli(f"threads_{name}_island", ["-j", v, "island"], "cli/scene.json", [], ["threads"], v)
     cli("threads_0_erode", ["-j", "0", "erode"], "cli/erosion.json", [], ["threads"], "0")
@@ -1085,8 +1692,12 @@ def main():
     print(f"{len(CASES)} cases: " + ", ".join(f"{k} {v}" for k, v in counts.items()))
     # the bases must be valid: a case is bad for its one change only
     for rel in ("cli/scene.json", "cli/erosion.json"):
-        run = subprocess.run([CLI, "validate" if "scene" in rel else "erode", os.path.join(HERE, rel)]
-                             + ([] if "scene" in rel else ["-o", os.path.join(HERE, "_check")]), capture_output=True, text=True)
+        run = subprocess.run(
+            [CLI, "validate" if "scene" in rel else "erode", os.path.join(HERE, rel)]
+            + ([] if "scene" in rel else ["-o", os.path.join(HERE, "_check")]),
+            capture_output=True,
+            text=True,
+        )
         shutil.rmtree(os.path.join(HERE, "_check"), ignore_errors=True)
         print(rel, "base valid" if run.returncode == 0 else "BASE INVALID: " + run.stderr)
 

@@ -55,13 +55,14 @@ def atoll_addon():
 @pytest.fixture
 def atoll():
     from addon import engine
+
     return engine.get()
 
 
 @pytest.fixture
 def sketch_object(atoll_addon):
     """The default Atoll sketch, created through the operator."""
-    assert bpy.ops.atoll.new_island_sketch() == {'FINISHED'}
+    assert bpy.ops.atoll.new_island_sketch() == {"FINISHED"}
     return bpy.data.objects["Atoll Sketch"]
 
 

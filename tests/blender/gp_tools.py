@@ -14,7 +14,7 @@ def drawing(obj, layer_name):
 def positions(obj, layer_name):
     """All point positions of a layer's drawing, (n, 3) float32 (layer space)."""
     d = drawing(obj, layer_name)
-    n = d.attributes.domain_size('POINT')
+    n = d.attributes.domain_size("POINT")
     flat = np.zeros(n * 3, dtype=np.float32)
     if n:
         d.attributes["position"].data.foreach_get("vector", flat)
@@ -80,11 +80,11 @@ class LayoutRecorder:
         icons = bpy.types.UILayout.bl_rna.functions["label"].parameters["icon"].enum_items.keys()
         assert icon in icons, icon
 
-    def label(self, text="", icon='NONE'):
+    def label(self, text="", icon="NONE"):
         self._icon(icon)
         self.log.append(("label", text))
 
-    def operator(self, idname, text=None, icon='NONE'):
+    def operator(self, idname, text=None, icon="NONE"):
         self._icon(icon)
         module, name = idname.split(".")
         assert hasattr(getattr(bpy.ops, module), name), idname

@@ -5,16 +5,16 @@ import types
 import bpy
 import numpy as np
 import pytest
+from gp_tools import drawing, positions, set_positions
 
 from addon import sketch
-from gp_tools import drawing, positions, set_positions
 
 LAYERS = ("island", "beach", "lagoon", "reef", "abyss", "profile", "wind")
 
 
 def test_new_sketch_creates_the_grease_pencil_object_and_its_layers(sketch_object, atoll):
     obj = sketch_object
-    assert obj.type == 'GREASEPENCIL'
+    assert obj.type == "GREASEPENCIL"
     assert bpy.context.view_layer.objects.active == obj
     assert obj.name in bpy.data.collections["Atoll"].objects
     assert tuple(layer.name for layer in obj.data.layers) == LAYERS
@@ -44,7 +44,7 @@ def test_new_sketch_strokes_are_visible(sketch_object):
     assert len(colours) == len(LAYERS), "each layer should have its own colour"
     for index, name in enumerate(LAYERS):
         d = drawing(obj, name)
-        radius = np.zeros(d.attributes.domain_size('POINT'), dtype=np.float32)
+        radius = np.zeros(d.attributes.domain_size("POINT"), dtype=np.float32)
         d.attributes["radius"].data.foreach_get("value", radius)
         assert np.all(radius > 0.05), f"{name} strokes are too thin to see"
         assert all(stroke.material_index == index for stroke in d.strokes)
@@ -63,13 +63,13 @@ def test_reading_the_default_sketch_gives_back_the_default_scene(sketch_object, 
     base = atoll.default_scene()
     scene = sketch.scene_from_sketch(sketch_object, {}, base)
     island, ref = scene["island"], base["island"]
-    for got, want in zip(island["rings"], ref["rings"]):
+    for got, want in zip(island["rings"], ref["rings"], strict=False):
         assert got["region"] == want["region"]
         assert got["closed"] == want["closed"]
         np.testing.assert_allclose(got["points"], want["points"], atol=1e-3)
     np.testing.assert_allclose(island["profile"]["points"], ref["profile"]["points"], atol=1e-3)
     assert len(island["wind"]) == len(ref["wind"])
-    for got, want in zip(island["wind"], ref["wind"]):
+    for got, want in zip(island["wind"], ref["wind"], strict=False):
         np.testing.assert_allclose(got["points"], want["points"], atol=1e-3)
     if ref["center"] is not None:
         np.testing.assert_allclose(island["center"], ref["center"], atol=1e-3)
@@ -83,20 +83,34 @@ def test_reader_uses_world_coordinates(sketch_object):
     obj.data.layers["beach"].translation = (0.0, 10.0, 0.0)
     bpy.context.view_layer.update()
     after = sketch.read_sketch(obj)
-    np.testing.assert_allclose(np.subtract(after["rings"][0]["points"], before["rings"][0]["points"]),
-                               np.broadcast_to([100.0, -50.0], (len(before["rings"][0]["points"]), 2)),
-                               atol=1e-3)
-    np.testing.assert_allclose(np.subtract(after["rings"][1]["points"], before["rings"][1]["points"]),
-                               np.broadcast_to([100.0, -40.0], (len(before["rings"][1]["points"]), 2)),
-                               atol=1e-3)
-    np.testing.assert_allclose(np.subtract(after["profile"], before["profile"]),
-                               np.broadcast_to([100.0, 7.0], (len(before["profile"]), 2)), atol=1e-3)
+    np.testing.assert_allclose(
+        np.subtract(after["rings"][0]["points"], before["rings"][0]["points"]),
+        np.broadcast_to([100.0, -50.0], (len(before["rings"][0]["points"]), 2)),
+        atol=1e-3,
+    )
+    np.testing.assert_allclose(
+        np.subtract(after["rings"][1]["points"], before["rings"][1]["points"]),
+        np.broadcast_to([100.0, -40.0], (len(before["rings"][1]["points"]), 2)),
+        atol=1e-3,
+    )
+    np.testing.assert_allclose(
+        np.subtract(after["profile"], before["profile"]), np.broadcast_to([100.0, 7.0], (len(before["profile"]), 2)), atol=1e-3
+    )
 
 
 def test_parameters_override_the_defaults(sketch_object, atoll):
-    values = {"resolution": 96, "size": 0.0, "water_level": 1.5, "subsidence": 0.5, "seed": 7,
-              "lagoon_depth": 8.0, "smoothness": 0.25, "wind_strength": 12.0, "wind_width": 33.0,
-              "resistance_fore_reef": 0.1}
+    values = {
+        "resolution": 96,
+        "size": 0.0,
+        "water_level": 1.5,
+        "subsidence": 0.5,
+        "seed": 7,
+        "lagoon_depth": 8.0,
+        "smoothness": 0.25,
+        "wind_strength": 12.0,
+        "wind_width": 33.0,
+        "resistance_fore_reef": 0.1,
+    }
     scene = sketch.scene_from_sketch(sketch_object, values, atoll.default_scene())
     island = scene["island"]
     assert scene["seed"] == 7
@@ -135,6 +149,7 @@ def test_moving_points_is_what_the_reader_sees(sketch_object):
 
 
 # --- Grease Pencil v3 name resolution across Blender versions -----------------------
+
 
 def test_this_blender_resolves_to_grease_pencil_v3():
     collection = sketch.grease_pencil_collection()

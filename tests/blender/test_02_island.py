@@ -4,17 +4,17 @@ import json
 
 import bpy
 import numpy as np
+from gp_tools import mesh_attribute, world_vertices
 
 from addon import scene_build, sketch
 from addon.ui import ops, props
-from gp_tools import mesh_attribute, world_vertices
 
 RES = 64
 
 
 def _run(**kwargs):
     kwargs.setdefault("resolution", RES)
-    assert bpy.ops.atoll.island_from_sketch(**kwargs) == {'FINISHED'}
+    assert bpy.ops.atoll.island_from_sketch(**kwargs) == {"FINISHED"}
     return bpy.data.objects[scene_build.ISLAND_NAME]
 
 
@@ -49,10 +49,10 @@ def test_operator_and_api_give_the_same_arrays(sketch_object, atoll):
 def test_attributes_have_the_documented_types(sketch_object):
     mesh = _run().data
     kinds = {a.name: (a.data_type, a.domain) for a in mesh.attributes if not a.name.startswith(".")}
-    assert kinds["height"] == ('FLOAT', 'POINT')
-    assert kinds["region"] == ('INT', 'POINT')
-    assert kinds["coral"] == ('FLOAT', 'POINT')
-    assert kinds["xtilde"] == ('FLOAT', 'POINT')
+    assert kinds["height"] == ("FLOAT", "POINT")
+    assert kinds["region"] == ("INT", "POINT")
+    assert kinds["coral"] == ("FLOAT", "POINT")
+    assert kinds["xtilde"] == ("FLOAT", "POINT")
     smooth = np.zeros(len(mesh.polygons), dtype=bool)
     mesh.polygons.foreach_get("use_smooth", smooth)
     assert smooth.all()
@@ -71,7 +71,7 @@ def test_island_material_reads_the_attributes(sketch_object, atoll):
     assert material is not None and material.name == scene_build.ISLAND_MATERIAL_NAME
     tree = material.node_tree
     attribute_nodes = [n for n in tree.nodes if n.bl_idname == "ShaderNodeAttribute"]
-    read = {n.attribute_name for n in attribute_nodes if n.attribute_type == 'GEOMETRY'}
+    read = {n.attribute_name for n in attribute_nodes if n.attribute_type == "GEOMETRY"}
     assert {"xtilde", "coral", "height"} <= read
     linked = {link.from_node.attribute_name for link in tree.links if link.from_node in attribute_nodes}
     assert {"xtilde", "coral", "height"} <= linked
@@ -85,10 +85,10 @@ def test_island_material_reads_the_attributes(sketch_object, atoll):
 def test_island_colours_blend_along_xtilde(sketch_object, atoll):
     material = _run().active_material
     ramp = next(n for n in material.node_tree.nodes if n.bl_idname == "ShaderNodeValToRGB")
-    assert ramp.color_ramp.interpolation == 'LINEAR'
+    assert ramp.color_ramp.interpolation == "LINEAR"
     # x̃ feeds the ramp through x̃ / XTILDE_RAMP_MAX
     divide = ramp.inputs["Fac"].links[0].from_node
-    assert divide.operation == 'DIVIDE' and divide.inputs[1].default_value == scene_build.XTILDE_RAMP_MAX
+    assert divide.operation == "DIVIDE" and divide.inputs[1].default_value == scene_build.XTILDE_RAMP_MAX
     assert divide.inputs[0].links[0].from_node.attribute_name == "xtilde"
 
     def colour(x):
@@ -104,10 +104,11 @@ def test_island_colours_blend_along_xtilde(sketch_object, atoll):
         # each band holds its region's colour except within BAND_BLEND of its edges
         for x in np.linspace(low + blend + 1e-4, min(high, 7.0) - blend - 1e-4, 5):
             np.testing.assert_allclose(colour(x), expected, atol=1e-5, err_msg=f"{name} at x̃ = {x}")
-    for (a, _, edge), (b, _, _) in zip(bands, bands[1:]):
+    for (a, _, edge), (b, _, _) in zip(bands, bands[1:], strict=False):
         # ... and blends linearly into the next one across the edge
-        np.testing.assert_allclose(colour(edge), (np.array(atoll.REGION_COLOURS[a]) + atoll.REGION_COLOURS[b]) / 2,
-                                   atol=1e-4, err_msg=f"{a} | {b}")
+        np.testing.assert_allclose(
+            colour(edge), (np.array(atoll.REGION_COLOURS[a]) + atoll.REGION_COLOURS[b]) / 2, atol=1e-4, err_msg=f"{a} | {b}"
+        )
 
 
 def test_island_material_follows_crest_start(sketch_object, atoll):
@@ -122,8 +123,7 @@ def test_island_material_is_deterministic(sketch_object):
     def signature():
         tree = _run().active_material.node_tree
         nodes = sorted((n.bl_idname, n.label, tuple(round(c, 3) for c in n.location)) for n in tree.nodes)
-        links = sorted((l.from_node.name, l.from_socket.identifier, l.to_node.name, l.to_socket.identifier)
-                       for l in tree.links)
+        links = sorted((l.from_node.name, l.from_socket.identifier, l.to_node.name, l.to_socket.identifier) for l in tree.links)
         return nodes, links
 
     assert signature() == signature()
@@ -159,7 +159,7 @@ def test_water_is_a_slab_with_an_absorbing_volume(sketch_object):
     np.testing.assert_allclose(sigma, scene_build.WATER_ABSORPTION, rtol=1e-5)
     assert sigma[0] > sigma[1] > sigma[2] > 0.0, "water absorbs red most, blue least"
     # the plane (4 vertices, the data) becomes a slab reaching below the deepest ground
-    modifiers = [m for m in water.modifiers if m.type == 'SOLIDIFY']
+    modifiers = [m for m in water.modifiers if m.type == "SOLIDIFY"]
     assert len(modifiers) == 1
     lowest = world_vertices(island_obj)[:, 2].min()
     evaluated_object = water.evaluated_get(bpy.context.evaluated_depsgraph_get())
@@ -168,7 +168,7 @@ def test_water_is_a_slab_with_an_absorbing_volume(sketch_object):
     assert abs(z.max() - 1.0) < 1e-5 and z.min() < lowest
     assert water.visible_shadow, "shadow rays must reach the volume (the surface is transparent to them)"
     _run(water_level=1.0)
-    assert len([m for m in water.modifiers if m.type == 'SOLIDIFY']) == 1, "re-running piles up modifiers"
+    assert len([m for m in water.modifiers if m.type == "SOLIDIFY"]) == 1, "re-running piles up modifiers"
 
 
 def test_a_display_z_scale_keeps_the_water_as_deep(sketch_object):
@@ -189,8 +189,7 @@ def test_rerunning_replaces_instead_of_piling_up(sketch_object):
     island_obj = bpy.data.objects[scene_build.ISLAND_NAME]
     for _ in range(3):
         assert _run() == island_obj
-    assert (len(bpy.data.objects), len(bpy.data.meshes), len(bpy.data.materials),
-            len(bpy.data.collections)) == counts
+    assert (len(bpy.data.objects), len(bpy.data.meshes), len(bpy.data.materials), len(bpy.data.collections)) == counts
     assert island_obj.data.name == scene_build.ISLAND_NAME
     assert all(m.users > 0 for m in bpy.data.meshes), "orphan meshes accumulate"
 
@@ -205,13 +204,13 @@ def test_redo_with_another_resolution_changes_the_vertex_count(sketch_object):
 
 def test_operators_are_undoable():
     for operator in ops.CLASSES[:2]:
-        assert {'REGISTER', 'UNDO'} <= operator.bl_options
+        assert {"REGISTER", "UNDO"} <= operator.bl_options
 
 
 def test_exec_takes_the_sidebar_values(sketch_object):
     bpy.context.scene.atoll.resolution = 24
     bpy.context.scene.atoll.water_level = -1.0
-    assert bpy.ops.atoll.island_from_sketch() == {'FINISHED'}
+    assert bpy.ops.atoll.island_from_sketch() == {"FINISHED"}
     island_obj = bpy.data.objects[scene_build.ISLAND_NAME]
     assert len(island_obj.data.vertices) == 24 * 24
     assert json.loads(island_obj[scene_build.SCENE_PROPERTY])["island"]["water_level"] == -1.0
@@ -220,14 +219,14 @@ def test_exec_takes_the_sidebar_values(sketch_object):
 
 def test_invoke_copies_the_sidebar_values(sketch_object):
     bpy.context.scene.atoll.resolution = 20
-    assert bpy.ops.atoll.island_from_sketch('INVOKE_DEFAULT') == {'FINISHED'}
+    assert bpy.ops.atoll.island_from_sketch("INVOKE_DEFAULT") == {"FINISHED"}
     assert len(bpy.data.objects[scene_build.ISLAND_NAME].data.vertices) == 20 * 20
 
 
 def test_explicit_properties_win_over_the_sidebar(sketch_object):
     bpy.context.scene.atoll.resolution = 20
     assert len(_run(resolution=28).data.vertices) == 28 * 28
-    assert bpy.ops.atoll.island_from_sketch('INVOKE_DEFAULT', resolution=30) == {'FINISHED'}
+    assert bpy.ops.atoll.island_from_sketch("INVOKE_DEFAULT", resolution=30) == {"FINISHED"}
     assert len(bpy.data.objects[scene_build.ISLAND_NAME].data.vertices) == 30 * 30
 
 
@@ -235,7 +234,7 @@ def test_operator_does_not_start_from_its_last_values(sketch_object):
     # A button press must take the sidebar's values, not the previous call's.
     assert len(_run(resolution=28).data.vertices) == 28 * 28
     bpy.context.scene.atoll.resolution = 20
-    assert bpy.ops.atoll.island_from_sketch('INVOKE_DEFAULT') == {'FINISHED'}
+    assert bpy.ops.atoll.island_from_sketch("INVOKE_DEFAULT") == {"FINISHED"}
     assert len(bpy.data.objects[scene_build.ISLAND_NAME].data.vertices) == 20 * 20
     rna = bpy.ops.atoll.island_from_sketch.get_rna_type()
     assert all(rna.properties[name].is_skip_save for name in props.PARAMETER_NAMES)
@@ -248,7 +247,7 @@ def test_stored_scene_regenerates_the_same_island(sketch_object, atoll):
 
 
 def test_active_sketch_wins_over_the_named_one(sketch_object, atoll):
-    assert bpy.ops.atoll.new_island_sketch() == {'FINISHED'}
+    assert bpy.ops.atoll.new_island_sketch() == {"FINISHED"}
     second = bpy.context.active_object
     assert second.name != sketch_object.name
     second.location.x = 25.0
@@ -261,6 +260,6 @@ def test_active_sketch_wins_over_the_named_one(sketch_object, atoll):
 
 def test_export_writes_the_terrain_files(sketch_object, tmp_path):
     _run()
-    assert bpy.ops.atoll.export_island(directory=str(tmp_path), stem="demo") == {'FINISHED'}
+    assert bpy.ops.atoll.export_island(directory=str(tmp_path), stem="demo") == {"FINISHED"}
     for extension in ("exr", "png", "ply"):
         assert (tmp_path / f"demo.{extension}").exists()

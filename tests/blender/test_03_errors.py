@@ -5,10 +5,10 @@ import types
 import bpy
 import numpy as np
 import pytest
+from gp_tools import drawing, positions, set_positions, snapshot
 
 from addon import engine, scene_build
 from addon.ui import ops, props
-from gp_tools import drawing, positions, set_positions, snapshot
 
 
 def _remove_all_beach_points(obj):
@@ -73,7 +73,7 @@ CASES = [
 def prior_island(request, sketch_object):
     """Run each case on a file without and with a previous result."""
     if request.param:
-        assert bpy.ops.atoll.island_from_sketch(resolution=32) == {'FINISHED'}
+        assert bpy.ops.atoll.island_from_sketch(resolution=32) == {"FINISHED"}
     return request.param
 
 
@@ -109,10 +109,10 @@ def test_execute_returns_cancelled_with_an_error_report(sketch_object):
     values["resolution"] = 32
     fake = _FakeOperator(**values)
     result = ops.ATOLL_OT_island_from_sketch.execute(fake, bpy.context)
-    assert result == {'CANCELLED'}
+    assert result == {"CANCELLED"}
     assert len(fake.reports) == 1
     kind, text = fake.reports[0]
-    assert kind == {'ERROR'} and "beach" in text
+    assert kind == {"ERROR"} and "beach" in text
     assert snapshot() == before
 
 

@@ -6,11 +6,11 @@ import tomllib
 import bpy
 import numpy as np
 import pytest
+from gp_tools import LayoutRecorder, mesh_attribute, positions, set_positions
 
 import addon
 from addon import scene_build, sketch
 from addon.ui import ops, panel, pref, props
-from gp_tools import LayoutRecorder, mesh_attribute, positions, set_positions
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
@@ -26,7 +26,9 @@ def test_manifest_is_a_valid_extension_manifest():
     assert manifest["blender_version_min"] == "4.5.0"
     assert manifest["license"] == ["SPDX:GPL-3.0-or-later"]
     assert manifest["platforms"] == ["linux-x64"]
-    assert manifest["wheels"] == ["./wheels/atoll-0.1.0-cp311-cp311-manylinux_2_35_x86_64.whl"]  # auditwheel's tag (docs/install.md)
+    assert manifest["wheels"] == [
+        "./wheels/atoll-0.1.0-cp311-cp311-manylinux_2_35_x86_64.whl"
+    ]  # auditwheel's tag (docs/install.md)
     assert "EXR" in manifest["permissions"]["files"]
     assert addon.bl_info["version"] == tuple(int(v) for v in manifest["version"].split("."))
 
@@ -44,6 +46,7 @@ def test_register_and_unregister_round_trip():
 
 def test_addon_imports_the_engine_by_absolute_name():
     from addon import engine
+
     module = engine.get()
     assert module.__name__ == "atoll"
     assert not module.__name__.startswith(addon.__name__)
@@ -65,7 +68,7 @@ def _draw(panel_class, context):
 
 
 def test_panels_draw_the_buttons_parameters_and_stats(sketch_object):
-    assert bpy.ops.atoll.island_from_sketch(resolution=32) == {'FINISHED'}
+    assert bpy.ops.atoll.island_from_sketch(resolution=32) == {"FINISHED"}
     log = _draw(panel.ATOLL_PT_island, bpy.context)
     assert ("operator", "atoll.new_island_sketch") in log
     assert ("operator", "atoll.island_from_sketch") in log
@@ -77,11 +80,12 @@ def test_panels_draw_the_buttons_parameters_and_stats(sketch_object):
         drawn |= {name for kind, name in _draw(sub, bpy.context) if kind == "prop"}
     assert drawn == set(props.PARAMETER_NAMES), "every parameter is in the sidebar"
     assert panel.ATOLL_PT_island.bl_category == "Atoll"
-    assert panel.ATOLL_PT_island.bl_region_type == 'UI'
+    assert panel.ATOLL_PT_island.bl_region_type == "UI"
 
 
 def test_panel_explains_a_missing_engine(monkeypatch):
     from addon import engine
+
     monkeypatch.setattr(engine, "_atoll", None)
     monkeypatch.setattr(engine, "_import_error", "ImportError: libopenvdb.so.10: cannot open shared object")
     log = _draw(panel.ATOLL_PT_island, bpy.context)
@@ -108,7 +112,7 @@ def test_operator_and_sidebar_share_the_parameters():
         assert a.default == b.default, name
     assert operator_props["resolution"].hard_min == 16 and operator_props["resolution"].hard_max == 4096
     assert operator_props["resolution"].default == 256
-    assert operator_props["size"].default == 0.0 and operator_props["size"].subtype == 'DISTANCE'
+    assert operator_props["size"].default == 0.0 and operator_props["size"].subtype == "DISTANCE"
     assert operator_props["subsidence"].hard_min == 0.0 and operator_props["subsidence"].hard_max == 1.0
 
 
@@ -123,7 +127,7 @@ def test_defaults_come_from_the_engine(atoll):
     assert set(defaults) == set(props.PARAMETER_NAMES)
     assert tuple(k for k, _ in props.RESISTANCE_REGIONS) == tuple(atoll.RESISTANCE_BANDS)
     # the properties are defined (at registration, without the engine) with these very values
-    assert props.ISLAND_DEFAULTS == defaults
+    assert defaults == props.ISLAND_DEFAULTS
     registered = props.AtollSettings.bl_rna.properties
     for name in props.PARAMETER_NAMES:
         assert registered[name].default == pytest.approx(defaults[name]), name
@@ -131,9 +135,9 @@ def test_defaults_come_from_the_engine(atoll):
 
 def test_corals_can_be_switched_off(sketch_object):
     with_corals = bpy.ops.atoll.island_from_sketch(resolution=48)
-    assert with_corals == {'FINISHED'}
+    assert with_corals == {"FINISHED"}
     coral_on = mesh_attribute(bpy.data.objects[scene_build.ISLAND_NAME].data, "coral", np.float32)
-    assert bpy.ops.atoll.island_from_sketch(resolution=48, use_corals=False) == {'FINISHED'}
+    assert bpy.ops.atoll.island_from_sketch(resolution=48, use_corals=False) == {"FINISHED"}
     island_obj = bpy.data.objects[scene_build.ISLAND_NAME]
     coral_off = mesh_attribute(island_obj.data, "coral", np.float32)
     assert coral_on.max() > 0.0 and coral_off.max() == 0.0
@@ -153,8 +157,10 @@ def test_engine_errors_are_attributed_to_layers(atoll):
     """From the error's path, not its message: the engine's own error and one built in Python."""
     explain = atoll.sketch.explain_scene_error
     error = atoll.scene.scene_error
-    assert explain(error("island.rings[3] ('reef')", "ring crosses ring 'lagoon'")) == \
-        "Layer 'reef' (island.rings[3]): ring crosses ring 'lagoon'"
+    assert (
+        explain(error("island.rings[3] ('reef')", "ring crosses ring 'lagoon'"))
+        == "Layer 'reef' (island.rings[3]): ring crosses ring 'lagoon'"
+    )
     assert explain(error("island.rings[1].points[4]", "not finite")).startswith("Layer 'beach' (island.rings[1].points[4]):")
     assert explain(error("island.profile.points[2]", "goes backwards")).startswith("Layer 'profile' (island.profile.points[2]):")
     assert explain(error("island.wind[1].width", "must be > 0")).startswith("Layer 'wind', stroke 1 (island.wind[1].width):")
@@ -165,7 +171,9 @@ def test_engine_errors_are_attributed_to_layers(atoll):
     scene["island"]["wind"][0]["width"] = -1.0
     with pytest.raises(atoll.SceneError) as raised:
         atoll.validate_scene(scene)
-    assert raised.value.path == "island.wind[0].width" and explain(raised.value).startswith("Layer 'wind', stroke 0 (island.wind[0].width): ")
+    assert raised.value.path == "island.wind[0].width" and explain(raised.value).startswith(
+        "Layer 'wind', stroke 0 (island.wind[0].width): "
+    )
 
 
 def test_the_worker_process_gives_the_same_island(sketch_object):

@@ -16,9 +16,26 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 def test_demo_renders_a_tiny_cycles_image(tmp_path):
     out = tmp_path / "island.png"
     run = subprocess.run(
-        [sys.executable, os.path.join(ROOT, "scripts", "render_demo.py"), "--out", str(out),
-         "--resolution", "48", "--samples", "2", "--width", "64", "--height", "36", "--no-denoise"],
-        capture_output=True, text=True, timeout=240, cwd=ROOT)
+        [
+            sys.executable,
+            os.path.join(ROOT, "scripts", "render_demo.py"),
+            "--out",
+            str(out),
+            "--resolution",
+            "48",
+            "--samples",
+            "2",
+            "--width",
+            "64",
+            "--height",
+            "36",
+            "--no-denoise",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=240,
+        cwd=ROOT,
+    )
     assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
     assert run.stdout.strip().splitlines()[-1] == str(out)
     assert out.exists() and out.stat().st_size > 0
@@ -40,8 +57,7 @@ def test_demo_sketches_a_scene_file(tmp_path, atoll):
     scene = atoll.default_scene()
     scene["island"]["water_level"] = 2.0
     scene["island"]["subsidence"] = 0.6
-    scene["island"]["rings"] = [dict(r, points=[[0.8 * x, 0.8 * y] for x, y in r["points"]])
-                                for r in scene["island"]["rings"]]
+    scene["island"]["rings"] = [dict(r, points=[[0.8 * x, 0.8 * y] for x, y in r["points"]]) for r in scene["island"]["rings"]]
     path = tmp_path / "scene.json"
     atoll.save_scene(scene, str(path))
 
@@ -80,6 +96,7 @@ def test_z_scale_is_display_only_and_the_camera_frames_the_reef(atoll):
     np.testing.assert_array_equal(after, heights)
     # the water column is thinned as much as it is stretched
     from addon import scene_build
+
     absorption = bpy.data.objects["Atoll Water"].active_material.node_tree.nodes["Water Absorption"]
     sigma = (1.0 - np.array(absorption.inputs["Color"].default_value[:3])) * absorption.inputs["Density"].default_value
     np.testing.assert_allclose(sigma * 2.5, scene_build.WATER_ABSORPTION, rtol=1e-5)

@@ -7,28 +7,27 @@ import types
 import bpy
 import numpy as np
 import pytest
+from gp_tools import LayoutRecorder, mesh_attribute, world_vertices
 
 from addon import erosion_build, scene_build, sketch
 from addon.ui import ops, panel, props
-from gp_tools import LayoutRecorder, mesh_attribute, world_vertices
 
 RES = 64
 RAIN = {"preset": "rain", "particles": 200, "iterations": 2}
 # A tiny voxel run: 24 x 24 island samples, 10 voxel layers.
-COASTAL = {"preset": "coastal", "particles": 50, "iterations": 1,
-           "overrides": json.dumps({"terrain": {"cells": [24, 24, 10]}})}
+COASTAL = {"preset": "coastal", "particles": 50, "iterations": 1, "overrides": json.dumps({"terrain": {"cells": [24, 24, 10]}})}
 
 
 @pytest.fixture
 def island(sketch_object):
     """An Atoll island (RES²), active and selected."""
-    assert bpy.ops.atoll.island_from_sketch(resolution=RES) == {'FINISHED'}
+    assert bpy.ops.atoll.island_from_sketch(resolution=RES) == {"FINISHED"}
     return _activate(bpy.data.objects[scene_build.ISLAND_NAME])
 
 
 @pytest.fixture
 def small_island(sketch_object):
-    assert bpy.ops.atoll.island_from_sketch(resolution=24) == {'FINISHED'}
+    assert bpy.ops.atoll.island_from_sketch(resolution=24) == {"FINISHED"}
     return _activate(bpy.data.objects[scene_build.ISLAND_NAME])
 
 
@@ -43,9 +42,11 @@ def _activate(obj):
 def _snapshot():
     """What a failed or cancelled erosion must leave exactly as it was."""
     data = bpy.data
-    state = {kind: sorted(block.name for block in getattr(data, kind))
-             for kind in ("objects", "meshes", "volumes", "curves", "materials")}
-    state["positions"] = {o.name: world_vertices(o).round(4).tobytes() for o in data.objects if o.type == 'MESH'}
+    state = {
+        kind: sorted(block.name for block in getattr(data, kind))
+        for kind in ("objects", "meshes", "volumes", "curves", "materials")
+    }
+    state["positions"] = {o.name: world_vertices(o).round(4).tobytes() for o in data.objects if o.type == "MESH"}
     state["attributes"] = {m.name: sorted(a.name for a in m.attributes) for m in data.meshes}
     state["balance"] = bpy.context.scene.atoll_erosion.last_balance
     return state
@@ -64,7 +65,7 @@ def _api_inputs(island_obj, atoll):
 def test_operator_and_api_give_the_same_arrays(island, atoll):
     regions = mesh_attribute(island.data, "region", np.int32)
     before = world_vertices(island)[:, 2].copy()
-    assert bpy.ops.atoll.erode(**RAIN) == {'FINISHED'}
+    assert bpy.ops.atoll.erode(**RAIN) == {"FINISHED"}
 
     # The operator ran exactly this spec ...
     water_level = scene_build.stored_scene(island)["island"]["water_level"]
@@ -84,7 +85,7 @@ def test_operator_and_api_give_the_same_arrays(island, atoll):
     assert result.erosion.max() > 0.0 and result.deposition.max() > 0.0
     np.testing.assert_array_equal(mesh_attribute(mesh, "region", np.int32), regions)
     kinds = {a.name: (a.data_type, a.domain) for a in mesh.attributes}
-    assert kinds["erosion"] == kinds["deposition"] == ('FLOAT', 'POINT')
+    assert kinds["erosion"] == kinds["deposition"] == ("FLOAT", "POINT")
     assert island.active_material is not None and island.active_material.name == scene_build.ISLAND_MATERIAL_NAME
     assert mesh.validate(verbose=False) is False
     # the mass balance reaches the sidebar and the object
@@ -96,9 +97,9 @@ def test_operator_and_api_give_the_same_arrays(island, atoll):
 
 def test_voxel_preset_makes_a_volume_and_a_mesh(small_island):
     counts = _counts()
-    assert bpy.ops.atoll.erode(result_mode='NEW', **COASTAL) == {'FINISHED'}
+    assert bpy.ops.atoll.erode(result_mode="NEW", **COASTAL) == {"FINISHED"}
     volume_obj = bpy.data.objects[f"{small_island.name} Volume"]
-    assert volume_obj.type == 'VOLUME'
+    assert volume_obj.type == "VOLUME"
     volume = volume_obj.data
     assert volume.grids.load(), volume.grids.error_message
     assert {"density", "erosion", "deposition"} <= {g.name for g in volume.grids}
@@ -107,7 +108,7 @@ def test_voxel_preset_makes_a_volume_and_a_mesh(small_island):
     nodes = {n.bl_idname for n in material.node_tree.nodes}
     assert "ShaderNodeVolumePrincipled" in nodes
     eroded = bpy.data.objects[f"{small_island.name} Eroded"]
-    assert eroded.type == 'MESH' and len(eroded.data.polygons) > 0
+    assert eroded.type == "MESH" and len(eroded.data.polygons) > 0
     assert {"erosion", "deposition", "region"} <= {a.name for a in eroded.data.attributes}
     assert _counts()["objects"] == counts["objects"] + 2
     assert len(small_island.data.vertices) == 24 * 24, "New Object leaves the input alone"
@@ -115,20 +116,20 @@ def test_voxel_preset_makes_a_volume_and_a_mesh(small_island):
 
 
 def test_rerunning_does_not_pile_up(small_island):
-    assert bpy.ops.atoll.erode(particles=20, iterations=1) == {'FINISHED'}
+    assert bpy.ops.atoll.erode(particles=20, iterations=1) == {"FINISHED"}
     first = _counts()
-    assert bpy.ops.atoll.erode(particles=20, iterations=1) == {'FINISHED'}
+    assert bpy.ops.atoll.erode(particles=20, iterations=1) == {"FINISHED"}
     assert _counts() == first
-    assert bpy.ops.atoll.erode(**COASTAL) == {'FINISHED'}
+    assert bpy.ops.atoll.erode(**COASTAL) == {"FINISHED"}
     with_volume = _counts()
     assert with_volume["volumes"] == 1
-    assert bpy.ops.atoll.erode(**COASTAL) == {'FINISHED'}
+    assert bpy.ops.atoll.erode(**COASTAL) == {"FINISHED"}
     assert _counts() == with_volume
     _activate(small_island)
-    assert bpy.ops.atoll.erode(particles=20, iterations=1, result_mode='NEW') == {'FINISHED'}
+    assert bpy.ops.atoll.erode(particles=20, iterations=1, result_mode="NEW") == {"FINISHED"}
     with_copy = _counts()
     _activate(small_island)
-    assert bpy.ops.atoll.erode(particles=20, iterations=1, result_mode='NEW') == {'FINISHED'}
+    assert bpy.ops.atoll.erode(particles=20, iterations=1, result_mode="NEW") == {"FINISHED"}
     assert _counts() == with_copy
     assert len([o for o in bpy.data.objects if o.name.startswith(f"{small_island.name} Eroded")]) == 1
 
@@ -150,8 +151,8 @@ def test_the_job_can_be_cancelled(small_island, atoll):
     assert atoll.jobs.running_jobs() == []
 
     fake = _FakeOperator()
-    assert ops.ATOLL_OT_erode.finish(fake, bpy.context, plan, job) == {'CANCELLED'}
-    assert fake.reports == [({'INFO'}, "Erosion cancelled")]
+    assert ops.ATOLL_OT_erode.finish(fake, bpy.context, plan, job) == {"CANCELLED"}
+    assert fake.reports == [({"INFO"}, "Erosion cancelled")]
     assert _snapshot() == before
 
 
@@ -171,7 +172,7 @@ class _FakeOperator(types.SimpleNamespace):
         return ops.ATOLL_OT_erode.finish(self, context, plan, job)
 
 
-def _event(kind, value='NOTHING'):
+def _event(kind, value="NOTHING"):
     return types.SimpleNamespace(type=kind, value=value)  # bpy.types.Event has no timer field
 
 
@@ -185,29 +186,28 @@ def _modal_operator(island_obj, atoll, **changes):
 def test_modal_escape_cancels_and_leaves_the_scene(small_island, atoll):
     before = _snapshot()
     fake = _modal_operator(small_island, atoll, particles=100000, iterations=100)
-    assert ops.ATOLL_OT_erode.modal(fake, bpy.context, _event('MOUSEMOVE')) == {'PASS_THROUGH'}
-    assert ops.ATOLL_OT_erode.modal(fake, bpy.context, _event('TIMER')) == {'RUNNING_MODAL'}
+    assert ops.ATOLL_OT_erode.modal(fake, bpy.context, _event("MOUSEMOVE")) == {"PASS_THROUGH"}
+    assert ops.ATOLL_OT_erode.modal(fake, bpy.context, _event("TIMER")) == {"RUNNING_MODAL"}
     time.sleep(0.3)  # well under way (the whole run takes minutes)
     assert not fake._job.done
     start = time.monotonic()
-    assert ops.ATOLL_OT_erode.modal(fake, bpy.context, _event('ESC', 'PRESS')) == {'CANCELLED'}
+    assert ops.ATOLL_OT_erode.modal(fake, bpy.context, _event("ESC", "PRESS")) == {"CANCELLED"}
     elapsed = time.monotonic() - start
     assert elapsed < 0.2, f"Esc blocked the UI for {elapsed:.3f} s"
-    assert fake.reports == [({'INFO'}, "Erosion cancelled")]
+    assert fake.reports == [({"INFO"}, "Erosion cancelled")]
     assert fake._job.wait(60.0) and fake._job.cancelled, "the run stops on its own after Esc"
     assert _snapshot() == before
 
 
 def test_the_worker_preference_erodes_in_a_worker_process(small_island, monkeypatch, atoll):
-    assert bpy.ops.atoll.erode(particles=40, iterations=1, result_mode='NEW') == {'FINISHED'}
+    assert bpy.ops.atoll.erode(particles=40, iterations=1, result_mode="NEW") == {"FINISHED"}
     eroded = bpy.data.objects[f"{small_island.name} Eroded"]
     here = {name: mesh_attribute(eroded.data, name, np.float32) for name in ("erosion", "deposition", "height")}
     made, real = [], atoll.jobs.ErosionJob
     monkeypatch.setattr(ops, "use_worker_process", lambda context=None: True)
-    monkeypatch.setattr(atoll.jobs, "ErosionJob",
-                        lambda inputs, worker=False: made.append(worker) or real(inputs, worker=worker))
+    monkeypatch.setattr(atoll.jobs, "ErosionJob", lambda inputs, worker=False: made.append(worker) or real(inputs, worker=worker))
     _activate(small_island)
-    assert bpy.ops.atoll.erode(particles=40, iterations=1, result_mode='NEW') == {'FINISHED'}
+    assert bpy.ops.atoll.erode(particles=40, iterations=1, result_mode="NEW") == {"FINISHED"}
     assert made == [True]
     for name, values in here.items():
         np.testing.assert_array_equal(mesh_attribute(eroded.data, name, np.float32), values)
@@ -217,9 +217,9 @@ def test_modal_timer_writes_the_result_when_done(small_island, atoll):
     fake = _modal_operator(small_island, atoll, particles=30, iterations=1)
     assert fake._job.wait(60.0)
     assert "erosion" not in small_island.data.attributes, "nothing is written before the job is seen done"
-    assert ops.ATOLL_OT_erode.modal(fake, bpy.context, _event('TIMER')) == {'FINISHED'}
+    assert ops.ATOLL_OT_erode.modal(fake, bpy.context, _event("TIMER")) == {"FINISHED"}
     assert "erosion" in small_island.data.attributes
-    assert fake.reports[-1][0] == {'INFO'} and fake.reports[-1][1].startswith("Eroded ")
+    assert fake.reports[-1][0] == {"INFO"} and fake.reports[-1][1].startswith("Eroded ")
 
 
 def _plane(name, n=4, faces=True):
@@ -268,7 +268,7 @@ BAD = [
     (None, {"particles": 1_000_000, "iterations": 11}, r"at most 10,000,000"),
     (None, {"overrides": "{not json"}, r"not valid JSON"),
     (None, {"overrides": json.dumps({"particle": {"restitution": 5}})}, r"erosion\.particle\.restitution"),
-    (None, {"flow_source": 'VDB', "vdb_path": "/nonexistent/flow.vdb"}, r"does not exist"),
+    (None, {"flow_source": "VDB", "vdb_path": "/nonexistent/flow.vdb"}, r"does not exist"),
     (None, {"resolution": 1}, r"Resolution 1"),
 ]
 
@@ -289,8 +289,9 @@ def test_the_counts_are_checked_against_the_engines_limits(atoll):
     assert operator_props["iterations"].hard_max == limits["iterations"]
 
 
-@pytest.mark.parametrize("damage, changes, message", BAD,
-                         ids=[(d.__name__.strip("_") if d else next(iter(c))) for d, c, _ in BAD])
+@pytest.mark.parametrize(
+    "damage, changes, message", BAD, ids=[(d.__name__.strip("_") if d else next(iter(c))) for d, c, _ in BAD]
+)
 def test_bad_input_is_reported_and_changes_nothing(small_island, damage, changes, message):
     if damage is not None:
         damage()
@@ -330,7 +331,7 @@ def test_any_mesh_is_sampled_from_above(atoll):
     bpy.context.view_layer.update()
     world = world_vertices(plane)
     grid = erosion_build.read_terrain(bpy.context, plane, resolution=16)
-    assert grid.kind == 'SAMPLED' and max(grid.shape) == 16
+    assert grid.kind == "SAMPLED" and max(grid.shape) == 16
     ny, nx = grid.shape
     xs = grid.origin[0] + grid.cell_size[0] * np.arange(nx)
     np.testing.assert_allclose(grid.cell_size[0], grid.cell_size[1])
@@ -340,7 +341,7 @@ def test_any_mesh_is_sampled_from_above(atoll):
     x, y = xs[i], grid.origin[1] + grid.cell_size[1] * j
     xr = np.cos(0.3) * x + np.sin(0.3) * y
     assert grid.height[j, i] == pytest.approx(0.2 * xr, abs=1e-3)
-    assert bpy.ops.atoll.erode(resolution=16, particles=20, iterations=1, particle_radius=1.0) == {'FINISHED'}
+    assert bpy.ops.atoll.erode(resolution=16, particles=20, iterations=1, particle_radius=1.0) == {"FINISHED"}
     assert len(plane.data.vertices) == nx * ny
     np.testing.assert_allclose(world_vertices(plane)[:, :2].min(axis=0), world[:, :2].min(axis=0), atol=1e-4)
     assert {"erosion", "deposition"} <= set(plane.data.attributes.keys())
@@ -374,8 +375,7 @@ def _old_raycast_heights(context, obj, grid):
     heights = np.full((ny, nx), np.nan)
     for j in range(ny):
         for i in range(nx):
-            start = inverse @ Vector((grid.origin[0] + grid.cell_size[0] * i, grid.origin[1] + grid.cell_size[1] * j,
-                                      top))
+            start = inverse @ Vector((grid.origin[0] + grid.cell_size[0] * i, grid.origin[1] + grid.cell_size[1] * j, top))
             location = bvh.ray_cast(start, direction)[0]
             if location is not None:
                 heights[j, i] = (matrix @ location).z
@@ -391,13 +391,13 @@ def test_sampling_gives_the_heights_of_the_old_ray_cast_loop():
     co[:, 2] = 3.0 * np.sin(co[:, 0] / 3.0) * np.cos(co[:, 1] / 4.0)
     plane.data.vertices.foreach_set("co", co.ravel())
     plane.data.update()
-    plane.modifiers.new("Smooth", 'SUBSURF').levels = 1
+    plane.modifiers.new("Smooth", "SUBSURF").levels = 1
     plane.rotation_euler = (0.2, -0.1, 0.7)
     plane.scale = (1.5, 0.8, 1.2)
     plane.location = (120.0, -40.0, 5.0)
     bpy.context.view_layer.update()
     grid = erosion_build.read_terrain(bpy.context, plane, resolution=40)
-    assert grid.kind == 'SAMPLED' and max(grid.shape) == 40
+    assert grid.kind == "SAMPLED" and max(grid.shape) == 40
     old = _old_raycast_heights(bpy.context, plane, grid)
     hit = ~np.isnan(old)
     assert 0.3 * old.size < hit.sum() < old.size, "some samples lie outside the rotated outline"
@@ -409,35 +409,35 @@ def test_sampling_gives_the_heights_of_the_old_ray_cast_loop():
 def test_a_regular_grid_is_read_as_it_is(island, atoll):
     grid = erosion_build.read_terrain(bpy.context, island, resolution=0)
     engine_grid = _api_inputs(island, atoll)
-    assert grid.kind == 'GRID'
+    assert grid.kind == "GRID"
     assert grid.origin == engine_grid.origin and grid.cell_size == engine_grid.cell_size
     np.testing.assert_array_equal(grid.height, engine_grid.height)
     resampled = erosion_build.read_terrain(bpy.context, island, resolution=32)
-    assert resampled.kind == 'SAMPLED' and max(resampled.shape) == 32
+    assert resampled.kind == "SAMPLED" and max(resampled.shape) == 32
 
 
 def test_water_level_comes_from_the_island(sketch_object):
-    assert bpy.ops.atoll.island_from_sketch(resolution=24, water_level=1.5) == {'FINISHED'}
+    assert bpy.ops.atoll.island_from_sketch(resolution=24, water_level=1.5) == {"FINISHED"}
     island_obj = _activate(bpy.data.objects[scene_build.ISLAND_NAME])
-    assert bpy.ops.atoll.erode(particles=10, iterations=1) == {'FINISHED'}
+    assert bpy.ops.atoll.erode(particles=10, iterations=1) == {"FINISHED"}
     assert json.loads(island_obj[erosion_build.EROSION_PROPERTY])["erosion"]["water_level"] == 1.5
-    assert bpy.ops.atoll.erode(particles=10, iterations=1, use_island_water_level=False,
-                               water_level=-3.0) == {'FINISHED'}
+    assert bpy.ops.atoll.erode(particles=10, iterations=1, use_island_water_level=False, water_level=-3.0) == {"FINISHED"}
     assert json.loads(island_obj[erosion_build.EROSION_PROPERTY])["erosion"]["water_level"] == -3.0
     plane = _plane("Plain")
-    assert bpy.ops.atoll.erode(particles=10, iterations=1, particle_radius=1.0) == {'FINISHED'}
+    assert bpy.ops.atoll.erode(particles=10, iterations=1, particle_radius=1.0) == {"FINISHED"}
     assert json.loads(plane[erosion_build.EROSION_PROPERTY])["erosion"]["water_level"] == 0.0
 
 
 def test_flow_from_the_sketch_layers(small_island, sketch_object, atoll):
-    assert bpy.ops.atoll.add_currents_layer() == {'FINISHED'}
+    assert bpy.ops.atoll.add_currents_layer() == {"FINISHED"}
     assert not bpy.ops.atoll.add_currents_layer.poll()
     layer = sketch_object.data.layers[atoll.sketch.CURRENTS_LAYER]
     current = np.array([[-300.0, -50.0, -5.0], [0.0, 0.0, -8.0], [300.0, 60.0, -5.0]])
     sketch.write_layer_strokes(layer.frames[0].drawing, [(current, False)], 1.0, 0)
     _activate(small_island)
-    assert bpy.ops.atoll.erode(particles=20, iterations=1, flow_source='SKETCH', flow_width=80.0,
-                               flow_speed=2.0, flow_vertical_width=20.0) == {'FINISHED'}
+    assert bpy.ops.atoll.erode(
+        particles=20, iterations=1, flow_source="SKETCH", flow_width=80.0, flow_speed=2.0, flow_vertical_width=20.0
+    ) == {"FINISHED"}
     flow = json.loads(small_island[erosion_build.EROSION_PROPERTY])["erosion"]["flow"]
     assert flow["water"]["kind"] == "strokes" and flow["water"]["vertical_width"] == 20.0
     (stroke,) = flow["water"]["strokes"]
@@ -451,29 +451,29 @@ def test_flow_from_the_sketch_layers(small_island, sketch_object, atoll):
 
 
 def test_flow_none_and_a_short_stroke(small_island, sketch_object, atoll):
-    assert bpy.ops.atoll.erode(particles=10, iterations=1, flow_source='NONE') == {'FINISHED'}
+    assert bpy.ops.atoll.erode(particles=10, iterations=1, flow_source="NONE") == {"FINISHED"}
     flow = json.loads(small_island[erosion_build.EROSION_PROPERTY])["erosion"]["flow"]
     assert flow == {"air": {"kind": "none"}, "water": {"kind": "none"}}
     drawing = sketch_object.data.layers[atoll.sketch.WIND_LAYER].frames[0].drawing
     drawing.resize_strokes(sizes=[1], indices=[0])
     before = _snapshot()
     with pytest.raises(RuntimeError, match="Layer 'wind': stroke 0 has 1 point"):
-        bpy.ops.atoll.erode(particles=10, iterations=1, flow_source='SKETCH')
+        bpy.ops.atoll.erode(particles=10, iterations=1, flow_source="SKETCH")
     assert _snapshot() == before
 
 
 def test_trajectories_become_a_curve(small_island):
-    assert bpy.ops.atoll.erode(particles=20, iterations=2, show_trajectories=True, trajectory_count=3) == {'FINISHED'}
+    assert bpy.ops.atoll.erode(particles=20, iterations=2, show_trajectories=True, trajectory_count=3) == {"FINISHED"}
     curve_obj = bpy.data.objects[f"{small_island.name} Trajectories"]
-    assert curve_obj.type == 'CURVE'
+    assert curve_obj.type == "CURVE"
     splines = curve_obj.data.splines
-    assert 0 < len(splines) <= 6 and all(s.type == 'POLY' and len(s.points) >= 2 for s in splines)
+    assert 0 < len(splines) <= 6 and all(s.type == "POLY" and len(s.points) >= 2 for s in splines)
     assert json.loads(small_island[erosion_build.EROSION_PROPERTY])["erosion"]["record_trajectories"] == 3
 
 
 def test_presets_and_parameters(atoll):
     assert set(props.PRESET_NAMES) == set(atoll.EROSION_PRESETS), "the names the properties are defined with"
-    assert props.PRESET_DEFAULTS == atoll.erosion_spec.preset_values(atoll.erosion_preset(props.DEFAULT_EROSION_PRESET))
+    assert atoll.erosion_spec.preset_values(atoll.erosion_preset(props.DEFAULT_EROSION_PRESET)) == props.PRESET_DEFAULTS
     items = {identifier: (name, description) for identifier, name, description, _, _ in props.preset_items(None, None)}
     assert set(items) == set(atoll.EROSION_PRESETS)
     for name in atoll.EROSION_PRESETS:  # the engine is loaded: the menu shows its titles and descriptions
@@ -492,7 +492,7 @@ def test_presets_and_parameters(atoll):
     for name in props.EROSION_PARAMETER_NAMES:
         a, b = operator_props[name], props.AtollErosionSettings.bl_rna.properties[name]
         assert (a.type, a.subtype, a.name) == (b.type, b.subtype, b.name), name
-    assert {'REGISTER', 'UNDO'} <= ops.ATOLL_OT_erode.bl_options
+    assert {"REGISTER", "UNDO"} <= ops.ATOLL_OT_erode.bl_options
 
 
 def test_exec_takes_the_sidebar_values_and_preset_values(small_island, atoll):
@@ -501,28 +501,37 @@ def test_exec_takes_the_sidebar_values_and_preset_values(small_island, atoll):
     settings.iterations = 1
     settings.seed = 7
     settings.particle_radius = 12.5
-    assert bpy.ops.atoll.erode() == {'FINISHED'}
+    assert bpy.ops.atoll.erode() == {"FINISHED"}
     stored = json.loads(small_island[erosion_build.EROSION_PROPERTY])["erosion"]
     assert (stored["particles"], stored["iterations"], stored["seed"]) == (15, 1, 7)
     assert stored["particle"] == {"radius": 12.5}, "only what differs from the preset"
     # naming another preset takes that preset's values for what the call leaves out
-    assert bpy.ops.atoll.erode(preset="landslide", particles=10, iterations=1) == {'FINISHED'}
+    assert bpy.ops.atoll.erode(preset="landslide", particles=10, iterations=1) == {"FINISHED"}
     stored = json.loads(small_island[erosion_build.EROSION_PROPERTY])["erosion"]
     assert stored["preset"] == "landslide" and "particle" not in stored
 
 
 def test_the_panel_draws_the_erosion(small_island):
-    assert bpy.ops.atoll.erode(particles=10, iterations=1) == {'FINISHED'}
+    assert bpy.ops.atoll.erode(particles=10, iterations=1) == {"FINISHED"}
     log = []
     fake = type("FakePanel", (), {"layout": LayoutRecorder(log)})()
     panel.ATOLL_PT_erosion.draw(fake, bpy.context)
     assert ("operator", "atoll.erode") in log
     drawn = {name for kind, name in log if kind == "prop"}
-    assert {"preset", "particles", "iterations", "particle_radius", "water_level", "flow_source",
-            "result_mode", "resolution", "show_trajectories"} <= drawn
+    assert {
+        "preset",
+        "particles",
+        "iterations",
+        "particle_radius",
+        "water_level",
+        "flow_source",
+        "result_mode",
+        "resolution",
+        "show_trajectories",
+    } <= drawn
     assert any(kind == "label" and text.startswith("Eroded ") for kind, text in log)
     assert panel.ATOLL_PT_erosion.bl_parent_id == panel.ATOLL_PT_island.bl_idname
-    bpy.context.scene.atoll_erosion.flow_source = 'SKETCH'
+    bpy.context.scene.atoll_erosion.flow_source = "SKETCH"
     log.clear()
     panel.ATOLL_PT_erosion.draw(fake, bpy.context)
     assert {"flow_width", "flow_speed", "flow_vertical_width"} <= {name for kind, name in log if kind == "prop"}
@@ -548,8 +557,15 @@ def test_the_scene_says_only_what_changed(atoll):
     preset = atoll.erosion_preset("rain")
     values = {**spec.preset_values(preset), "seed": 3}
     scene = spec.erosion_scene(values, preset, 0.0)
-    assert scene == {"erosion": {"preset": "rain", "particles": preset["erosion"]["particles"],
-                                 "iterations": preset["erosion"]["iterations"], "seed": 3, "water_level": 0.0}}
+    assert scene == {
+        "erosion": {
+            "preset": "rain",
+            "particles": preset["erosion"]["particles"],
+            "iterations": preset["erosion"]["iterations"],
+            "seed": 3,
+            "water_level": 0.0,
+        }
+    }
     values["restitution"] = 0.3
     scene = spec.erosion_scene(values, preset, 0.0, overrides={"max_steps": 10, "particle": {"radius": 2.0}})
     assert scene["erosion"]["particle"] == {"restitution": 0.3, "radius": 2.0}
@@ -559,8 +575,12 @@ def test_the_scene_says_only_what_changed(atoll):
 
 def test_the_job_runs_synchronously_like_in_a_thread(atoll):
     h = np.linspace(0.0, 30.0, 24 * 24, dtype=np.float32).reshape(24, 24)
-    inputs = atoll.erosion_spec.ErosionInputs(scene={"erosion": {"preset": "rain", "particles": 30, "iterations": 1}},
-                                              height=h, origin=(0.0, 0.0), cell_size=(10.0, 10.0))
+    inputs = atoll.erosion_spec.ErosionInputs(
+        scene={"erosion": {"preset": "rain", "particles": 30, "iterations": 1}},
+        height=h,
+        origin=(0.0, 0.0),
+        cell_size=(10.0, 10.0),
+    )
     here = atoll.jobs.ErosionJob(inputs).run()
     threaded = atoll.jobs.ErosionJob(inputs).start()
     start = time.perf_counter()
@@ -610,10 +630,15 @@ class _FakeErode(_FakeOperator):
 def _window_context(island_obj):
     status = []
     context = types.SimpleNamespace(
-        window=object(), window_manager=_FakeWindowManager(), scene=bpy.context.scene,
-        active_object=island_obj, view_layer=bpy.context.view_layer, selected_objects=[island_obj],
+        window=object(),
+        window_manager=_FakeWindowManager(),
+        scene=bpy.context.scene,
+        active_object=island_obj,
+        view_layer=bpy.context.view_layer,
+        selected_objects=[island_obj],
         evaluated_depsgraph_get=bpy.context.evaluated_depsgraph_get,
-        workspace=types.SimpleNamespace(status_text_set=status.append))
+        workspace=types.SimpleNamespace(status_text_set=status.append),
+    )
     return context, status
 
 
@@ -622,23 +647,23 @@ def test_invoke_runs_the_job_modally(small_island, monkeypatch):
     context, status = _window_context(small_island)
     fake = _FakeErode(particles=100000, iterations=100)
     before = _snapshot()
-    assert fake.invoke(context, _event('NOTHING')) == {'RUNNING_MODAL'}
+    assert fake.invoke(context, _event("NOTHING")) == {"RUNNING_MODAL"}
     wm = context.window_manager
     assert wm.handlers == [fake] and wm.timers[0].time_step == pytest.approx(0.1)
     assert status == ["Atoll: eroding… 0 % (Esc to cancel)"]
-    assert fake.modal(context, _event('TIMER')) == {'RUNNING_MODAL'}
+    assert fake.modal(context, _event("TIMER")) == {"RUNNING_MODAL"}
     assert status[-1].startswith("Atoll: eroding… ") and status[-1].endswith(" % (Esc to cancel)")
-    assert fake.modal(context, _event('ESC', 'PRESS')) == {'CANCELLED'}
+    assert fake.modal(context, _event("ESC", "PRESS")) == {"CANCELLED"}
     assert wm.removed == wm.timers and status[-1] is None
-    assert fake.reports == [({'INFO'}, "Erosion cancelled")]
+    assert fake.reports == [({"INFO"}, "Erosion cancelled")]
     assert _snapshot() == before
 
     # a short run: the timer sees it done and only then is the file written
     fake = _FakeErode(particles=30, iterations=1)
-    assert fake.invoke(context, _event('NOTHING')) == {'RUNNING_MODAL'}
+    assert fake.invoke(context, _event("NOTHING")) == {"RUNNING_MODAL"}
     assert fake._job.wait(60.0)
     assert _snapshot() == before
-    assert fake.modal(context, _event('TIMER')) == {'FINISHED'}
+    assert fake.modal(context, _event("TIMER")) == {"FINISHED"}
     assert status[-1] is None and "erosion" in small_island.data.attributes
 
 
@@ -646,8 +671,8 @@ def test_invoke_reports_bad_input_before_starting(small_island, monkeypatch, ato
     monkeypatch.setattr(ops, "has_event_loop", lambda context: True)
     context, status = _window_context(small_island)
     fake = _FakeErode(particles=0)
-    assert fake.invoke(context, _event('NOTHING')) == {'CANCELLED'}
-    assert fake.reports[0][0] == {'ERROR'} and "Particles per iteration is 0" in fake.reports[0][1]
+    assert fake.invoke(context, _event("NOTHING")) == {"CANCELLED"}
+    assert fake.reports[0][0] == {"ERROR"} and "Particles per iteration is 0" in fake.reports[0][1]
     assert context.window_manager.handlers == [] and status == []
     assert atoll.jobs.running_jobs() == []
 
@@ -667,8 +692,15 @@ def test_mesh_surface_erodes_the_mesh_itself(atoll):
     corners = np.zeros(len(rock.data.loops), dtype=np.int32)
     rock.data.loops.foreach_get("vertex_index", corners)
     before = world_vertices(rock)
-    assert bpy.ops.atoll.erode(terrain='MESH', preset="rain", particles=150, iterations=2, particle_radius=1.5,
-                               use_island_water_level=False, water_level=-100.0) == {'FINISHED'}
+    assert bpy.ops.atoll.erode(
+        terrain="MESH",
+        preset="rain",
+        particles=150,
+        iterations=2,
+        particle_radius=1.5,
+        use_island_water_level=False,
+        water_level=-100.0,
+    ) == {"FINISHED"}
     mesh = rock.data
     after = world_vertices(rock)
     # Same topology: polygons, corners and the UV map stay; vertices moved.
@@ -694,5 +726,5 @@ def test_mesh_surface_refuses_an_inside_out_mesh(atoll):
     rock.data.flip_normals()
     before = _snapshot()
     with pytest.raises(RuntimeError, match="inside out"):
-        bpy.ops.atoll.erode(terrain='MESH', preset="rain", particles=20, iterations=1)
+        bpy.ops.atoll.erode(terrain="MESH", preset="rain", particles=20, iterations=1)
     assert _snapshot() == before

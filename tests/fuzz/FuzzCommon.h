@@ -4,6 +4,7 @@
 /// (Atoll::InputError, Atoll::IoError, any std::exception) are clean; only crashes, sanitizer
 /// reports, time-outs (-timeout) and memory exhaustion (-rss_limit_mb, -malloc_limit_mb) are
 /// findings.
+#include <unistd.h>
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
@@ -11,7 +12,6 @@
 #include <filesystem>
 #include <string>
 #include <system_error>
-#include <unistd.h>
 
 #include "atoll/core/Error.h"
 
@@ -28,13 +28,11 @@ void refusing(F&& f) {
   }
 }
 
-inline std::string text(const uint8_t* data, std::size_t size) {
-  return std::string(reinterpret_cast<const char*>(data), size);
-}
+inline std::string text(const uint8_t* data, std::size_t size) { return std::string(reinterpret_cast<const char*>(data), size); }
 
 /// One scratch file per process, rewritten with every input (readers take paths).
 class ScratchFile {
-public:
+ public:
   explicit ScratchFile(const char* ext) {
     std::error_code ec;
     std::filesystem::path dir = std::filesystem::temp_directory_path(ec);
@@ -51,7 +49,7 @@ public:
   }
   const std::string& path() const { return path_; }
 
-private:
+ private:
   std::string path_;
 };
 

@@ -10,16 +10,16 @@
 #include <nlohmann/json.hpp>
 
 #include "FuzzCommon.h"
-#include "atoll/pipeline/SceneRun.h"
 #include "atoll/io/SceneFile.h"
 #include "atoll/island/IslandGenerator.h"
+#include "atoll/pipeline/SceneRun.h"
 
 namespace {
 
 using json = nlohmann::json;
 
-constexpr long kMaxParticles = 20, kMaxIterations = 2, kMaxTerrainCells = 48, kMaxFluidCells = 16,
-               kMaxFluidSteps = 4, kMaxSteps = 1000, kMaxBounces = 20, kMaxTrajectories = 2, kMaxIslandSamples = 48;
+constexpr long kMaxParticles = 20, kMaxIterations = 2, kMaxTerrainCells = 48, kMaxFluidCells = 16, kMaxFluidSteps = 4,
+               kMaxSteps = 1000, kMaxBounces = 20, kMaxTrajectories = 2, kMaxIslandSamples = 48;
 
 long capped(const json& j, const char* key, long fallback, long cap) {
   const auto it = j.find(key);

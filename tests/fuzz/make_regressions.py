@@ -5,6 +5,7 @@ crashes, hangs or exhausts the engine"); scripts/fuzz.sh runs each once through 
     python3 tests/fuzz/make_regressions.py DEFAULT_SCENE.json   # from `atoll scene --default`
 
 The PLY and VDB ones are damaged copies of seeds of tests/fuzz/corpus/{ply,vdb}."""
+
 import copy
 import json
 import os
@@ -44,9 +45,11 @@ def main():
         "wind_width_1e-5.json": island(lambda i: i["wind"][0].__setitem__("width", 1e-5)),
     }
     for by, tag in ((1e15, "1e15"), (1e18, "1e18")):
+
         def far(i, by=by):
             i["rings"][0]["points"] = shift(i["rings"][0]["points"], by)
             i["wind"][0]["points"] = shift(i["wind"][0]["points"], by)
+
         isl[f"wind_and_ring_at_{tag}.json"] = island(far)
     # A number out of double range (the parser's own overflow).
     marked = copy.deepcopy(default)
@@ -63,26 +66,49 @@ def main():
         return scene_text({"erosion": section})
 
     ero = {
-        "particle_object_depth_100000.json":
-            '{"erosion":{"preset":"rain","particle":' + '{"a":' * DEPTH + "0" + "}" * DEPTH + "}}",
-        "air_stroke_y_2147483647.json": erosion({
-            "preset": "rain", "terrain": {"cells": [24, 24]},
-            "flow": {"air": {"kind": "strokes", "strokes": [
-                {"points": [[0.0, 0.0, 50.0], [100.0, 2147483647.0, 50.0]], "width": 40.0, "speed": 5.0}]}}}),
+        "particle_object_depth_100000.json": '{"erosion":{"preset":"rain","particle":'
+        + '{"a":' * DEPTH
+        + "0"
+        + "}" * DEPTH
+        + "}}",
+        "air_stroke_y_2147483647.json": erosion(
+            {
+                "preset": "rain",
+                "terrain": {"cells": [24, 24]},
+                "flow": {
+                    "air": {
+                        "kind": "strokes",
+                        "strokes": [{"points": [[0.0, 0.0, 50.0], [100.0, 2147483647.0, 50.0]], "width": 40.0, "speed": 5.0}],
+                    }
+                },
+            }
+        ),
         "flow_5.json": erosion({"preset": "rain", "flow": 5}),
         "number_1e400.json": '{"erosion":{"preset":"rain","gravity":1e400}}',
         "cell_size_1e308.json": erosion({"preset": "rain", "terrain": {"cells": [24, 24], "cell_size": 1e308}}),
         "particles_10000000.json": erosion({"preset": "rain", "particles": 10000000}),
-        "stable_fluids_cells_2000_2000_200.json": erosion({
-            "preset": "underwater", "terrain": {"cells": [24, 24]},
-            "flow": {"water": {"kind": "stable_fluids", "inflow": [1.0, 0.0, 0.0], "cells": [2000, 2000, 200]}}}),
+        "stable_fluids_cells_2000_2000_200.json": erosion(
+            {
+                "preset": "underwater",
+                "terrain": {"cells": [24, 24]},
+                "flow": {"water": {"kind": "stable_fluids", "inflow": [1.0, 0.0, 0.0], "cells": [2000, 2000, 200]}},
+            }
+        ),
         # A flow file damaged as in the issue (leaked 532 KB in RootNode::readTopology).
-        "flow_vdb_truncated.json": erosion({
-            "preset": "rain", "terrain": {"cells": [24, 24]},
-            "flow": {"air": {"kind": "vdb", "path": "tests/fuzz/regressions/vdb/truncated.vdb"}}}),
-        "flow_vdb_bitflip.json": erosion({
-            "preset": "rain", "terrain": {"cells": [24, 24]},
-            "flow": {"air": {"kind": "vdb", "path": "tests/fuzz/regressions/vdb/bitflip_topology.vdb"}}}),
+        "flow_vdb_truncated.json": erosion(
+            {
+                "preset": "rain",
+                "terrain": {"cells": [24, 24]},
+                "flow": {"air": {"kind": "vdb", "path": "tests/fuzz/regressions/vdb/truncated.vdb"}},
+            }
+        ),
+        "flow_vdb_bitflip.json": erosion(
+            {
+                "preset": "rain",
+                "terrain": {"cells": [24, 24]},
+                "flow": {"air": {"kind": "vdb", "path": "tests/fuzz/regressions/vdb/bitflip_topology.vdb"}},
+            }
+        ),
     }
     for name, text in ero.items():
         write("erosion", name, text)

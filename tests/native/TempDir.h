@@ -9,7 +9,7 @@
 namespace Atoll::testing {
 
 class TempDir {
-public:
+ public:
   explicit TempDir(const std::string& prefix = "atoll") {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
     path_ = std::filesystem::temp_directory_path() /
@@ -25,7 +25,7 @@ public:
   TempDir& operator=(const TempDir&) = delete;
   std::string file(const std::string& name) const { return (path_ / name).string(); }
 
-private:
+ private:
   std::filesystem::path path_;
 };
 

@@ -9,8 +9,8 @@
 #include "atoll/core/Error.h"
 #include "atoll/core/Random.h"
 #include "atoll/erosion/Erosion.h"
-#include "atoll/pipeline/SceneRun.h"
 #include "atoll/erosion/ParticlePhysics.h"
+#include "atoll/pipeline/SceneRun.h"
 
 using namespace Atoll;
 using namespace Atoll::erosion;
@@ -20,7 +20,7 @@ namespace {
 // An independent, exactly conserving test terrain: the plane z = level over a square, whose
 // matter volume changes by exactly what is applied.
 class PlaneGround final : public terrain::ErodibleTerrain {
-public:
+ public:
   explicit PlaneGround(double level = 0.0, double half = 100.0) : level_(level), half_(half) {}
   double contactVolume(double radius) const override { return halfSphereVolume(radius); }
   Box3 bounds() const override { return {Vec3(-half_, -half_, level_ - 10), Vec3(half_, half_, level_ + 1000)}; }
@@ -41,7 +41,7 @@ public:
   terrain::TerrainState state(const Grid3Geometry&) const override { return {}; }
   int changes() const { return changes_; }
 
-private:
+ private:
   double level_, half_;
   double volume_ = 1e6;
   int changes_ = 0;
@@ -49,14 +49,14 @@ private:
 
 // Drops particles from height h at random XY with a random horizontal velocity.
 class DropEmitter final : public Emitter {
-public:
+ public:
   explicit DropEmitter(double height) : height_(height) {}
   Emission emit(const GroundQuery&, std::uint64_t seed, int iteration, int index) const override {
     RandomStream r(seed, static_cast<std::uint64_t>(iteration), static_cast<std::uint64_t>(index));
     return {Vec3(r.uniform(-50, 50), r.uniform(-50, 50), height_), Vec3(r.uniform(-2, 2), r.uniform(-2, 2), 0)};
   }
 
-private:
+ private:
   double height_;
 };
 
@@ -76,9 +76,9 @@ TEST(ErosionPhysics, StokesSettlingVelocity) {
 }
 
 TEST(ErosionPhysics, BuoyancyChangesSignWithDensity) {
-  EXPECT_NEAR(buoyantAcceleration(9.81, 2000, 1000), -4.905, 1e-12);  // sinks in water
-  EXPECT_NEAR(buoyantAcceleration(9.81, 500, 1000), 9.81, 1e-12);     // floats up
-  EXPECT_EQ(buoyantAcceleration(9.81, 1000, 1000), 0.0);              // neutral
+  EXPECT_NEAR(buoyantAcceleration(9.81, 2000, 1000), -4.905, 1e-12);      // sinks in water
+  EXPECT_NEAR(buoyantAcceleration(9.81, 500, 1000), 9.81, 1e-12);         // floats up
+  EXPECT_EQ(buoyantAcceleration(9.81, 1000, 1000), 0.0);                  // neutral
   EXPECT_NEAR(buoyantAcceleration(9.81, 1000, 1), -9.81 * 0.999, 1e-12);  // a droplet in air
 }
 
@@ -90,10 +90,10 @@ TEST(ErosionPhysics, RichardsonZakiFactor) {
 }
 
 TEST(ErosionPhysics, ShearStressAndErosionRate) {
-  EXPECT_NEAR(shearStress(4.0, 1.0, 0.5), 2.0, 1e-15);  // tau = (v / l)^(1/2)
-  EXPECT_EQ(erosionRate(2.0, 3.0, 1.0, 1.0), 4.0);       // K (tau - tau_c)
-  EXPECT_EQ(erosionRate(2.0, 0.5, 1.0, 1.0), 0.0);       // below the critical stress: nothing
-  EXPECT_EQ(erosionRate(2.0, 3.0, 1.0, 2.0), 1.0);       // harder rock: later and slower
+  EXPECT_NEAR(shearStress(4.0, 1.0, 0.5), 2.0, 1e-15);                      // tau = (v / l)^(1/2)
+  EXPECT_EQ(erosionRate(2.0, 3.0, 1.0, 1.0), 4.0);                          // K (tau - tau_c)
+  EXPECT_EQ(erosionRate(2.0, 0.5, 1.0, 1.0), 0.0);                          // below the critical stress: nothing
+  EXPECT_EQ(erosionRate(2.0, 3.0, 1.0, 2.0), 1.0);                          // harder rock: later and slower
   EXPECT_NEAR(halfSphereVolume(1.0), 2.0 * std::numbers::pi / 3.0, 1e-15);  // eq. 5.5
 }
 
@@ -120,7 +120,7 @@ TEST(Erosion, FreeFallReachesTheGroundOnTime) {
   p.timeStep = 0.01;
   p.recordTrajectories = 1;
   class Still final : public Emitter {
-  public:
+   public:
     Emission emit(const GroundQuery&, std::uint64_t, int, int) const override { return {Vec3(0, 0, 20), Vec3(0)}; }
   } still;
   p.waterLevel = -1000;
@@ -201,7 +201,8 @@ TEST(Erosion, BadParametersAreNamed) {
   };
   EXPECT_NE(message([](ErosionParams& p) { p.particle.radius = -1; }).find("erosion.particle.radius"), std::string::npos);
   EXPECT_NE(message([](ErosionParams& p) { p.particle.density = NAN; }).find("erosion.particle.density"), std::string::npos);
-  EXPECT_NE(message([](ErosionParams& p) { p.particle.restitution = 1.5; }).find("erosion.particle.restitution"), std::string::npos);
+  EXPECT_NE(message([](ErosionParams& p) { p.particle.restitution = 1.5; }).find("erosion.particle.restitution"),
+            std::string::npos);
   EXPECT_NE(message([](ErosionParams& p) { p.particlesPerIteration = 1000000000; }).find("erosion.particles"), std::string::npos);
   EXPECT_NE(message([](ErosionParams& p) { p.timeStep = 0; }).find("erosion.time_step"), std::string::npos);
   EXPECT_NE(message([](ErosionParams& p) { p.water.viscosity = 0; }).find("erosion.water.viscosity"), std::string::npos);

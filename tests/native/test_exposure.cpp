@@ -89,8 +89,7 @@ TEST(SkyExposure, FloorOfSquarePitMatchesBruteForceViewFactor) {
   const int n = 61, c = 30;
   Grid<float> h(geom(n, n, {-15.0, -15.0}, cell));
   for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n; ++i)
-      h(i, j) = (std::abs(i - c) * cell <= w && std::abs(j - c) * cell <= w) ? 0.0f : float(depth);
+    for (int i = 0; i < n; ++i) h(i, j) = (std::abs(i - c) * cell <= w && std::abs(j - c) * cell <= w) ? 0.0f : float(depth);
   const double truth = squareViewFactor(w + cell, depth);
   ASSERT_GT(truth, 0.2);
   ASSERT_LT(truth, 0.3);
@@ -167,9 +166,7 @@ TEST(SkyExposureLoader, EnvironmentPathIsTriedFirstAndMissingSymbolsAreReported)
           skyExposure(h, 4, 1);
         } catch (const Atoll::IoError& e) {
           const std::string what = e.what();
-          std::exit(what.find("libz.so.1") != std::string::npos && what.find("rtcNewDevice") != std::string::npos
-                        ? 0
-                        : 2);
+          std::exit(what.find("libz.so.1") != std::string::npos && what.find("rtcNewDevice") != std::string::npos ? 0 : 2);
         }
         std::exit(1);
       },

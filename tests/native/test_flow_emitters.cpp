@@ -53,7 +53,8 @@ double maxNetOutflow(const StableFluids& s) {
     for (int j = 0; j < g.ny; ++j)
       for (int i = 0; i < g.nx; ++i)
         if (!solid(i, j, k))
-          worst = std::max(worst, std::abs(u(i + 1, j, k) - u(i, j, k) + v(i, j + 1, k) - v(i, j, k) + w(i, j, k + 1) - w(i, j, k)));
+          worst =
+              std::max(worst, std::abs(u(i + 1, j, k) - u(i, j, k) + v(i, j + 1, k) - v(i, j, k) + w(i, j, k + 1) - w(i, j, k)));
   return worst;
 }
 
@@ -68,7 +69,9 @@ Grid3Geometry cells(int nx, int ny, int nz, double h) {
 }
 
 // A spherical island: ground ball of radius 20 centred 5 m below the water level z = 0.
-ImplicitTerrain island() { return ImplicitTerrain(Sdf::sphere(Vec3(0, 0, -5), 20.0), Box3{Vec3(-40, -40, -30), Vec3(40, 40, 30)}); }
+ImplicitTerrain island() {
+  return ImplicitTerrain(Sdf::sphere(Vec3(0, 0, -5), 20.0), Box3{Vec3(-40, -40, -30), Vec3(40, 40, 30)});
+}
 
 }  // namespace
 
@@ -150,7 +153,8 @@ TEST(StrokeFlow, RastersAreTheSameWhateverTheThreadCount) {
   s.sigma = 3.0;
   s.verticalSigma = 1.5;
   const Box3 region{Vec3(-30, -20, 0), Vec3(30, 20, 10)};
-  const Grid<float> hills = heightGrid(64, 8.0, {0, 0}, [](double x, double y) { return 30.0 * std::sin(x / 70.0) * std::cos(y / 50.0); });
+  const Grid<float> hills =
+      heightGrid(64, 8.0, {0, 0}, [](double x, double y) { return 30.0 * std::sin(x / 70.0) * std::cos(y / 50.0); });
   std::vector<Vec3> one, two;
   for (int threads : {1, 2}) {
     tbb::global_control c(tbb::global_control::max_allowed_parallelism, threads);
@@ -226,9 +230,8 @@ TEST(TerrainWindFlow, RocksFarSmallerThanTheScalesBarelyTurnIt) {
   // A 3 m rock on a 20 m tile: smoothed over 100 m and 25 m (sigma), its slope is about
   // height * width^2 / sigma^3 -- the wind keeps its direction. The kernels are many times
   // wider than the grid: the clamped borders count once with their summed weight.
-  const Grid<float> rock = heightGrid(100, 0.2, {0, 0}, [](double x, double y) {
-    return std::hypot(x - 10.0, y - 10.0) < 1.5 ? 3.0 : 0.0;
-  });
+  const Grid<float> rock =
+      heightGrid(100, 0.2, {0, 0}, [](double x, double y) { return std::hypot(x - 10.0, y - 10.0) < 1.5 ? 3.0 : 0.0; });
   TerrainWindParams p;
   p.prevailingWind = {8.0, 0.0};
   p.venturi = 0.0;
@@ -259,7 +262,7 @@ TEST(TerrainWindFlow, InclinedPlaneFollowsTheFormula) {
   const Vec3 q(0.0, 0.0, 0.0);  // height 0 there: no Venturi
   const Vec2 a = p.prevailingWind;
   const double alpha = 0.05;
-  Vec2 perp{-sy, sx};                 // (-0.04, 0.03): dot with +X wind < 0, so flipped
+  Vec2 perp{-sy, sx};  // (-0.04, 0.03): dot with +X wind < 0, so flipped
   if (dot(perp, a) < 0) perp = perp * -1.0;
   Vec2 expected;
   for (const WindScale& s : p.scales) expected += (a * (1 - alpha) + perp * (alpha * s.deviation * length(a))) * s.weight;

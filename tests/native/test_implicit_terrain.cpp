@@ -251,14 +251,14 @@ TEST(ImplicitTerrain, HeightFieldSdfIsContinuousAndHitsLandOnTheErodedSurface) {
 
 TEST(ImplicitTerrain, PrimitivesAndCombinations) {
   const Sdf box = Sdf::box(Vec3(-1, -2, -3), Vec3(1, 2, 3));
-  EXPECT_NEAR(box(Vec3(0, 0, 0)), -1.0, 1e-15);         // nearest face x = +-1
-  EXPECT_NEAR(box(Vec3(3, 0, 0)), 2.0, 1e-15);          // face
-  EXPECT_NEAR(box(Vec3(4, 6, 0)), 5.0, 1e-15);          // edge: (3, 4) away
+  EXPECT_NEAR(box(Vec3(0, 0, 0)), -1.0, 1e-15);  // nearest face x = +-1
+  EXPECT_NEAR(box(Vec3(3, 0, 0)), 2.0, 1e-15);   // face
+  EXPECT_NEAR(box(Vec3(4, 6, 0)), 5.0, 1e-15);   // edge: (3, 4) away
   const Sdf ball = Sdf::sphere(Vec3(0, 0, 3), 1.0);
   const Sdf both = Sdf::unionOf(box, ball);
   EXPECT_NEAR(both(Vec3(0, 0, 3.5)), -0.5, 1e-15);
   const Sdf carved = Sdf::differenceOf(box, ball);
-  EXPECT_NEAR(carved(Vec3(0, 0, 2.9)), 0.9, 1e-15);     // inside the ball: outside the ground
+  EXPECT_NEAR(carved(Vec3(0, 0, 2.9)), 0.9, 1e-15);  // inside the ball: outside the ground
   EXPECT_NEAR(Sdf::intersectionOf(box, ball)(Vec3(0, 0, 2.5)), -0.5, 1e-15);
   EXPECT_TRUE(Sdf().empty());
   EXPECT_TRUE(std::isinf(Sdf()(Vec3(0.0))));

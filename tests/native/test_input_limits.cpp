@@ -12,10 +12,10 @@
 #include "TempDir.h"
 #include "atoll/core/Error.h"
 #include "atoll/core/Limits.h"
-#include "atoll/pipeline/SceneRun.h"
 #include "atoll/io/SceneFile.h"
 #include "atoll/io/StagedFiles.h"
 #include "atoll/island/IslandGenerator.h"
+#include "atoll/pipeline/SceneRun.h"
 
 using namespace Atoll;
 using nlohmann::json;
@@ -61,8 +61,7 @@ TEST(Limits, ClampedIndicesNeverOverflow) {
 }
 
 TEST(Limits, CoordinatesAndLengthsNameTheFieldAndValue) {
-  EXPECT_EQ(refusal([] { limits::requireCoordinate(2e7, "x"); }),
-            "x: must be within ±1e+07 m (the world's extent), got 2e+07");
+  EXPECT_EQ(refusal([] { limits::requireCoordinate(2e7, "x"); }), "x: must be within ±1e+07 m (the world's extent), got 2e+07");
   EXPECT_EQ(refusal([] { limits::requireLength(0.0, "w"); }), "w: must be in (0, 2e+07] m, got 0");
   EXPECT_EQ(refusal([] { limits::requireLength(0.0, "w", true); }), "no error");
   EXPECT_NE(refusal([] { limits::requireMemory(1e30, "f", "a thing"); }).find("f: a thing would need about 1e+21 GB"),
@@ -158,10 +157,12 @@ TEST(ErosionLimits, WrongKindsBecomeSceneErrorsNamingThePath) {
 
 TEST(ErosionLimits, WorkIsBoundedByTheInputsSizeNotByACoordinate) {
   // A flow stroke reaching y = 2^31 - 1 on a 24 x 24 terrain ran for minutes.
-  json s = {{"erosion",
-             {{"preset", "rain"},
-              {"terrain", {{"cells", {24, 24}}}},
-              {"flow", {{"air", {{"kind", "strokes"}, {"strokes", {{{"points", {{0, 0, 10}, {10, 2147483647.0, 10}}}, {"width", 5}}}}}}}}}}};
+  json s = {
+      {"erosion",
+       {{"preset", "rain"},
+        {"terrain", {{"cells", {24, 24}}}},
+        {"flow",
+         {{"air", {{"kind", "strokes"}, {"strokes", {{{"points", {{0, 0, 10}, {10, 2147483647.0, 10}}}, {"width", 5}}}}}}}}}}};
   double seconds = 0.0;
   std::string m = erosionRefusal(s, &seconds);
   EXPECT_TRUE(startsWith(m, "erosion.flow.air.strokes[0].points[1][1]: ")) << m;
@@ -182,11 +183,13 @@ TEST(ErosionLimits, RunsBeyondTheLimitsAreRefusedBeforeTheyStart) {
   };
   EXPECT_TRUE(startsWith(erosionRefusal(rain({{"iterations", 1000000}})), "erosion.iterations: must be in [0, 1e4]"));
   EXPECT_TRUE(startsWith(erosionRefusal(rain({{"particles", 10000000}})), "erosion.particles: must be in [0, 1e6]"));
-  EXPECT_TRUE(startsWith(erosionRefusal(rain({{"particles", 100000}, {"iterations", 1000}})), "erosion.particles: must be at most 1e7"));
+  EXPECT_TRUE(
+      startsWith(erosionRefusal(rain({{"particles", 100000}, {"iterations", 1000}})), "erosion.particles: must be at most 1e7"));
   EXPECT_TRUE(startsWith(erosionRefusal(rain({{"particles", -5}})), "erosion.particles: must be in [0, 1e6]"));
   EXPECT_TRUE(startsWith(erosionRefusal(rain({{"terrain", {{"cell_size", 1e308}}}})), "erosion.terrain.cell_size: "));
   EXPECT_TRUE(startsWith(erosionRefusal(rain({{"terrain", {{"cell_size", 1e6}}}})), "erosion.terrain.cell_size: 1e+06 m cells"));
-  EXPECT_TRUE(startsWith(erosionRefusal(rain({{"terrain", {{"cells", {100000, 100000}}}}})), "erosion.terrain.cells[0]: must be in [2, 8192]"));
+  EXPECT_TRUE(startsWith(erosionRefusal(rain({{"terrain", {{"cells", {100000, 100000}}}}})),
+                         "erosion.terrain.cells[0]: must be in [2, 8192]"));
 
   // A radius covering the whole terrain makes every contact cost every voxel.
   json wind = {{"erosion", {{"preset", "wind"}, {"particles", 100000}, {"iterations", 10}, {"particle", {{"radius", 5.0}}}}}};
@@ -215,7 +218,10 @@ TEST(ErosionLimits, CheckingASceneFindsWhatARunWouldRefuse) {
 }
 
 TEST(ErosionLimits, EngineObjectsErrorsAreNamedAtTheirScenePath) {
-  json s = {{"erosion", {{"preset", "rain"}, {"terrain", {{"cells", {24, 24}}}}, {"emitter", {{"kind", "source"}, {"position", {5, 5}}, {"jitter", -1}}}}}};
+  json s = {{"erosion",
+             {{"preset", "rain"},
+              {"terrain", {{"cells", {24, 24}}}},
+              {"emitter", {{"kind", "source"}, {"position", {5, 5}}, {"jitter", -1}}}}}};
   EXPECT_TRUE(startsWith(erosionRefusal(s), "erosion.emitter.jitter: ")) << erosionRefusal(s);
 }
 

@@ -47,9 +47,7 @@ uint32_t le32(const std::string& s, std::size_t at) {
   for (int k = 3; k >= 0; --k) v = (v << 8) | static_cast<uint8_t>(s.at(at + k));
   return v;
 }
-uint64_t le64(const std::string& s, std::size_t at) {
-  return uint64_t(le32(s, at)) | (uint64_t(le32(s, at + 4)) << 32);
-}
+uint64_t le64(const std::string& s, std::size_t at) { return uint64_t(le32(s, at)) | (uint64_t(le32(s, at + 4)) << 32); }
 uint32_t be32(const std::string& s, std::size_t at) {
   uint32_t v = 0;
   for (int k = 0; k < 4; ++k) v = (v << 8) | static_cast<uint8_t>(s.at(at + k));
@@ -70,7 +68,7 @@ struct RawExr {
     std::string name;
     int type = -1;  // 0 UINT, 1 HALF, 2 FLOAT
   };
-  std::vector<Channel> channels;      // in file order (sorted by name)
+  std::vector<Channel> channels;  // in file order (sorted by name)
   std::map<std::string, std::string> attrTypes;
   std::map<std::string, std::string> attrValues;
   int compression = -1;
@@ -126,8 +124,9 @@ RawExr decodeExr(const std::string& path) {
     } else {
       std::string tmp(rawSize, '\0');
       uLongf outLen = rawSize;
-      if (uncompress(reinterpret_cast<Bytef*>(tmp.data()), &outLen,
-                     reinterpret_cast<const Bytef*>(s.data() + off + 8), packed) != Z_OK || outLen != rawSize) {
+      if (uncompress(reinterpret_cast<Bytef*>(tmp.data()), &outLen, reinterpret_cast<const Bytef*>(s.data() + off + 8), packed) !=
+              Z_OK ||
+          outLen != rawSize) {
         throw std::runtime_error("zlib failure");
       }
       for (std::size_t i = 1; i < tmp.size(); ++i) tmp[i] = char(uint8_t(tmp[i - 1]) + uint8_t(tmp[i]) - 128);
@@ -175,8 +174,9 @@ RawPng decodePng(const std::string& path) {
   const std::size_t stride = std::size_t(p.width) * 3;
   std::string raw((stride + 1) * p.height, '\0');
   uLongf outLen = raw.size();
-  if (uncompress(reinterpret_cast<Bytef*>(raw.data()), &outLen, reinterpret_cast<const Bytef*>(idat.data()),
-                 idat.size()) != Z_OK || outLen != raw.size()) {
+  if (uncompress(reinterpret_cast<Bytef*>(raw.data()), &outLen, reinterpret_cast<const Bytef*>(idat.data()), idat.size()) !=
+          Z_OK ||
+      outLen != raw.size()) {
     throw std::runtime_error("bad IDAT");
   }
   p.rgb.assign(stride * p.height, 0);
@@ -189,16 +189,25 @@ RawPng decodePng(const std::string& path) {
       const int c = (x >= 3 && y > 0) ? p.rgb[(y - 1) * stride + x - 3] : 0;
       int pred = 0;
       switch (filter) {
-        case 0: pred = 0; break;
-        case 1: pred = a; break;
-        case 2: pred = b; break;
-        case 3: pred = (a + b) / 2; break;
+        case 0:
+          pred = 0;
+          break;
+        case 1:
+          pred = a;
+          break;
+        case 2:
+          pred = b;
+          break;
+        case 3:
+          pred = (a + b) / 2;
+          break;
         case 4: {
           const int pp = a + b - c, pa = std::abs(pp - a), pb = std::abs(pp - b), pc = std::abs(pp - c);
           pred = (pa <= pb && pa <= pc) ? a : (pb <= pc ? b : c);
           break;
         }
-        default: throw std::runtime_error("bad filter");
+        default:
+          throw std::runtime_error("bad filter");
       }
       p.rgb[y * stride + x] = uint8_t(v + pred);
     }
@@ -317,12 +326,10 @@ TEST(Exr, BadInputsAndPaths) {
   Grid<uint32_t> u(geometry(4, 3));
   const std::string p = dir.file("c.exr");
   expectInputError([&] { Atoll::io::writeExr(p, {}); }, "channels", "empty");
-  expectInputError([&] { Atoll::io::writeExr(p, {{"a", &a, nullptr}, {"b", &b, nullptr}}); }, "channels[1]",
-                   "3 x 4");
+  expectInputError([&] { Atoll::io::writeExr(p, {{"a", &a, nullptr}, {"b", &b, nullptr}}); }, "channels[1]", "3 x 4");
   expectInputError([&] { Atoll::io::writeExr(p, {{"a", &a, &u}}); }, "channels[0]", "exactly one");
   expectInputError([&] { Atoll::io::writeExr(p, {{"a", nullptr, nullptr}}); }, "channels[0]", "exactly one");
-  expectInputError([&] { Atoll::io::writeExr(p, {{"a", &a, nullptr}, {"a", nullptr, &u}}); }, "channels[1].name",
-                   "duplicate");
+  expectInputError([&] { Atoll::io::writeExr(p, {{"a", &a, nullptr}, {"a", nullptr, &u}}); }, "channels[1].name", "duplicate");
   expectInputError([&] { Atoll::io::writeExr(p, {{"", &a, nullptr}}); }, "channels[0].name", "empty");
   expectInputError([&] { Atoll::io::writeExr(p, {{"e", &empty, nullptr}}); }, "channels[0]", "empty");
   expectIoError([&] { Atoll::io::writeExr(kUnwritable + ".exr", {{"a", &a, nullptr}}); }, kUnwritable + ".exr");
@@ -440,8 +447,7 @@ TEST(ShadedRelief, BadInputs) {
   Grid<uint8_t> r(g, 0), small(geometry(3, 4), 0);
   const std::vector<std::array<uint8_t, 3>> colours{{1, 2, 3}};
   expectInputError([&] { Atoll::io::shadedRelief(h, small, colours, 0.0); }, "regions", "3 x 4");
-  expectInputError([&] { Atoll::io::shadedRelief(Grid<float>(), Grid<uint8_t>(), colours, 0.0); }, "height",
-                   "empty");
+  expectInputError([&] { Atoll::io::shadedRelief(Grid<float>(), Grid<uint8_t>(), colours, 0.0); }, "height", "empty");
   Grid<float> nan = h;
   nan(2, 1) = std::numeric_limits<float>::quiet_NaN();
   expectInputError([&] { Atoll::io::shadedRelief(nan, r, colours, 0.0); }, "height", "(2, 1)");
@@ -474,8 +480,8 @@ TEST(Ply, RoundTripQuadsWithProperties) {
   EXPECT_NE(bytes.find("property uchar region\n"), std::string::npos);
   EXPECT_EQ(bytes.size(), body + 6 * 25 + 2 * 17);
   EXPECT_EQ(std::bit_cast<float>(le32(bytes, body + 25 + 8)), 0.5f);  // z of vertex 1
-  EXPECT_EQ(uint8_t(bytes[body + 6 * 25]), 4);                          // first face count
-  EXPECT_EQ(le32(bytes, body + 6 * 25 + 1 + 4 * 3), 3u);                // its last index
+  EXPECT_EQ(uint8_t(bytes[body + 6 * 25]), 4);                        // first face count
+  EXPECT_EQ(le32(bytes, body + 6 * 25 + 1 + 4 * 3), 3u);              // its last index
 
   const Atoll::io::PlyMesh r = Atoll::io::readPly(path);
   EXPECT_TRUE(bitEqual(r.positions, m.positions));
@@ -658,10 +664,8 @@ TEST(Vdb, SlopedFieldIsDeterministic) {
 TEST(Vdb, BadInputsAndPaths) {
   Grid<float> h(geometry(4, 4), 1.0f);
   expectInputError([&] { Atoll::io::writeHeightFieldVdb("/tmp/x.vdb", h, 0.0, -1.0); }, "voxelSize", "0");
-  expectInputError([&] { Atoll::io::writeHeightFieldVdb("/tmp/x.vdb", h, 1.0, std::nan("")); }, "bottom",
-                   "finite");
-  expectInputError([&] { Atoll::io::writeHeightFieldVdb("/tmp/x.vdb", Grid<float>(), 1.0, 0.0); }, "height",
-                   "empty");
+  expectInputError([&] { Atoll::io::writeHeightFieldVdb("/tmp/x.vdb", h, 1.0, std::nan("")); }, "bottom", "finite");
+  expectInputError([&] { Atoll::io::writeHeightFieldVdb("/tmp/x.vdb", Grid<float>(), 1.0, 0.0); }, "height", "empty");
   Grid<float> nan = h;
   nan(3, 0) = std::numeric_limits<float>::quiet_NaN();
   expectInputError([&] { Atoll::io::writeHeightFieldVdb("/tmp/x.vdb", nan, 1.0, 0.0); }, "height", "(3, 0)");

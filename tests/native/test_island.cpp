@@ -165,7 +165,10 @@ std::pair<double, double> coastCrossings(const IslandFields& f, int j) {
     const double a = f.height(i, j), b = f.height(i + 1, j);
     if ((a < 0) != (b < 0)) {
       const double x = g.position(i, j).x + g.cellSize.x * a / (a - b);
-      if (std::isnan(left)) left = x; else right = x;
+      if (std::isnan(left))
+        left = x;
+      else
+        right = x;
     }
   }
   return {left, right};

@@ -11,8 +11,8 @@
 
 #include "atoll/core/Error.h"
 #include "atoll/core/Grid.h"
-#include "atoll/pipeline/SceneRun.h"
 #include "atoll/mesh/HeightFieldMesh.h"
+#include "atoll/pipeline/SceneRun.h"
 #include "atoll/terrain/MeshTerrain.h"
 
 using namespace Atoll;
@@ -32,7 +32,9 @@ Grid<float> grid(int n, double cell, const std::function<double(double, double)>
 }
 
 // A 10 m x 10 m slab, 5 m thick (top at z = 5, bottom at 0), 41 x 41 samples.
-mesh::TriangleMesh slab() { return mesh::heightFieldSolid(grid(41, 0.25, [](double, double) { return 5.0; }), 0.0); }
+mesh::TriangleMesh slab() {
+  return mesh::heightFieldSolid(grid(41, 0.25, [](double, double) { return 5.0; }), 0.0);
+}
 
 std::string inputError(const std::function<void()>& f) {
   try {
@@ -76,7 +78,7 @@ TEST(MeshTerrain, ChangesMoveVerticesAndReportTheExactVolume) {
   // A small removal in the middle of the top: the vertices within R go down, nothing else moves.
   const double got = t.applyChange(Vec3(5.0, 5.0, 5.0), 1.0, -0.05);
   EXPECT_NEAR(t.matterVolume() - v0, got, 1e-9);  // exact bookkeeping
-  EXPECT_NEAR(got, -0.05, 0.05 * 0.05);            // first order: within 5 % of the request
+  EXPECT_NEAR(got, -0.05, 0.05 * 0.05);           // first order: within 5 % of the request
   const mesh::TriangleMesh m = t.mesh();
   double lowest = 5.0;
   for (std::size_t v = 0; v < m.positions.size() / 3; ++v) {

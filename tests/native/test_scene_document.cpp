@@ -45,9 +45,10 @@ bool sameGrid(const Grid<float>& a, const Grid<float>& b) {
 }  // namespace
 
 TEST(SceneDocument, RefusesUnknownSectionsAndVersionsNamingThePath) {
-  EXPECT_EQ(refusal(R"({"version": 99, "erosion": {}})"),
-            "version: scene version 99 is not supported (this Atoll reads 1 to 2)");
-  EXPECT_EQ(refusal(R"({"eroison": {}, "erosion": {}})").rfind("eroison: unknown section or key (known: schema, version, seed, island, erosion)", 0), 0u);
+  EXPECT_EQ(refusal(R"({"version": 99, "erosion": {}})"), "version: scene version 99 is not supported (this Atoll reads 1 to 2)");
+  EXPECT_EQ(refusal(R"({"eroison": {}, "erosion": {}})")
+                .rfind("eroison: unknown section or key (known: schema, version, seed, island, erosion)", 0),
+            0u);
   EXPECT_EQ(refusal(R"({"erosion": 5})"), "erosion: must be an object, got number 5");
   EXPECT_EQ(refusal(R"({"schema": "other"})"), "schema: must be \"atoll.scene\", got string \"other\"");
   EXPECT_EQ(refusal(R"({"seed": -1})"), "seed: must be a non-negative integer, got number -1");
@@ -60,7 +61,7 @@ TEST(SceneDocument, EverySectionOfTheRegistryIsKnownAndOrdered) {
   EXPECT_EQ(names, (std::vector<std::string>{"island", "erosion"}));
   const io::SceneDocument d = io::parseDocument(R"({"erosion": {}, "island": {"rings": []}})");
   EXPECT_EQ(d.present(), (std::vector<std::string>{"island", "erosion"}));  // registry order, not file order
-  EXPECT_EQ(d.fileVersion, io::kSceneVersion);  // a document without a version is a current one
+  EXPECT_EQ(d.fileVersion, io::kSceneVersion);                              // a document without a version is a current one
 }
 
 // Version 1 ignored the document's seed in the erosion section; version 2 uses it. An old file

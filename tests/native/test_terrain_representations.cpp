@@ -64,8 +64,7 @@ double angleDeg(const Vec3& a, const Vec3& b) {
 }
 
 /// A height grid of nx x ny samples, `cell` metres apart from `origin`, with h = f(x, y).
-Grid<float> heightGrid(int nx, int ny, double cell, Atoll::Vec2 origin,
-                       const std::function<double(double, double)>& f) {
+Grid<float> heightGrid(int nx, int ny, double cell, Atoll::Vec2 origin, const std::function<double(double, double)>& f) {
   GridGeometry g;
   g.nx = nx;
   g.ny = ny;
@@ -146,8 +145,8 @@ std::vector<std::pair<Vec3, Vec3>> segments(const Box3& box, int n) {
 }
 
 /// Intersect results of all segments, computed by `threads` threads splitting the list.
-std::vector<std::optional<GroundHit>> intersectAll(const ErodibleTerrain& t,
-                                                   const std::vector<std::pair<Vec3, Vec3>>& s, int threads) {
+std::vector<std::optional<GroundHit>> intersectAll(const ErodibleTerrain& t, const std::vector<std::pair<Vec3, Vec3>>& s,
+                                                   int threads) {
   std::vector<std::optional<GroundHit>> out(s.size());
   std::vector<std::thread> pool;
   for (int w = 0; w < threads; ++w) {
@@ -478,11 +477,7 @@ TEST(LayeredTerrain, BadInputsThrowNamingTheValue) {
   const Grid<float> base = heightGrid(4, 4, 1.0, {0.0, 0.0}, [](double, double) { return 0.0; });
   Grid<float> th(base.geometry(), 1.0f);
   expectInputError([&] { LayeredTerrain t(base, {{"rock", 0.0}}, {{0, th}}, 0); }, "materials[0].hardness", "got 0");
-  expectInputError(
-      [&] {
-        LayeredTerrain t(base, {{"rock", -2.0}}, {{0, th}}, 0);
-      },
-      "materials[0].hardness", "got -2");
+  expectInputError([&] { LayeredTerrain t(base, {{"rock", -2.0}}, {{0, th}}, 0); }, "materials[0].hardness", "got -2");
   expectInputError([&] { LayeredTerrain t(base, {{"", 1.0}}, {{0, th}}, 0); }, "materials[0].name", "empty");
   expectInputError([&] { LayeredTerrain t(base, {{"rock", 1.0}}, {{3, th}}, 0); }, "layers[0].material", "3");
   expectInputError([&] { LayeredTerrain t(base, {{"rock", 1.0}}, {{0, th}}, 7); }, "sedimentMaterial", "7");
@@ -708,13 +703,11 @@ TEST(DensityVoxels, BadInputsThrowNamingTheValue) {
   Grid3<float> h(g, 1.0f);
   h(0, 0, 2) = 0.0f;
   expectInputError([&] { DensityVoxels t(d, h); }, "hardness", "(0, 0, 2)");
-  expectInputError([&] { DensityVoxels t(d, Grid3<float>(voxelGeometry(2, 3, 3, 1.0), 1.0f)); }, "hardness",
-                   "geometry");
+  expectInputError([&] { DensityVoxels t(d, Grid3<float>(voxelGeometry(2, 3, 3, 1.0), 1.0f)); }, "hardness", "geometry");
   DensityVoxels t(d);
   expectInputError([&] { t.applyChange(Vec3(1, 1, 1), 0.0, 1.0); }, "radius", "got 0");
   expectInputError([&] { t.applyChange(Vec3(kNaN, 1, 1), 1.0, 1.0); }, "center", "nan");
-  expectInputError([&] { t.applyChange(Vec3(1, 1, 1), 1.0, std::numeric_limits<double>::infinity()); }, "volume",
-                   "inf");
+  expectInputError([&] { t.applyChange(Vec3(1, 1, 1), 1.0, std::numeric_limits<double>::infinity()); }, "volume", "inf");
 }
 
 // =============================================================================================
@@ -776,8 +769,7 @@ TEST(BinaryVoxels, CountsFollowEq516AndStayInTheBall) {
     for (int j = 0; j < 12; ++j)
       for (int i = 0; i < 12; ++i) {
         const double d = glm::length(g.position(i, j, k) - c);
-        const std::int32_t expected =
-            d < r ? static_cast<std::int32_t>(std::floor(1000.0 * 1.5 * (1.0 - d / r) / sumW)) : 0;
+        const std::int32_t expected = d < r ? static_cast<std::int32_t>(std::floor(1000.0 * 1.5 * (1.0 - d / r) / sumW)) : 0;
         EXPECT_EQ(t.hits()(i, j, k), expected) << i << "," << j << "," << k;
       }
 }
@@ -837,8 +829,8 @@ TEST(BinaryVoxels, BadInputsThrowNamingTheValue) {
   p.criticalHits = 10;
   p.hitsPerVoxel = -3.0;
   expectInputError([&] { BinaryVoxels t(Grid3<std::uint8_t>(g, 1), p); }, "params.hitsPerVoxel", "got -3");
-  expectInputError([&] { BinaryVoxels t(Grid3<std::uint8_t>(voxelGeometry(3, 3, 3, kNaN), 1)); },
-                   "occupancy.geometry.voxelSize", "nan");
+  expectInputError([&] { BinaryVoxels t(Grid3<std::uint8_t>(voxelGeometry(3, 3, 3, kNaN), 1)); }, "occupancy.geometry.voxelSize",
+                   "nan");
   BinaryVoxels t(Grid3<std::uint8_t>(g, 1));
   expectInputError([&] { t.applyChange(Vec3(1, 1, 1), -0.5, 1.0); }, "radius", "-0.5");
   expectInputError([&] { t.applyChange(Vec3(1, 1, 1), 1.0, kNaN); }, "volume", "nan");

@@ -67,8 +67,10 @@ Files writeSeeds(const TempDir& dir) {
 /// Reads `path` as the reader named `which` expects; returns "" on success, else the IoError text.
 std::string readOutcome(const std::string& path, bool vector) {
   try {
-    if (vector) (void)Atoll::io::readVdbVectorGrid(path, "vel");
-    else (void)Atoll::io::readVdbFloatGrid(path, "density");
+    if (vector)
+      (void)Atoll::io::readVdbVectorGrid(path, "vel");
+    else
+      (void)Atoll::io::readVdbFloatGrid(path, "density");
     return "";
   } catch (const IoError& e) {
     return e.what();
@@ -126,8 +128,7 @@ TEST(VdbRobustness, SeedStorageVariantsReadBack) {
     ASSERT_EQ(d.geometry().nx, s.densityN);
     EXPECT_NEAR(d.geometry().voxelSize, s.densityVs, 1e-12);
     const int n = s.densityN;
-    EXPECT_NEAR(d.values()[d.geometry().index(n - 1, n - 1, n - 1)], s.density * (1 + 6.0 * (n - 1)) / (6.0 * n),
-                s.tolerance);
+    EXPECT_NEAR(d.values()[d.geometry().index(n - 1, n - 1, n - 1)], s.density * (1 + 6.0 * (n - 1)) / (6.0 * n), s.tolerance);
   }
 }
 

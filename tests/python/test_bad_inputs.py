@@ -38,10 +38,33 @@ with open(os.path.join(CORPUS, "cases.json")) as f:
 IDS = [c["file"] for c in CASES]
 
 # What must never reach a user: C++ exception texts, library internals, crash reports.
-INTERNALS = ("terminate called", "Segmentation", "std::bad_alloc", "bad_alloc", "json.exception", "basic_string",
-             "std::", "what():", "Aborted", "core dumped", "AddressSanitizer", "LeakSanitizer", "UndefinedBehaviorSanitizer",
-             "runtime error:", "vector::", "bad_array_new_length", "[json.", "Traceback", "nlohmann", "openvdb::", "Iex::",
-             "LookupError", "IoError:", "KeyError", "RuntimeError:")
+INTERNALS = (
+    "terminate called",
+    "Segmentation",
+    "std::bad_alloc",
+    "bad_alloc",
+    "json.exception",
+    "basic_string",
+    "std::",
+    "what():",
+    "Aborted",
+    "core dumped",
+    "AddressSanitizer",
+    "LeakSanitizer",
+    "UndefinedBehaviorSanitizer",
+    "runtime error:",
+    "vector::",
+    "bad_array_new_length",
+    "[json.",
+    "Traceback",
+    "nlohmann",
+    "openvdb::",
+    "Iex::",
+    "LookupError",
+    "IoError:",
+    "KeyError",
+    "RuntimeError:",
+)
 
 
 def _limit_memory():

@@ -48,20 +48,38 @@ def test_bad_scene_file_names_the_problem(tmp_path):
     assert "island.coral.crest_depth: must be in [0, 30]" in run.stderr
 
 
-
-
 def test_erode_a_mesh_and_erode_its_ply_again(tmp_path):
     first = tmp_path / "first.json"
-    first.write_text(json.dumps({"erosion": {"preset": "rain", "particles": 40, "iterations": 1,
-                                             "terrain": {"representation": "mesh", "cells": [32, 32]}}}))
+    first.write_text(
+        json.dumps(
+            {
+                "erosion": {
+                    "preset": "rain",
+                    "particles": 40,
+                    "iterations": 1,
+                    "terrain": {"representation": "mesh", "cells": [32, 32]},
+                }
+            }
+        )
+    )
     out = subprocess.run([CLI, "-j", "1", "erode", str(first), "-o", str(tmp_path / "a")], capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
     ply = tmp_path / "a" / "rain.ply"
     header = ply.read_bytes()[:600]
     assert b"property float erosion" in header and b"property float deposition" in header
     second = tmp_path / "second.json"
-    second.write_text(json.dumps({"erosion": {"preset": "rain", "particles": 40, "iterations": 1,
-                                              "terrain": {"representation": "mesh", "mesh": str(ply)}}}))
+    second.write_text(
+        json.dumps(
+            {
+                "erosion": {
+                    "preset": "rain",
+                    "particles": 40,
+                    "iterations": 1,
+                    "terrain": {"representation": "mesh", "mesh": str(ply)},
+                }
+            }
+        )
+    )
     again = subprocess.run([CLI, "erode", str(second), "-o", str(tmp_path / "b")], capture_output=True, text=True)
     assert again.returncode == 0, again.stderr
     assert "on mesh" in again.stdout and "balance error" in again.stdout
@@ -73,7 +91,9 @@ def test_erode_a_mesh_and_erode_its_ply_again(tmp_path):
 
 def test_the_same_scene_gives_the_same_files_byte_for_byte(tmp_path):
     """Two runs write identical files, VDB headers included (their UUID comes from the content)."""
-    scene = {"erosion": {"preset": "coastal", "particles": 30, "iterations": 1, "terrain": {"cells": [24, 24, 12], "cell_size": 10.0}}}
+    scene = {
+        "erosion": {"preset": "coastal", "particles": 30, "iterations": 1, "terrain": {"cells": [24, 24, 12], "cell_size": 10.0}}
+    }
     (tmp_path / "s.json").write_text(json.dumps(scene))
     for out in ("a", "b"):
         subprocess.run([CLI, "erode", str(tmp_path / "s.json"), "-o", str(tmp_path / out)], check=True, capture_output=True)

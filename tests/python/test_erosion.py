@@ -23,14 +23,19 @@ def balanced(report):
     scale = max(report["detached"], report["deposited"], 1e-9)
     particle = report["detached"] - report["deposited"] - report["suspended"] - report["lost"]
     terrain = (report["volume_after"] - report["volume_before"]) - (
-        report["deposited"] - report["detached"] - report["not_applied"])
+        report["deposited"] - report["detached"] - report["not_applied"]
+    )
     return abs(particle) <= 1e-9 * scale, abs(terrain) <= 1e-6 * scale + 1e-9 * report["volume_before"]
 
 
 @pytest.mark.parametrize("representation", ["height_field", "layered", "density_voxels", "binary_voxels", "implicit"])
 def test_mass_balance_on_every_representation(representation):
-    r = run("rain", particles=150, iterations=2,
-            terrain={"representation": representation, "cells": [40, 40], "cell_size": 20.0, "initial": "mountains"})
+    r = run(
+        "rain",
+        particles=150,
+        iterations=2,
+        terrain={"representation": representation, "cells": [40, 40], "cell_size": 20.0, "initial": "mountains"},
+    )
     assert r.representation == representation
     assert r.report["detached"] > 0 and r.report["contacts"] > 0
     particle_ok, terrain_ok = balanced(r.report)
@@ -42,8 +47,7 @@ def test_mass_balance_on_every_representation(representation):
 
 
 def test_same_result_whatever_the_thread_count():
-    scene = {"erosion": {"preset": "rain", "particles": 300, "iterations": 3,
-                         "terrain": {"cells": [48, 48], "cell_size": 20.0}}}
+    scene = {"erosion": {"preset": "rain", "particles": 300, "iterations": 3, "terrain": {"cells": [48, 48], "cell_size": 20.0}}}
     one = atoll.erode(scene, threads=1)
     two = atoll.erode(scene, threads=2)
     assert np.array_equal(one.height, two.height)
@@ -54,8 +58,12 @@ def test_given_height_field_is_eroded():
     island = atoll.generate_island(atoll.default_scene())
     small = island.height[::8, ::8].copy()
     cell = (island.cell_size[0] * 8, island.cell_size[1] * 8)
-    r = atoll.erode({"erosion": {"preset": "rain", "particles": 200, "iterations": 2, "water_level": 0.0}},
-                    height=small, origin=island.origin, cell_size=cell)
+    r = atoll.erode(
+        {"erosion": {"preset": "rain", "particles": 200, "iterations": 2, "water_level": 0.0}},
+        height=small,
+        origin=island.origin,
+        cell_size=cell,
+    )
     assert r.height.shape == small.shape
     assert not np.array_equal(r.height, small)
     assert r.origin == pytest.approx(island.origin)
@@ -77,6 +85,7 @@ def test_landslide_is_smoother_than_rain():
     def roughness(h):
         lap = h[1:-1, :-2] + h[1:-1, 2:] + h[:-2, 1:-1] + h[2:, 1:-1] - 4 * h[1:-1, 1:-1]
         return np.abs(lap).mean()
+
     terrain = {"cells": [64, 64], "cell_size": 20.0}
     rain = run("rain", particles=400, iterations=4, terrain=terrain)
     slide = run("landslide", particles=400, iterations=4, terrain=terrain)
@@ -90,11 +99,11 @@ def test_coastal_erosion_undercuts_the_cliff_at_the_water_line():
     d = r.density  # (nz, ny, nx)
     water_k = int(round((r.scene["erosion"]["water_level"] - r.voxel_origin[2]) / r.voxel_size))
     removed = r.voxel_erosion.sum(axis=(1, 2))
-    band = removed[max(0, water_k - 3): water_k + 3].sum()
+    band = removed[max(0, water_k - 3) : water_k + 3].sum()
     assert band > 0.5 * removed.sum()  # the bite is at the water line
     overhangs = 0
     for k in range(max(1, water_k - 3), min(d.shape[0] - 1, water_k + 3)):
-        overhangs += np.count_nonzero((d[k] < 0.5) & (d[k + 2:].max(axis=0) > 0.5))
+        overhangs += np.count_nonzero((d[k] < 0.5) & (d[k + 2 :].max(axis=0) > 0.5))
     assert overhangs > 0, "matter above an emptied voxel at the water line: an overhang"
     assert not r.report["conserves_matter"]
 
@@ -112,8 +121,9 @@ def test_karst_follows_the_softest_layer():
     top = 0.9 * nz * r.voxel_size
     soft = (z > 0.5 * nz * r.voxel_size) & (z < 0.6 * nz * r.voxel_size)
     hard = (z < top) & ~soft
-    before = atoll.erode({"erosion": {"preset": "karst", "particles": 0, "iterations": 0,
-                                      "terrain": {"cells": [40, 40, 25], "cell_size": 4.0}}}).density
+    before = atoll.erode(
+        {"erosion": {"preset": "karst", "particles": 0, "iterations": 0, "terrain": {"cells": [40, 40, 25], "cell_size": 4.0}}}
+    ).density
     lost = (before > 0.5) & (r.density < 0.5)
     per_layer = lost.sum(axis=(1, 2))
     assert per_layer[soft].mean() > 3 * per_layer[hard].mean()
@@ -126,7 +136,7 @@ def test_meanders_follow_the_sinusoidal_field():
     r = run("meanders", particles=20, iterations=1, record_trajectories=20)
     dy, sx = [], []
     for path in r.trajectories:
-        for a, b in zip(path[:-1], path[1:]):
+        for a, b in zip(path[:-1], path[1:], strict=False):
             if b[2] > 5.5 and a[2] > 5.5:  # in the air: carried by the field
                 dy.append(b[1] - a[1])
                 sx.append(np.sin(a[0]))
@@ -203,8 +213,19 @@ def test_errors_name_the_field():
 
 
 def test_presets_are_data():
-    assert set(atoll.EROSION_PRESETS) >= {"rain", "coastal", "meanders", "river", "landslide", "volcano", "karst",
-                                          "tunnel", "wind", "underwater", "multi"}
+    assert set(atoll.EROSION_PRESETS) >= {
+        "rain",
+        "coastal",
+        "meanders",
+        "river",
+        "landslide",
+        "volcano",
+        "karst",
+        "tunnel",
+        "wind",
+        "underwater",
+        "multi",
+    }
     rain = atoll.erosion_preset("rain")
     assert rain["terrain"]["representation"] == "height_field"
     assert rain["erosion"]["particles"] == 100 and rain["erosion"]["iterations"] == 10  # Table 5.1
@@ -240,8 +261,22 @@ def test_cancel():
 def test_flow_refreshed_every_k_iterations_follows_the_changing_terrain():
     base = {"preset": "underwater", "particles": 150, "iterations": 4, "terrain": {"cells": [40, 40], "cell_size": 20.0}}
     static = atoll.erode({"erosion": base})
-    refreshed = atoll.erode({"erosion": base | {"flow": {"water": {"kind": "stable_fluids", "inflow": [1.5, 0.0, 0.0],
-                                                                 "cells": [24, 24, 8], "steps": 20, "refresh_every": 2}}}})
+    refreshed = atoll.erode(
+        {
+            "erosion": base
+            | {
+                "flow": {
+                    "water": {
+                        "kind": "stable_fluids",
+                        "inflow": [1.5, 0.0, 0.0],
+                        "cells": [24, 24, 8],
+                        "steps": 20,
+                        "refresh_every": 2,
+                    }
+                }
+            }
+        }
+    )
     assert static.report["flow_refreshes"] == 0
     assert refreshed.report["flow_refreshes"] == 1  # before iteration 2
     assert refreshed.report["balanced"] and static.report["balanced"]
@@ -251,9 +286,16 @@ def test_flow_refreshed_every_k_iterations_follows_the_changing_terrain():
 
 def _box(nx=24, size=20.0, height=8.0):
     """A closed box mesh (the solid under a flat 24 x 24 grid) as (vertices, faces)."""
-    r = atoll.erode({"erosion": {"preset": "rain", "particles": 0, "iterations": 0,
-                                 "terrain": {"representation": "mesh", "cells": [nx, nx], "cell_size": size / (nx - 1),
-                                             "initial": "plain"}}})
+    r = atoll.erode(
+        {
+            "erosion": {
+                "preset": "rain",
+                "particles": 0,
+                "iterations": 0,
+                "terrain": {"representation": "mesh", "cells": [nx, nx], "cell_size": size / (nx - 1), "initial": "plain"},
+            }
+        }
+    )
     return r.mesh_vertices.copy(), r.mesh_faces.copy()
 
 
@@ -261,9 +303,19 @@ def test_any_closed_mesh_erodes_in_place_keeping_its_topology(tmp_path):
     vertices, faces = _box()
     lift = vertices.copy()
     lift[:, 2] += 100.0  # anywhere in space
-    r = atoll.erode({"erosion": {"preset": "rain", "particles": 80, "iterations": 2, "water_level": -1000.0,
-                                 "particle": {"radius": 1.5}, "terrain": {"representation": "mesh"}}},
-                    mesh=(lift, faces))
+    r = atoll.erode(
+        {
+            "erosion": {
+                "preset": "rain",
+                "particles": 80,
+                "iterations": 2,
+                "water_level": -1000.0,
+                "particle": {"radius": 1.5},
+                "terrain": {"representation": "mesh"},
+            }
+        },
+        mesh=(lift, faces),
+    )
     assert r.representation == "mesh" and r.mesh_based
     assert r.mesh_vertices.shape == lift.shape and np.array_equal(r.mesh_faces, faces)
     assert r.report["contacts"] > 0 and r.report["detached"] > 0 and r.report["balanced"]
@@ -286,8 +338,9 @@ def test_bad_meshes_are_named():
     with pytest.raises(ValueError, match="inside out"):
         atoll.erode({"erosion": {"preset": "rain", "terrain": {"representation": "mesh"}}}, mesh=(vertices, faces[:, ::-1]))
     with pytest.raises(ValueError, match="not a vertex"):
-        atoll.erode({"erosion": {"preset": "rain", "terrain": {"representation": "mesh"}}},
-                    mesh=(vertices, faces + len(vertices)))
+        atoll.erode(
+            {"erosion": {"preset": "rain", "terrain": {"representation": "mesh"}}}, mesh=(vertices, faces + len(vertices))
+        )
     bad = vertices.copy()
     bad[3, 1] = np.nan
     with pytest.raises(ValueError, match="NaN"):
@@ -297,7 +350,9 @@ def test_bad_meshes_are_named():
 def test_python_writes_the_files_the_cli_writes(tmp_path):
     """One writer: the same scene through atoll.erode + write_erosion_outputs and through
     `atoll erode` gives the same bytes, file by file."""
-    scene = {"erosion": {"preset": "coastal", "particles": 20, "iterations": 1, "terrain": {"cells": [24, 24, 12], "cell_size": 10.0}}}
+    scene = {
+        "erosion": {"preset": "coastal", "particles": 20, "iterations": 1, "terrain": {"cells": [24, 24, 12], "cell_size": 10.0}}
+    }
     (tmp_path / "scene.json").write_text(json.dumps(scene))
     py_paths = atoll.write_erosion_outputs(atoll.erode(scene), tmp_path / "py", "coastal")
     subprocess.run([CLI, "erode", str(tmp_path / "scene.json"), "-o", str(tmp_path / "cli")], check=True, capture_output=True)
@@ -316,9 +371,19 @@ def test_the_result_is_the_engine_s_own_type_its_arrays_views_and_it_pickles():
     for name in ("height", "erosion", "deposition", "mesh_vertices", "mesh_faces"):
         np.testing.assert_array_equal(getattr(again, name), getattr(r, name))
     assert again.report == r.report and again.scene == r.scene and again.origin == r.origin
-    rebuilt = atoll.ErosionResult(preset=r.preset, representation=r.representation, report=r.report, scene=r.scene,
-                                  height=r.height, erosion=r.erosion, deposition=r.deposition, origin=r.origin,
-                                  cell_size=r.cell_size, mesh_vertices=r.mesh_vertices, mesh_faces=r.mesh_faces)
+    rebuilt = atoll.ErosionResult(
+        preset=r.preset,
+        representation=r.representation,
+        report=r.report,
+        scene=r.scene,
+        height=r.height,
+        erosion=r.erosion,
+        deposition=r.deposition,
+        origin=r.origin,
+        cell_size=r.cell_size,
+        mesh_vertices=r.mesh_vertices,
+        mesh_faces=r.mesh_faces,
+    )
     np.testing.assert_array_equal(rebuilt.height, r.height)
     with pytest.raises(ValueError, match="hieght"):
         atoll.ErosionResult(hieght=r.height)

@@ -35,8 +35,9 @@ print("EXPOSURE", float(atoll.sky_exposure(atoll.generate_island(scene), rays=4)
 @pytest.fixture(scope="module")
 def extension(tmp_path_factory):
     out = tmp_path_factory.mktemp("dist")
-    run = subprocess.run([sys.executable, os.path.join(ROOT, "scripts", "build_extension.py"), "--out", str(out)],
-                         capture_output=True, text=True)
+    run = subprocess.run(
+        [sys.executable, os.path.join(ROOT, "scripts", "build_extension.py"), "--out", str(out)], capture_output=True, text=True
+    )
     assert run.returncode == 0, run.stderr
     return run.stdout.strip().splitlines()[-1]
 
@@ -63,8 +64,9 @@ def test_zip_layout_and_manifest(extension):
 def test_blender_installs_and_runs_the_extension(extension, tmp_path):
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "LD_LIBRARY_PATH")}
     env["BLENDER_USER_RESOURCES"] = str(tmp_path / "blender-user")
-    run = subprocess.run([sys.executable, "-c", INSTALL, extension], capture_output=True, text=True, env=env,
-                         cwd=str(tmp_path), timeout=600)
+    run = subprocess.run(
+        [sys.executable, "-c", INSTALL, extension], capture_output=True, text=True, env=env, cwd=str(tmp_path), timeout=600
+    )
     assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-3000:]
     engine = [ln for ln in run.stdout.splitlines() if ln.startswith("ENGINE")][0]
     assert str(tmp_path / "blender-user") in engine

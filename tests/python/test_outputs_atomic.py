@@ -3,9 +3,10 @@
 import os
 import threading
 
-import atoll
 import numpy as np
 import pytest
+
+import atoll
 
 
 def small_scene(resolution=32):
@@ -15,8 +16,10 @@ def small_scene(resolution=32):
 
 
 def listing(folder):
-    return {name: open(os.path.join(folder, name), "rb").read() if os.path.isfile(os.path.join(folder, name)) else None
-            for name in sorted(os.listdir(folder))}
+    return {
+        name: open(os.path.join(folder, name), "rb").read() if os.path.isfile(os.path.join(folder, name)) else None
+        for name in sorted(os.listdir(folder))
+    }
 
 
 def test_save_scene_refuses_a_bad_scene_and_keeps_the_file(tmp_path):

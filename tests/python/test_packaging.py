@@ -70,6 +70,7 @@ def documented_system_libraries():
 
 # --- one version, stated once and checked everywhere ---------------------------------------------
 
+
 def test_version_lives_in_cmakelists_and_agrees_everywhere():
     version = cmake_version()
     pyproject = tomllib.loads(read("pyproject.toml"))
@@ -104,6 +105,7 @@ def test_manifest_states_the_blender_range_and_the_documented_wheel():
 
 # --- the add-on's engine loader names a Python mismatch ------------------------------------------
 
+
 def load_engine():
     spec = importlib.util.spec_from_file_location("atoll_addon_engine_under_test", os.path.join(ROOT, "addon", "engine.py"))
     engine = importlib.util.module_from_spec(spec)
@@ -118,7 +120,8 @@ def test_engine_names_the_python_it_is_built_for(tmp_path):
     other.mkdir()
     (other / "blender_manifest.toml").write_text('wheels = ["./wheels/atoll-0.1.0-cp399-cp399-manylinux_2_35_x86_64.whl"]\n')
     assert engine._python_mismatch([str(other)]) == (
-        f"Atoll's engine is built for Python 3.99; this Blender runs Python {running}")
+        f"Atoll's engine is built for Python 3.99; this Blender runs Python {running}"
+    )
     package = tmp_path / "atoll"
     package.mkdir()
     (package / "_atoll.cpython-399-x86_64-linux-gnu.so").write_bytes(b"")
@@ -130,8 +133,11 @@ def test_engine_names_the_python_it_is_built_for(tmp_path):
 
 def test_engine_reports_the_mismatch_instead_of_the_import_error(monkeypatch):
     engine = load_engine()
-    monkeypatch.setattr(engine.importlib, "import_module",
-                        lambda name: (_ for _ in ()).throw(ModuleNotFoundError("No module named 'atoll._atoll'")))
+    monkeypatch.setattr(
+        engine.importlib,
+        "import_module",
+        lambda name: (_ for _ in ()).throw(ModuleNotFoundError("No module named 'atoll._atoll'")),
+    )
     monkeypatch.setattr(engine, "_engine_pythons", lambda dirs=None: {"3.99"})
     engine.reset()
     assert not engine.available()
@@ -156,13 +162,19 @@ def extension(tmp_path_factory):
     archive = os.path.join(dist, f"atoll-{version}-linux-x64.zip")
     if not os.path.exists(archive):
         if os.environ.get("ATOLL_BUILD_WHEEL") != "1":
-            pytest.skip(f"no extension built ({archive}): run `make extension`, or set ATOLL_BUILD_WHEEL=1 "
-                        "to build it here (a second native build in build-wheel/)")
+            pytest.skip(
+                f"no extension built ({archive}): run `make extension`, or set ATOLL_BUILD_WHEEL=1 "
+                "to build it here (a second native build in build-wheel/)"
+            )
         if "failed" in _BUILD:  # a module fixture that fails runs again for each test: build once
             pytest.fail(_BUILD["failed"])
         dist = str(tmp_path_factory.mktemp("dist"))
-        run = subprocess.run([sys.executable, os.path.join(ROOT, "scripts", "build_extension.py"), "--out", dist],
-                             capture_output=True, text=True, timeout=3000)
+        run = subprocess.run(
+            [sys.executable, os.path.join(ROOT, "scripts", "build_extension.py"), "--out", dist],
+            capture_output=True,
+            text=True,
+            timeout=3000,
+        )
         if run.returncode != 0:
             _BUILD["failed"] = "scripts/build_extension.py failed:\n" + run.stderr[-4000:]
             pytest.fail(_BUILD["failed"])
@@ -286,9 +298,11 @@ def test_the_unpacked_wheel_runs_without_the_build_tree(unpacked, tmp_path):
         "island = atoll.generate_island(scene)\n"
         "vdb = atoll.write_height_vdb(island, os.path.join(sys.argv[1], 'h.vdb'))\n"
         "print('OK', atoll.__version__, island.height.shape, [g['name'] for g in atoll.vdb_summary(vdb)],\n"
-        "      float(atoll.sky_exposure(island, rays=4).mean()))\n")
-    run = subprocess.run([sys.executable, "-c", script, str(tmp_path)], capture_output=True, text=True, env=env,
-                         cwd=str(tmp_path), timeout=300)
+        "      float(atoll.sky_exposure(island, rays=4).mean()))\n"
+    )
+    run = subprocess.run(
+        [sys.executable, "-c", script, str(tmp_path)], capture_output=True, text=True, env=env, cwd=str(tmp_path), timeout=300
+    )
     assert run.returncode == 0, run.stderr[-3000:]
     assert f"OK {cmake_version()} (32, 32)" in run.stdout and "density" in run.stdout
     cli = os.path.join(unpacked, "atoll.scripts", "atoll")

@@ -34,8 +34,12 @@ def test_every_section_is_checked_and_kept(tmp_path):
         (lambda s: s.update(eroison={}), "eroison: unknown section or key"),
         (lambda s: s.update(version=99), "version: scene version 99 is not supported"),
         (lambda s: s["erosion"].update(particels=3), "erosion: unknown key 'particels'"),
-        (lambda s: s["erosion"]["emitter"].update(area=5) if "emitter" in s["erosion"] else s["erosion"].update(emitter={"kind": "rain", "area": 5}),
-         "erosion.emitter.area"),
+        (
+            lambda s: s["erosion"]["emitter"].update(area=5)
+            if "emitter" in s["erosion"]
+            else s["erosion"].update(emitter={"kind": "rain", "area": 5}),
+            "erosion.emitter.area",
+        ),
     ],
 )
 def test_the_api_refuses_what_the_cli_refuses(change, message):

@@ -270,20 +270,40 @@ ACCEPTED = {
     "no_wind": _set(("island", "wind"), []),
     "erosion_empty": _erosion({}),
     "erosion_nulls": _erosion(
-        {"particle": {"radius": None}, "air": None, "seed": None, "particles": None, "flow": {"air": None},
-         "terrain": {"cells": None, "representation": None, "initial": None, "cell_size": None}, "emitter": {"area": None}}
+        {
+            "particle": {"radius": None},
+            "air": None,
+            "seed": None,
+            "particles": None,
+            "flow": {"air": None},
+            "terrain": {"cells": None, "representation": None, "initial": None, "cell_size": None},
+            "emitter": {"area": None},
+        }
     ),
     "emitter_override_without_kind": _erosion({"emitter": {"altitude": 5.0}}),
     "source_kind_of_the_preset_without_position": _erosion({"preset": "river", "emitter": {"kind": "source"}}),
     "flow_kinds": _erosion(
-        {"flow": {"air": {"kind": "uniform", "velocity": [1, 0, 0], "refresh_every": 2},
-                  "water": {"kind": "none", "refresh_every": None}}}
+        {
+            "flow": {
+                "air": {"kind": "uniform", "velocity": [1, 0, 0], "refresh_every": 2},
+                "water": {"kind": "none", "refresh_every": None},
+            }
+        }
     ),
     "flow_stroke_nulls": _erosion(
-        {"flow": {"air": {"kind": "strokes", "strokes": [{"points": [[0, 0, 10], [100, 100, 10]], "width": None, "speed": None}],
-                          "vertical_width": None}}}
+        {
+            "flow": {
+                "air": {
+                    "kind": "strokes",
+                    "strokes": [{"points": [[0, 0, 10], [100, 100, 10]], "width": None, "speed": None}],
+                    "vertical_width": None,
+                }
+            }
+        }
     ),
-    "stable_fluids": _erosion({"flow": {"water": {"kind": "stable_fluids", "inflow": [1, 0, 0], "cells": [8, 8, 4], "steps": 5}}}),
+    "stable_fluids": _erosion(
+        {"flow": {"water": {"kind": "stable_fluids", "inflow": [1, 0, 0], "cells": [8, 8, 4], "steps": 5}}}
+    ),
     "control_run": _erosion({"particles": 0, "iterations": 0, "seed": 2**64 - 1}),
     "voxel_kind": _erosion({"terrain": {"representation": "density_voxels", "cells": [40, 40, 20], "initial": "cliff"}}),
 }
@@ -311,14 +331,20 @@ REFUSED = {
     "string_for_a_number": (_set(("island", "water_level"), "0"), "island.water_level"),
     "string_for_an_integer": (_erosion({"particles": "100"}), "erosion.particles"),
     "ring_region_that_does_not_exist": (_set(("island", "rings", 1, "region"), "lagoons"), "island.rings[1].region"),
-    "ring_given_twice": (_patched(lambda d: d["island"]["rings"].append(copy.deepcopy(d["island"]["rings"][0]))), "island.rings[5].region"),
+    "ring_given_twice": (
+        _patched(lambda d: d["island"]["rings"].append(copy.deepcopy(d["island"]["rings"][0]))),
+        "island.rings[5].region",
+    ),
     "island_without_profile": (_patched(lambda d: d["island"].pop("profile")), "island.profile"),
     "island_null": (_set(("island",), None), "island"),
     "unknown_erosion_key": (_erosion({"particle_count": 10}), "erosion.particle_count"),
     "unknown_representation": (_erosion({"terrain": {"representation": "voxels"}}), "erosion.terrain.representation"),
     "unknown_emitter_kind": (_erosion({"emitter": {"kind": "drizzle"}}), "erosion.emitter.kind"),
     "key_of_another_emitter_kind": (_erosion({"emitter": {"kind": "rain", "band": 3.0}}), "erosion.emitter.band"),
-    "unknown_flow_key": (_erosion({"flow": {"air": {"kind": "uniform", "velocity": [1, 0, 0], "gust": 2}}}), "erosion.flow.air.gust"),
+    "unknown_flow_key": (
+        _erosion({"flow": {"air": {"kind": "uniform", "velocity": [1, 0, 0], "gust": 2}}}),
+        "erosion.flow.air.gust",
+    ),
     "flow_null": (_erosion({"flow": None}), "erosion.flow"),
 }
 
@@ -414,8 +440,16 @@ def test_object_keys_are_the_readers(where, default_scene, tmp_path):
 ENUMS = {
     "ring regions": (_set(("island", "rings", 0, "region"), UNKNOWN), r"\(use ([^)]*)\)", "#/$defs/ring/properties/region"),
     "presets": (_erosion({"preset": UNKNOWN}), r"\(known: ([^)]*)\)", "#/$defs/erosionSection/properties/preset"),
-    "emitter kinds": (_erosion({"emitter": {"kind": UNKNOWN}}), r"is not an emitter \(([^)]*)\)", "#/$defs/emitter/properties/kind"),
-    "flow kinds": (_erosion({"flow": {"air": {"kind": UNKNOWN}}}), r"is not a flow \(([^)]*)\)", "#/$defs/flowMedium/properties/kind"),
+    "emitter kinds": (
+        _erosion({"emitter": {"kind": UNKNOWN}}),
+        r"is not an emitter \(([^)]*)\)",
+        "#/$defs/emitter/properties/kind",
+    ),
+    "flow kinds": (
+        _erosion({"flow": {"air": {"kind": UNKNOWN}}}),
+        r"is not a flow \(([^)]*)\)",
+        "#/$defs/flowMedium/properties/kind",
+    ),
     "representations": (
         _erosion({"terrain": {"representation": UNKNOWN}}),
         r"is not one of ([a-z_, ]+)",

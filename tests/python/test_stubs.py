@@ -1,8 +1,8 @@
 """The typed stubs of the native module (python/atoll/_atoll.pyi) are those the built module gives,
 and name every public function and class it has."""
 
+import ast
 import os
-import re
 import subprocess
 import sys
 
@@ -17,8 +17,12 @@ STUB = os.path.join(ROOT, "python", "atoll", "_atoll.pyi")
 
 def test_committed_stubs_match_the_built_module():
     pytest.importorskip("pybind11_stubgen")
-    run = subprocess.run([sys.executable, os.path.join(ROOT, "scripts", "make_stubs.py"), "--check"], capture_output=True, text=True,
-                         env={**os.environ, "PYTHONPATH": os.path.dirname(os.path.dirname(atoll.__file__))})
+    run = subprocess.run(
+        [sys.executable, os.path.join(ROOT, "scripts", "make_stubs.py"), "--check"],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PYTHONPATH": os.path.dirname(os.path.dirname(atoll.__file__))},
+    )
     assert run.returncode == 0, run.stdout + run.stderr
 
 
@@ -34,8 +38,10 @@ def test_stubs_name_every_public_name_and_ship_with_the_package():
 
 def test_the_package_stub_re_exports_every_lazily_loaded_name():
     """atoll/__init__.pyi gives type checkers the names __init__.py loads on first use."""
-    text = open(os.path.join(ROOT, "python", "atoll", "__init__.pyi"), encoding="utf-8").read()
-    exported = set(re.findall(r"^from \.(\w+) import (\w+) as \2$", text, re.M))
+    with open(os.path.join(ROOT, "python", "atoll", "__init__.pyi"), encoding="utf-8") as f:
+        tree = ast.parse(f.read())
+    imports = [node for node in tree.body if isinstance(node, ast.ImportFrom) and node.level == 1]
+    exported = {(node.module, a.name) for node in imports if node.module for a in node.names if a.asname == a.name}
+    modules = {a.name for node in imports if node.module is None for a in node.names}
     assert exported == {(module, name) for name, module in atoll._NAMES.items()}
-    modules = set(re.search(r"^from \. import (.+)$", text, re.M).group(1).replace(" ", "").split(","))
     assert modules == set(atoll._MODULES)

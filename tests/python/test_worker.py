@@ -36,9 +36,27 @@ def test_worker_failure_is_an_error_not_a_crash():
 
 # --- erosion jobs: in a thread of this process or in a worker process (atoll.jobs) -----------------
 
-RESULT_FIELDS = ("preset", "representation", "report", "scene", "height", "erosion", "deposition", "origin",
-                 "cell_size", "density", "voxel_erosion", "voxel_deposition", "voxel_material", "voxel_origin",
-                 "voxel_size", "mesh_vertices", "mesh_faces", "vertex_erosion", "vertex_deposition")
+RESULT_FIELDS = (
+    "preset",
+    "representation",
+    "report",
+    "scene",
+    "height",
+    "erosion",
+    "deposition",
+    "origin",
+    "cell_size",
+    "density",
+    "voxel_erosion",
+    "voxel_deposition",
+    "voxel_material",
+    "voxel_origin",
+    "voxel_size",
+    "mesh_vertices",
+    "mesh_faces",
+    "vertex_erosion",
+    "vertex_deposition",
+)
 
 
 def slope(n=24):
@@ -47,8 +65,7 @@ def slope(n=24):
 
 def erosion_inputs(particles=30, iterations=2, output=None, **section):
     scene = {"erosion": {"preset": "rain", "particles": particles, "iterations": iterations, **section}}
-    return atoll.erosion_spec.ErosionInputs(scene=scene, height=slope(), origin=(0.0, 0.0), cell_size=(10.0, 10.0),
-                                            output=output)
+    return atoll.erosion_spec.ErosionInputs(scene=scene, height=slope(), origin=(0.0, 0.0), cell_size=(10.0, 10.0), output=output)
 
 
 def sheet(n=20, size=40.0):
@@ -69,7 +86,7 @@ def assert_same_result(here, there):
         else:
             assert a == b and type(a) is type(b), name
     assert len(here.trajectories) == len(there.trajectories)
-    for a, b in zip(here.trajectories, there.trajectories):
+    for a, b in zip(here.trajectories, there.trajectories, strict=False):
         assert a.dtype == b.dtype and np.array_equal(a, b)
 
 
@@ -88,8 +105,7 @@ def test_the_worker_runs_an_erosion_like_in_process():
 def test_the_worker_runs_volumetric_and_mesh_erosions_and_writes_their_files(tmp_path):
     voxels = erosion_inputs(particles=40, iterations=1, preset="coastal", terrain={"cells": [16, 16, 8]})
     here = atoll.jobs.ErosionJob(dataclasses.replace(voxels, output=(str(tmp_path / "here"), "v"))).run()
-    there = atoll.jobs.ErosionJob(dataclasses.replace(voxels, output=(str(tmp_path / "there"), "v")),
-                                  worker=True).run()
+    there = atoll.jobs.ErosionJob(dataclasses.replace(voxels, output=(str(tmp_path / "there"), "v")), worker=True).run()
     assert here.result.density is not None
     assert_same_result(here.result, there.result)
     assert os.path.isfile(there.paths["vdb"]) and there.paths["vdb"].startswith(str(tmp_path / "there"))
@@ -97,9 +113,19 @@ def test_the_worker_runs_volumetric_and_mesh_erosions_and_writes_their_files(tmp
 
     vertices, faces = sheet()
     mesh = atoll.erosion_spec.ErosionInputs(
-        scene={"erosion": {"preset": "rain", "particles": 60, "iterations": 1, "particle": {"radius": 3.0},
-                           "terrain": {"representation": "mesh"}, "water_level": -100.0}},
-        mesh_vertices=vertices, mesh_faces=faces)
+        scene={
+            "erosion": {
+                "preset": "rain",
+                "particles": 60,
+                "iterations": 1,
+                "particle": {"radius": 3.0},
+                "terrain": {"representation": "mesh"},
+                "water_level": -100.0,
+            }
+        },
+        mesh_vertices=vertices,
+        mesh_faces=faces,
+    )
     here = atoll.jobs.ErosionJob(mesh).run()
     there = atoll.jobs.ErosionJob(mesh, worker=True).run()
     assert here.result.vertex_erosion is not None and here.result.vertex_erosion.max() > 0.0
@@ -115,8 +141,11 @@ def test_the_worker_reports_bad_erosion_input_as_in_process():
     assert "erosion.particle.restitution" in str(here.value)
     assert str(there.value) == str(here.value)
     # the error crosses the process boundary as data: the same path and detail
-    assert (there.value.path, there.value.detail) == (here.value.path, here.value.detail) == (
-        "erosion.particle.restitution", here.value.detail)
+    assert (
+        (there.value.path, there.value.detail)
+        == (here.value.path, here.value.detail)
+        == ("erosion.particle.restitution", here.value.detail)
+    )
 
 
 @pytest.mark.parametrize("worker", [False, True], ids=["thread", "worker"])

@@ -12,7 +12,8 @@ SampledCurve sampleCatmullRom(const std::vector<Vec2>& controls, double spacing,
   for (const Vec2& p : controls)
     if (pts.empty() || length2(p - pts.back()) > 1e-18) pts.push_back(p);
   if (pts.size() < 2) throw InputError(field, "needs at least two distinct points");
-  if (!(spacing > 0.0) || !std::isfinite(spacing)) throw InputError(field, "sample spacing must be positive, got " + valueText(spacing));
+  if (!(spacing > 0.0) || !std::isfinite(spacing))
+    throw InputError(field, "sample spacing must be positive, got " + valueText(spacing));
   // The spline is at most a few times longer than its control polygon (centripetal, no loops).
   double polygon = 0.0;
   for (std::size_t k = 1; k < pts.size(); ++k) polygon += length(pts[k] - pts[k - 1]);

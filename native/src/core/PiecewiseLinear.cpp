@@ -4,8 +4,7 @@
 
 namespace Atoll {
 
-PiecewiseLinear::PiecewiseLinear(std::vector<double> xs, std::vector<double> ys)
-    : xs_(std::move(xs)), ys_(std::move(ys)) {}
+PiecewiseLinear::PiecewiseLinear(std::vector<double> xs, std::vector<double> ys) : xs_(std::move(xs)), ys_(std::move(ys)) {}
 
 double PiecewiseLinear::operator()(double x) const {
   if (xs_.empty()) return 0.0;

@@ -3,10 +3,10 @@
 #include "atoll/core/TriangleMesh.h"
 
 #include <cmath>
-#include <utility>
-#include <vector>
 #include <limits>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "atoll/core/Error.h"
 

@@ -219,8 +219,7 @@ Emission CoastEmitter::emit(const GroundQuery& terrain, std::uint64_t seed, int 
 SurfaceEmitter::SurfaceEmitter(SurfaceEmitterParams params) : params_(params) {
   if (params_.area) checkArea(*params_.area, "area");
   checkPositive(params_.offset, "offset");
-  if (!std::isfinite(params_.normalSpeed))
-    throw InputError("normal_speed", "must be finite, got " + str(params_.normalSpeed));
+  if (!std::isfinite(params_.normalSpeed)) throw InputError("normal_speed", "must be finite, got " + str(params_.normalSpeed));
   checkVelocity(params_.initialVelocity, "velocity");
   checkTries(params_.maxTries, "max_tries");
 }
@@ -254,8 +253,7 @@ StrokeEmitter::StrokeEmitter(StrokeEmitterParams params) : params_(std::move(par
   if (pts.size() < 2) throw InputError("points", "needs at least two distinct points");
   params_.points = std::move(pts);
   checkNonNegative(params_.jitterRadius, "jitter");
-  if (!std::isfinite(params_.tangentSpeed))
-    throw InputError("tangent_speed", "must be finite, got " + str(params_.tangentSpeed));
+  if (!std::isfinite(params_.tangentSpeed)) throw InputError("tangent_speed", "must be finite, got " + str(params_.tangentSpeed));
   checkVelocity(params_.initialVelocity, "velocity");
   checkTries(params_.maxTries, "max_tries");
   arc_.assign(params_.points.size(), 0.0);
@@ -268,8 +266,8 @@ Emission StrokeEmitter::emit(const GroundQuery& terrain, std::uint64_t seed, int
   const Box3 bounds = terrain.bounds();
   for (int t = 0; t < params_.maxTries; ++t) {
     const double s = rng.uniform() * arc_.back();
-    const std::size_t k = std::min(static_cast<std::size_t>(std::upper_bound(arc_.begin(), arc_.end(), s) - arc_.begin()),
-                                   arc_.size() - 1) - 1;
+    const std::size_t k =
+        std::min(static_cast<std::size_t>(std::upper_bound(arc_.begin(), arc_.end(), s) - arc_.begin()), arc_.size() - 1) - 1;
     const Vec3 a = params_.points[k], b = params_.points[k + 1];
     const double span = arc_[k + 1] - arc_[k];
     const Vec3 tangent = (b - a) / span;

@@ -43,8 +43,8 @@ bool finite(const Vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && 
 
 // Traces one particle from its emission until it settles, leaves, or runs out of steps.
 // Reads the terrain only; the changes it would make are returned.
-ParticleOutcome trace(const terrain::ErodibleTerrain& ground, const ErosionParams& P, const Emission& start,
-                      double radius, const FlowField* airFlow, const FlowField* waterFlow, bool record) {
+ParticleOutcome trace(const terrain::ErodibleTerrain& ground, const ErosionParams& P, const Emission& start, double radius,
+                      const FlowField* airFlow, const FlowField* waterFlow, bool record) {
   const ParticleParams& pp = P.particle;
   ParticleOutcome out;
   const double volume = ground.contactVolume(radius);
@@ -105,8 +105,8 @@ ParticleOutcome trace(const terrain::ErodibleTerrain& ground, const ErosionParam
     load += detached;
     // Deposition (eq. 5.6): the share of the load that settles grows with omega |w_s| against
     // the speed that keeps it in suspension.
-    const double wsAfter = std::abs(settlingVelocity(P.gravity, pp.grainRadius, pp.density, medium.density,
-                                                     medium.viscosity, hinderedSettling(load, capacity)));
+    const double wsAfter = std::abs(settlingVelocity(P.gravity, pp.grainRadius, pp.density, medium.density, medium.viscosity,
+                                                     hinderedSettling(load, capacity)));
     const double share = std::min(1.0, pp.depositionFactor * wsAfter / (wsAfter + speed + 1e-12));
     const double deposited = load * share;
     load -= deposited;
@@ -200,7 +200,8 @@ void validateErosionParams(const ErosionParams& P) {
   check(pp.initialLoad >= 0.0 && pp.initialLoad <= 1.0, "erosion.particle.initial_load", pp.initialLoad, "in [0, 1]");
   check(pp.restitution >= 0.0 && pp.restitution <= 1.0, "erosion.particle.restitution", pp.restitution, "in [0, 1]");
   check(pp.erosionFactor >= 0.0 && pp.erosionFactor <= 1e6, "erosion.particle.erosion", pp.erosionFactor, "in [0, 1e6]");
-  check(pp.depositionFactor >= 0.0 && pp.depositionFactor <= 1e6, "erosion.particle.deposition", pp.depositionFactor, "in [0, 1e6]");
+  check(pp.depositionFactor >= 0.0 && pp.depositionFactor <= 1e6, "erosion.particle.deposition", pp.depositionFactor,
+        "in [0, 1e6]");
   check(pp.criticalShear >= 0.0 && pp.criticalShear <= 1e9, "erosion.particle.critical_shear", pp.criticalShear, "in [0, 1e9]");
   check(pp.shearExponent >= 0.0 && pp.shearExponent <= 1.0, "erosion.particle.shear_exponent", pp.shearExponent, "in [0, 1]");
   check(pp.flowCoupling >= 0.0 && pp.flowCoupling <= 1.0, "erosion.particle.flow_coupling", pp.flowCoupling, "in [0, 1]");
@@ -211,7 +212,8 @@ void validateErosionParams(const ErosionParams& P) {
     check(m.drag >= 0.0 && m.drag <= 1e6, f + ".drag", m.drag, "in [0, 1e6] 1/s");
   }
   check(P.gravity >= 0.0 && P.gravity <= 1e4, "erosion.gravity", P.gravity, "in [0, 1e4] m/s^2");
-  check(std::abs(P.waterLevel) <= limits::kWorldExtent, "erosion.water_level", P.waterLevel, "within ±1e7 m (the world's extent)");
+  check(std::abs(P.waterLevel) <= limits::kWorldExtent, "erosion.water_level", P.waterLevel,
+        "within ±1e7 m (the world's extent)");
   // 0 particles or 0 iterations: the terrain as built, not eroded (a control run).
   check(P.particlesPerIteration >= 0 && P.particlesPerIteration <= limits::kMaxParticlesPerIteration, "erosion.particles",
         P.particlesPerIteration, "in [0, 1e6] per iteration");
@@ -222,13 +224,12 @@ void validateErosionParams(const ErosionParams& P) {
   check(P.maxSteps >= 1 && P.maxSteps <= limits::kMaxParticleSteps, "erosion.max_steps", P.maxSteps, "in [1, 1e5]");
   check(P.maxBounces >= 1 && P.maxBounces <= limits::kMaxParticleSteps, "erosion.max_bounces", P.maxBounces, "in [1, 1e5]");
   check(P.restSpeed >= 0.0 && P.restSpeed <= 1e5, "erosion.rest_speed", P.restSpeed, "in [0, 1e5] m/s");
-  check(P.recordTrajectories >= 0 && P.recordTrajectories <= 100000, "erosion.record_trajectories",
-        P.recordTrajectories, "in [0, 1e5]");
+  check(P.recordTrajectories >= 0 && P.recordTrajectories <= 100000, "erosion.record_trajectories", P.recordTrajectories,
+        "in [0, 1e5]");
 }
 
-ErosionReport erode(terrain::ErodibleTerrain& ground, const ErosionParams& P, const Emitter& emitter,
-                    const FlowField* airFlow, const FlowField* waterFlow, JobControl* job,
-                    const std::function<void(int iteration)>& beforeIteration) {
+ErosionReport erode(terrain::ErodibleTerrain& ground, const ErosionParams& P, const Emitter& emitter, const FlowField* airFlow,
+                    const FlowField* waterFlow, JobControl* job, const std::function<void(int iteration)>& beforeIteration) {
   validateErosionParams(P);
   ErosionReport report;
   report.volumeBefore = ground.matterVolume();

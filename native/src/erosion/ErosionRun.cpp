@@ -8,11 +8,11 @@ namespace {
 
 // A flow field that can be rebuilt between iterations, as the terrain it depends on changes.
 class RefreshedFlow final : public FlowField {
-public:
+ public:
   Vec3 velocity(const Vec3& p) const override { return inner_ ? inner_->velocity(p) : Vec3(0.0); }
   void reset(std::unique_ptr<FlowField> inner) { inner_ = std::move(inner); }
 
-private:
+ private:
   std::unique_ptr<FlowField> inner_;
 };
 

@@ -24,7 +24,8 @@ double heightAt(const std::string& kind, double x, double y, double extent, std:
   if (kind == "slope") return 0.35 * (extent - x) + 3.0 * fractalNoise(u * 10, v * 10, seed, 4) + 8.0 * std::abs(v - 0.5);
   if (kind == "seabed") return 85.0 + 55.0 * fractalNoise(u * 4, v * 4, seed, 5) + 40.0 * std::sin(6.0 * u + 2.0 * v);
   if (kind == "plain") return 5.0;
-  throw InputError("erosion.terrain.initial", "'" + kind + "' is not a height field (known: mountains, slope, seabed, plain, island)");
+  throw InputError("erosion.terrain.initial",
+                   "'" + kind + "' is not a height field (known: mountains, slope, seabed, plain, island)");
 }
 
 // Per-voxel builder: density of voxel (i, j, k) and its hardness.
@@ -70,7 +71,8 @@ void checkSize(int nx, int ny, int nz, double cell) {
   const int side = limits::kMaxGridSide;
   if (nx < 2 || ny < 2 || nz < 1 || nx > side || ny > side || nz > side)
     throw InputError("erosion.terrain.cells", "each side must be in [2, " + std::to_string(side) + "], got [" +
-                                                  std::to_string(nx) + ", " + std::to_string(ny) + ", " + std::to_string(nz) + "]");
+                                                  std::to_string(nx) + ", " + std::to_string(ny) + ", " + std::to_string(nz) +
+                                                  "]");
   if (double(nx) * ny * nz > limits::kMaxVoxels)
     throw InputError("erosion.terrain.cells", "too many voxels (" + valueText(double(nx) * ny * nz) + "), at most 2^27");
   limits::requireLength(cell, "erosion.terrain.cell_size");

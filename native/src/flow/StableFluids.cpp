@@ -97,7 +97,8 @@ void StableFluids::setup() {
             }
             if (f <= n[a] - 1) solidSide |= solid_(i, j, k) != 0;  // cell after the face
             double value = kFree;
-            if (solidSide) value = 0.0;
+            if (solidSide)
+              value = 0.0;
             else if (f == 0 || f == n[a]) {
               const bool outflow = a == axisIn && (f == 0 ? 0 : 1) == outflowSide;
               if (!outflow) value = U[a];
@@ -215,8 +216,10 @@ StableFluids::PressureLevel StableFluids::PressureLevel::coarsen() const {
         for (int a = 0; a < 3; ++a) {
           if (w[a] == 0.0) continue;
           const std::size_t G = c.index(to[a][0] / fx, to[a][1] / fy, to[a][2] / fz);
-          if (G == C) c.diag[C] -= w[a];  // inside the aggregate: 0.5 (w + w) off its diagonal
-          else (*cw[a])[C] += 0.5 * w[a];
+          if (G == C)
+            c.diag[C] -= w[a];  // inside the aggregate: 0.5 (w + w) off its diagonal
+          else
+            (*cw[a])[C] += 0.5 * w[a];
         }
       }
   c.finish();
@@ -423,7 +426,8 @@ namespace {
 // Semi-Lagrangian advection of the faces normal to axis A: out = old_A at (face - v dt / h),
 // with v at the face from its own component and the four nearest faces of each other one.
 template <int A>
-void advectFaces(const Grid3<double>* old[3], Grid3<double>& out, const Grid3<double>& fixed, const int cells[3], double dtOverH) {
+void advectFaces(const Grid3<double>* old[3], Grid3<double>& out, const Grid3<double>& fixed, const int cells[3],
+                 double dtOverH) {
   const Grid3Geometry& fg = out.geometry();
   const Grid3<double>& own = *old[A];
   tbb::parallel_for(tbb::blocked_range<int>(0, fg.ny * fg.nz), [&](const tbb::blocked_range<int>& r) {
@@ -437,8 +441,8 @@ void advectFaces(const Grid3<double>* old[3], Grid3<double>& out, const Grid3<do
         for (int b = 0; b < 3; ++b) {
           if (b == A) continue;
           int lo[3] = {i, j, k}, hi[3] = {i, j, k};
-          lo[A] = std::max(idx[A] - 1, 0);           // the cell before the face
-          hi[A] = std::min(idx[A], cells[A] - 1);    // the cell after it
+          lo[A] = std::max(idx[A] - 1, 0);         // the cell before the face
+          hi[A] = std::min(idx[A], cells[A] - 1);  // the cell after it
           const Grid3<double>& o = *old[b];
           const double lo0 = o(lo[0], lo[1], lo[2]), hi0 = o(hi[0], hi[1], hi[2]);
           ++lo[b];

@@ -29,8 +29,8 @@ struct Closest {
 };
 
 // Closest point to q (scaled space) on segment k of a curve whose points are in scaled space.
-inline void closestOnSegment(const std::vector<Vec3>& pts, const std::vector<Vec3>& tangents, std::size_t k,
-                             const Vec3& q, Closest& best) {
+inline void closestOnSegment(const std::vector<Vec3>& pts, const std::vector<Vec3>& tangents, std::size_t k, const Vec3& q,
+                             Closest& best) {
   const Vec3 a = pts[k], e = pts[k + 1] - a;
   const double len2 = glm::dot(e, e);
   const double t = len2 > 0.0 ? std::clamp(glm::dot(q - a, e) / len2, 0.0, 1.0) : 0.0;
@@ -170,8 +170,10 @@ void StrokeFlow::rasterise() {
           const double reach = std::sqrt(cutoff * cutoff - dz * dz);  // horizontal reach at this slab
           const auto first = [&](double v, double o, int n) { return limits::clampedFloor((v - o) / h, 0, n - 1); };
           const auto last = [&](double v, double o, int n) { return limits::clampedCeil((v - o) / h, 0, n - 1); };
-          const int i0 = first(std::min(a.x, b.x) - reach, g.origin.x, g.nx), i1 = last(std::max(a.x, b.x) + reach, g.origin.x, g.nx);
-          const int j0 = first(std::min(a.y, b.y) - reach, g.origin.y, g.ny), j1 = last(std::max(a.y, b.y) + reach, g.origin.y, g.ny);
+          const int i0 = first(std::min(a.x, b.x) - reach, g.origin.x, g.nx),
+                    i1 = last(std::max(a.x, b.x) + reach, g.origin.x, g.nx);
+          const int j0 = first(std::min(a.y, b.y) - reach, g.origin.y, g.ny),
+                    j1 = last(std::max(a.y, b.y) + reach, g.origin.y, g.ny);
           iMin = std::min(iMin, i0);
           iMax = std::max(iMax, i1);
           jMin = std::min(jMin, j0);

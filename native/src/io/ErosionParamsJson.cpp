@@ -18,13 +18,21 @@ void readMedium(const json& j, const std::string& path, erosion::Medium& m) {
 }
 
 void readParticle(const json& j, const std::string& path, erosion::ParticleParams& p) {
-  allowKeys(j, path, {"radius", "radius_max", "density", "grain_radius", "capacity", "initial_load", "restitution",
-                      "erosion", "deposition", "critical_shear", "shear_exponent", "flow_coupling"});
-  const std::pair<const char*, double*> fields[] = {
-      {"radius", &p.radius},           {"radius_max", &p.radiusMax},        {"density", &p.density},
-      {"grain_radius", &p.grainRadius}, {"capacity", &p.capacityFactor},    {"initial_load", &p.initialLoad},
-      {"restitution", &p.restitution}, {"erosion", &p.erosionFactor},       {"deposition", &p.depositionFactor},
-      {"critical_shear", &p.criticalShear}, {"shear_exponent", &p.shearExponent}, {"flow_coupling", &p.flowCoupling}};
+  allowKeys(j, path,
+            {"radius", "radius_max", "density", "grain_radius", "capacity", "initial_load", "restitution", "erosion",
+             "deposition", "critical_shear", "shear_exponent", "flow_coupling"});
+  const std::pair<const char*, double*> fields[] = {{"radius", &p.radius},
+                                                    {"radius_max", &p.radiusMax},
+                                                    {"density", &p.density},
+                                                    {"grain_radius", &p.grainRadius},
+                                                    {"capacity", &p.capacityFactor},
+                                                    {"initial_load", &p.initialLoad},
+                                                    {"restitution", &p.restitution},
+                                                    {"erosion", &p.erosionFactor},
+                                                    {"deposition", &p.depositionFactor},
+                                                    {"critical_shear", &p.criticalShear},
+                                                    {"shear_exponent", &p.shearExponent},
+                                                    {"flow_coupling", &p.flowCoupling}};
   for (const auto& [key, target] : fields)
     ifPresent(j, key, [&, key = key, target = target](const json& v) { *target = number(v, path + "." + key); });
 }

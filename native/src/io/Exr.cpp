@@ -63,18 +63,17 @@ void validate(const std::vector<ExrChannel>& channels, GridGeometry& geometry) {
     const GridGeometry& g = c.floats ? c.floats->geometry() : c.uints->geometry();
     const std::size_t size = c.floats ? c.floats->size() : c.uints->size();
     if (g.nx <= 0 || g.ny <= 0 || size != g.count()) {
-      throw InputError(field, "channel '" + c.name + "' has an empty grid (" + std::to_string(g.nx) +
-                                  " x " + std::to_string(g.ny) + ")");
+      throw InputError(
+          field, "channel '" + c.name + "' has an empty grid (" + std::to_string(g.nx) + " x " + std::to_string(g.ny) + ")");
     }
     if (k == 0) {
       geometry = g;
     } else if (g.nx != geometry.nx || g.ny != geometry.ny) {
-      throw InputError(field, "channel '" + c.name + "' is " + std::to_string(g.nx) + " x " +
-                                  std::to_string(g.ny) + " but channel '" + channels[0].name + "' is " +
-                                  std::to_string(geometry.nx) + " x " + std::to_string(geometry.ny));
+      throw InputError(field, "channel '" + c.name + "' is " + std::to_string(g.nx) + " x " + std::to_string(g.ny) +
+                                  " but channel '" + channels[0].name + "' is " + std::to_string(geometry.nx) + " x " +
+                                  std::to_string(geometry.ny));
     } else if (!(g.origin == geometry.origin) || !(g.cellSize == geometry.cellSize)) {
-      throw InputError(field, "channel '" + c.name + "' has another origin or cell size than channel '" +
-                                  channels[0].name + "'");
+      throw InputError(field, "channel '" + c.name + "' has another origin or cell size than channel '" + channels[0].name + "'");
     }
   }
 }
@@ -104,13 +103,13 @@ void writeExr(const std::string& path, const std::vector<ExrChannel>& channels) 
       if (c.floats) {
         header.channels().insert(c.name, Imf::Channel(Imf::FLOAT));
         floatImages.push_back(toNorthUp(*c.floats));
-        frame.insert(c.name, Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(floatImages.back().data()),
-                                        sizeof(float), sizeof(float) * nx));
+        frame.insert(c.name, Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(floatImages.back().data()), sizeof(float),
+                                        sizeof(float) * nx));
       } else {
         header.channels().insert(c.name, Imf::Channel(Imf::UINT));
         uintImages.push_back(toNorthUp(*c.uints));
-        frame.insert(c.name, Imf::Slice(Imf::UINT, reinterpret_cast<char*>(uintImages.back().data()),
-                                        sizeof(uint32_t), sizeof(uint32_t) * nx));
+        frame.insert(c.name, Imf::Slice(Imf::UINT, reinterpret_cast<char*>(uintImages.back().data()), sizeof(uint32_t),
+                                        sizeof(uint32_t) * nx));
       }
     }
     Imf::OutputFile file(path.c_str(), header);
@@ -130,8 +129,8 @@ ExrImage readExr(const std::string& path) {
     const long long w = static_cast<long long>(dw.max.x) - dw.min.x + 1;
     const long long h = static_cast<long long>(dw.max.y) - dw.min.y + 1;
     if (w <= 0 || h <= 0 || w * h > (1LL << 31)) {
-      throw IoError("cannot read EXR file '" + path + "': unsupported data window size " + std::to_string(w) +
-                    " x " + std::to_string(h));
+      throw IoError("cannot read EXR file '" + path + "': unsupported data window size " + std::to_string(w) + " x " +
+                    std::to_string(h));
     }
     GridGeometry geometry;
     geometry.nx = static_cast<int>(w);
@@ -163,12 +162,12 @@ ExrImage readExr(const std::string& path) {
       }
       if (ch.type == Imf::UINT) {
         uintImages.emplace_back(it.name(), std::vector<uint32_t>(count));
-        frame.insert(it.name(), Imf::Slice::Make(Imf::UINT, uintImages.back().second.data(), dw,
-                                                 sizeof(uint32_t), sizeof(uint32_t) * nx));
+        frame.insert(it.name(),
+                     Imf::Slice::Make(Imf::UINT, uintImages.back().second.data(), dw, sizeof(uint32_t), sizeof(uint32_t) * nx));
       } else {
         floatImages.emplace_back(it.name(), std::vector<float>(count));
-        frame.insert(it.name(), Imf::Slice::Make(Imf::FLOAT, floatImages.back().second.data(), dw,
-                                                 sizeof(float), sizeof(float) * nx));
+        frame.insert(it.name(),
+                     Imf::Slice::Make(Imf::FLOAT, floatImages.back().second.data(), dw, sizeof(float), sizeof(float) * nx));
       }
     }
     file.setFrameBuffer(frame);

@@ -51,8 +51,8 @@ void scanDocument(const std::string& text) {
       inString = true;
     } else if (c == '{' || c == '[') {
       if (++depth > limits::kMaxJsonDepth)
-        throw InputError("scene", "is nested deeper than " + std::to_string(limits::kMaxJsonDepth) + " levels at " +
-                                      position(text, k));
+        throw InputError("scene",
+                         "is nested deeper than " + std::to_string(limits::kMaxJsonDepth) + " levels at " + position(text, k));
     } else if (c == '}' || c == ']') {
       --depth;
     } else if (c == '-' || (c >= '0' && c <= '9')) {
@@ -68,10 +68,9 @@ void scanDocument(const std::string& text) {
   }
 }
 
-
 // The JSON path of the value being parsed, for duplicate keys: object keys and array indices.
 class PathTracker {
-public:
+ public:
   bool operator()(int /*depth*/, json::parse_event_t event, json& parsed) {
     switch (event) {
       case json::parse_event_t::object_start:
@@ -96,15 +95,16 @@ public:
     return true;
   }
 
-private:
+ private:
   // No list in a scene is longer than a stroke: a longer one is refused while it is read.
   void countElement() {
     if (frames_.empty() || !frames_.back().isArray) return;
     if (++frames_.back().index > limits::kMaxStrokePoints) {
       std::string p = path();
       p.erase(p.rfind('['));
-      throw InputError(p.empty() ? "scene" : p, "has " + std::to_string(limits::kMaxStrokePoints + 1) + " or more elements, at most " +
-                              std::to_string(limits::kMaxStrokePoints) + " (the most points of a stroke)");
+      throw InputError(p.empty() ? "scene" : p, "has " + std::to_string(limits::kMaxStrokePoints + 1) +
+                                                    " or more elements, at most " + std::to_string(limits::kMaxStrokePoints) +
+                                                    " (the most points of a stroke)");
     }
   }
   struct Frame {
@@ -202,7 +202,7 @@ double number(const json& j, const std::string& path) {
 int integer(const json& j, const std::string& path) {
   if (!j.is_number_integer()) throw InputError(path, "must be an integer, got " + shown(j));
   const bool fits = j.is_number_unsigned() ? j.get<std::uint64_t>() <= 2147483647ULL
-                                            : j.get<long long>() >= -2147483647LL && j.get<long long>() <= 2147483647LL;
+                                           : j.get<long long>() >= -2147483647LL && j.get<long long>() <= 2147483647LL;
   if (!fits) throw InputError(path, "must be an integer in [-2147483647, 2147483647], got " + shown(j));
   return static_cast<int>(j.get<long long>());
 }
@@ -210,8 +210,8 @@ int integer(const json& j, const std::string& path) {
 double component(const json& j, const std::string& path) {
   const double v = number(j, path);
   if (std::abs(v) > limits::kMaxLength)
-    throw InputError(path, "must be within ±" + valueText(limits::kMaxLength) + " (the largest coordinate or length Atoll accepts), got " +
-                               valueText(v));
+    throw InputError(path, "must be within ±" + valueText(limits::kMaxLength) +
+                               " (the largest coordinate or length Atoll accepts), got " + valueText(v));
   return v;
 }
 

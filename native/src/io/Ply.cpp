@@ -56,8 +56,8 @@ void checkProperties(const V& props, const std::string& kind, std::size_t vertex
     const std::string field = kind + "[" + std::to_string(k) + "]";
     checkName(props[k].first, field, names);
     if (props[k].second.size() != vertexCount) {
-      throw InputError(field, "property '" + props[k].first + "' has " + std::to_string(props[k].second.size()) +
-                                  " values for " + std::to_string(vertexCount) + " vertices");
+      throw InputError(field, "property '" + props[k].first + "' has " + std::to_string(props[k].second.size()) + " values for " +
+                                  std::to_string(vertexCount) + " vertices");
     }
   }
 }
@@ -72,8 +72,8 @@ std::size_t validate(const PlyMesh& m) {
   }
   for (std::size_t k = 0; k < m.positions.size(); ++k) {
     if (!std::isfinite(m.positions[k])) {
-      throw InputError("positions", "coordinate " + std::to_string(k % 3) + " of vertex " + std::to_string(k / 3) +
-                                        " is not finite");
+      throw InputError("positions",
+                       "coordinate " + std::to_string(k % 3) + " of vertex " + std::to_string(k / 3) + " is not finite");
     }
   }
   if (m.verticesPerFace != 3 && m.verticesPerFace != 4) {
@@ -85,9 +85,8 @@ std::size_t validate(const PlyMesh& m) {
   }
   for (std::size_t k = 0; k < m.faceIndices.size(); ++k) {
     if (m.faceIndices[k] >= vertexCount) {
-      throw InputError("faceIndices", "index " + std::to_string(m.faceIndices[k]) + " at position " +
-                                          std::to_string(k) + " is out of range (" + std::to_string(vertexCount) +
-                                          " vertices)");
+      throw InputError("faceIndices", "index " + std::to_string(m.faceIndices[k]) + " at position " + std::to_string(k) +
+                                          " is out of range (" + std::to_string(vertexCount) + " vertices)");
     }
   }
   std::set<std::string> names{"x", "y", "z"};
@@ -104,10 +103,14 @@ std::size_t validate(const PlyMesh& m) {
 enum class PropType { Float, UChar, UInt };
 
 bool parseType(const std::string& t, PropType& out) {
-  if (t == "float" || t == "float32") out = PropType::Float;
-  else if (t == "uchar" || t == "uint8") out = PropType::UChar;
-  else if (t == "uint" || t == "uint32") out = PropType::UInt;
-  else return false;
+  if (t == "float" || t == "float32")
+    out = PropType::Float;
+  else if (t == "uchar" || t == "uint8")
+    out = PropType::UChar;
+  else if (t == "uint" || t == "uint32")
+    out = PropType::UInt;
+  else
+    return false;
   return true;
 }
 
@@ -199,9 +202,12 @@ PlyHeader parseHeader(const std::string& data, const std::string& path) {
       std::size_t count = 0;
       words >> element >> count;
       if (!words) readFail(path, "malformed element line '" + line + "'");
-      if (element == "vertex") h.vertexCount = count;
-      else if (element == "face") h.faceCount = count;
-      else readFail(path, "unsupported element '" + element + "'");
+      if (element == "vertex")
+        h.vertexCount = count;
+      else if (element == "face")
+        h.faceCount = count;
+      else
+        readFail(path, "unsupported element '" + element + "'");
     } else if (keyword == "property") {
       parseProperty(words, line, element, path, h);
     } else {
@@ -233,9 +239,18 @@ void readVertices(Cursor& cur, const PlyHeader& h, PlyMesh& m) {
   for (std::size_t k = 3; k < vertexProps.size(); ++k) {
     const auto& [name, type] = vertexProps[k];
     switch (type) {
-      case PropType::Float: slot[k] = m.floatProperties.size(); m.floatProperties.emplace_back(name, std::vector<float>(vertexCount)); break;
-      case PropType::UChar: slot[k] = m.ucharProperties.size(); m.ucharProperties.emplace_back(name, std::vector<uint8_t>(vertexCount)); break;
-      case PropType::UInt: slot[k] = m.uintProperties.size(); m.uintProperties.emplace_back(name, std::vector<uint32_t>(vertexCount)); break;
+      case PropType::Float:
+        slot[k] = m.floatProperties.size();
+        m.floatProperties.emplace_back(name, std::vector<float>(vertexCount));
+        break;
+      case PropType::UChar:
+        slot[k] = m.ucharProperties.size();
+        m.ucharProperties.emplace_back(name, std::vector<uint8_t>(vertexCount));
+        break;
+      case PropType::UInt:
+        slot[k] = m.uintProperties.size();
+        m.uintProperties.emplace_back(name, std::vector<uint32_t>(vertexCount));
+        break;
     }
   }
   for (std::size_t v = 0; v < vertexCount; ++v) {
@@ -243,12 +258,18 @@ void readVertices(Cursor& cur, const PlyHeader& h, PlyMesh& m) {
       switch (vertexProps[k].second) {
         case PropType::Float: {
           const float f = cur.get<float>();
-          if (k < 3) m.positions[3 * v + k] = f;
-          else m.floatProperties[slot[k]].second[v] = f;
+          if (k < 3)
+            m.positions[3 * v + k] = f;
+          else
+            m.floatProperties[slot[k]].second[v] = f;
           break;
         }
-        case PropType::UChar: m.ucharProperties[slot[k]].second[v] = cur.get<uint8_t>(); break;
-        case PropType::UInt: m.uintProperties[slot[k]].second[v] = cur.get<uint32_t>(); break;
+        case PropType::UChar:
+          m.ucharProperties[slot[k]].second[v] = cur.get<uint8_t>();
+          break;
+        case PropType::UInt:
+          m.uintProperties[slot[k]].second[v] = cur.get<uint32_t>();
+          break;
       }
     }
   }
@@ -294,8 +315,7 @@ void writePly(const std::string& path, const PlyMesh& m) {
   header << "property list uchar uint vertex_indices\nend_header\n";
 
   std::string out = header.str();
-  const std::size_t vertexBytes = 12 + 4 * m.floatProperties.size() + m.ucharProperties.size() +
-                                  4 * m.uintProperties.size();
+  const std::size_t vertexBytes = 12 + 4 * m.floatProperties.size() + m.ucharProperties.size() + 4 * m.uintProperties.size();
   out.reserve(out.size() + vertexCount * vertexBytes + faceCount * (1 + 4 * m.verticesPerFace));
   for (std::size_t v = 0; v < vertexCount; ++v) {
     put(out, m.positions[3 * v]);

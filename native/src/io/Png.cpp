@@ -51,8 +51,8 @@ bool encodePng(std::FILE* fp, int width, int height, png_bytep* rows, PngErrorSt
     return false;
   }
   png_init_io(png, fp);
-  png_set_IHDR(png, info, static_cast<png_uint_32>(width), static_cast<png_uint_32>(height), 8,
-               PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  png_set_IHDR(png, info, static_cast<png_uint_32>(width), static_cast<png_uint_32>(height), 8, PNG_COLOR_TYPE_RGB,
+               PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
   png_write_info(png, info);
   png_write_image(png, rows);
   png_write_end(png, nullptr);
@@ -72,8 +72,8 @@ void writePng(const std::string& path, int width, int height, const std::vector<
   if (height <= 0) throw InputError("height", "PNG height must be positive, got " + std::to_string(height));
   const std::size_t expected = static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 3;
   if (rgb.size() != expected) {
-    throw InputError("rgb", "expected " + std::to_string(expected) + " bytes for " + std::to_string(width) +
-                                " x " + std::to_string(height) + " RGB pixels, got " + std::to_string(rgb.size()));
+    throw InputError("rgb", "expected " + std::to_string(expected) + " bytes for " + std::to_string(width) + " x " +
+                                std::to_string(height) + " RGB pixels, got " + std::to_string(rgb.size()));
   }
   std::vector<png_bytep> rows(static_cast<std::size_t>(height));
   for (int y = 0; y < height; ++y) {
@@ -93,8 +93,7 @@ void writePng(const std::string& path, int width, int height, const std::vector<
 }
 
 std::vector<uint8_t> shadedRelief(const Grid<float>& height, const Grid<uint8_t>& regions,
-                                  const std::vector<std::array<uint8_t, 3>>& regionColours,
-                                  double waterLevel) {
+                                  const std::vector<std::array<uint8_t, 3>>& regionColours, double waterLevel) {
   const GridGeometry& g = height.geometry();
   const int nx = g.nx;
   const int ny = g.ny;
@@ -102,14 +101,13 @@ std::vector<uint8_t> shadedRelief(const Grid<float>& height, const Grid<uint8_t>
     throw InputError("height", "height grid is empty (" + std::to_string(nx) + " x " + std::to_string(ny) + ")");
   }
   if (regions.nx() != nx || regions.ny() != ny || regions.size() != g.count()) {
-    throw InputError("regions", "region grid is " + std::to_string(regions.nx()) + " x " +
-                                    std::to_string(regions.ny()) + " but height grid is " + std::to_string(nx) +
-                                    " x " + std::to_string(ny));
+    throw InputError("regions", "region grid is " + std::to_string(regions.nx()) + " x " + std::to_string(regions.ny()) +
+                                    " but height grid is " + std::to_string(nx) + " x " + std::to_string(ny));
   }
   if (!std::isfinite(waterLevel)) throw InputError("waterLevel", "water level is not finite");
   if (!(std::isfinite(g.cellSize.x) && std::isfinite(g.cellSize.y) && g.cellSize.x > 0 && g.cellSize.y > 0)) {
-    throw InputError("height.cellSize", "cell size must be positive and finite, got (" +
-                                            std::to_string(g.cellSize.x) + ", " + std::to_string(g.cellSize.y) + ")");
+    throw InputError("height.cellSize", "cell size must be positive and finite, got (" + std::to_string(g.cellSize.x) + ", " +
+                                            std::to_string(g.cellSize.y) + ")");
   }
   for (int j = 0; j < ny; ++j) {
     for (int i = 0; i < nx; ++i) {
@@ -117,9 +115,9 @@ std::vector<uint8_t> shadedRelief(const Grid<float>& height, const Grid<uint8_t>
         throw InputError("height", "height at (" + std::to_string(i) + ", " + std::to_string(j) + ") is not finite");
       }
       if (regions(i, j) >= regionColours.size()) {
-        throw InputError("regions", "region id " + std::to_string(regions(i, j)) + " at (" + std::to_string(i) +
-                                        ", " + std::to_string(j) + ") has no colour (" +
-                                        std::to_string(regionColours.size()) + " colours given)");
+        throw InputError("regions", "region id " + std::to_string(regions(i, j)) + " at (" + std::to_string(i) + ", " +
+                                        std::to_string(j) + ") has no colour (" + std::to_string(regionColours.size()) +
+                                        " colours given)");
       }
     }
   }
@@ -131,10 +129,10 @@ std::vector<uint8_t> shadedRelief(const Grid<float>& height, const Grid<uint8_t>
   const double sz = std::sin(elevation);
   const double cx = g.cellSize.x;
   const double cy = g.cellSize.y;
-  constexpr double kAmbient = 0.35;      // shade of a slope facing away from the sun
+  constexpr double kAmbient = 0.35;  // shade of a slope facing away from the sun
   constexpr double kWater[3] = {28.0, 107.0, 160.0};
-  constexpr double kTintDepth = 6.0;     // [m] e-folding depth of the blue tint
-  constexpr double kDarkDepth = 40.0;    // [m] e-folding depth of the darkening
+  constexpr double kTintDepth = 6.0;   // [m] e-folding depth of the blue tint
+  constexpr double kDarkDepth = 40.0;  // [m] e-folding depth of the darkening
 
   std::vector<uint8_t> rgb(g.count() * 3);
   tbb::parallel_for(tbb::blocked_range<int>(0, ny), [&](const tbb::blocked_range<int>& rows) {

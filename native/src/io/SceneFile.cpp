@@ -13,8 +13,8 @@
 
 namespace Atoll::io {
 
-using nlohmann::json;
 using island::IslandSketch;
+using nlohmann::json;
 
 Scene sceneOf(const SceneDocument& doc) {
   Scene scene;
@@ -40,10 +40,8 @@ Scene loadScene(const std::string& path) {
 }
 
 std::string sceneToJson(const Scene& scene, int indent) {
-  const json out = {{"schema", "atoll.scene"},
-                    {"version", kSceneVersion},
-                    {"seed", scene.seed},
-                    {"island", islandSectionJson(scene.island)}};
+  const json out = {
+      {"schema", "atoll.scene"}, {"version", kSceneVersion}, {"seed", scene.seed}, {"island", islandSectionJson(scene.island)}};
   return out.dump(indent);
 }
 
@@ -74,9 +72,9 @@ Scene defaultScene() {
     ring.closed = true;
   }
   // Front-view profile from the centre outwards (s, z), landmarks near the mean ring radii.
-  s.profile = {{0, 310},    {120, 270},  {260, 170},  {380, 40},   {430, 6},     {480, 1.5}, {530, -1},
-               {640, -4},   {800, -6},   {980, -5},   {1080, -3},  {1180, -1.5}, {1260, -4}, {1400, -40},
-               {1600, -160}, {1900, -420}, {2300, -700}, {2700, -800}};
+  s.profile = {{0, 310},   {120, 270},  {260, 170},   {380, 40},    {430, 6},     {480, 1.5},
+               {530, -1},  {640, -4},   {800, -6},    {980, -5},    {1080, -3},   {1180, -1.5},
+               {1260, -4}, {1400, -40}, {1600, -160}, {1900, -420}, {2300, -700}, {2700, -800}};
   // Trade wind bending the southern reef eastwards, and a gust pushing the north-east reef south.
   s.wind.push_back({{{-1700, -1100}, {-800, -560}, {0, -470}, {800, -600}, {1700, -1150}}, 240.0, 180.0});
   s.wind.push_back({{{600, 1700}, {1000, 1000}, {1250, 300}}, 240.0, 180.0});

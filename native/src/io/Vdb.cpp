@@ -50,7 +50,7 @@ void ensureOpenVdb() {
   std::call_once(once, [] { openvdb::initialize(); });
 }
 
-constexpr int kLeafDim = 8;                     // openvdb::FloatTree leaf edge [voxels]
+constexpr int kLeafDim = 8;                      // openvdb::FloatTree leaf edge [voxels]
 constexpr double kMaxColumnVoxels = 16777216.0;  // 2^24 voxels per column at most
 constexpr double kCoverageEps = 1e-6;
 
@@ -114,8 +114,8 @@ void validate(const Grid<float>& height, double voxelSize, double bottom) {
   }
   if (!std::isfinite(bottom)) throw InputError("bottom", "bottom is not finite");
   if (std::abs(bottom / voxelSize) > 1e9) {
-    throw InputError("bottom", "bottom " + std::to_string(bottom) + " m is too far from 0 for voxels of " +
-                                   std::to_string(voxelSize) + " m");
+    throw InputError(
+        "bottom", "bottom " + std::to_string(bottom) + " m is too far from 0 for voxels of " + std::to_string(voxelSize) + " m");
   }
   for (int j = 0; j < g.ny; ++j) {
     for (int i = 0; i < g.nx; ++i) {
@@ -129,7 +129,7 @@ void validate(const Grid<float>& height, double voxelSize, double bottom) {
 /// The image of a VDB file, as openvdb::io::File would write it (same seekable layout, grid
 /// offsets and compression), built in memory so that writing it can be checked.
 class MemoryArchive : public openvdb::io::Archive {
-public:
+ public:
   std::string image(const openvdb::GridPtrVec& grids) const {
     std::ostringstream os(std::ios_base::out | std::ios_base::binary);
     openvdb::GridCPtrVec constGrids(grids.begin(), grids.end());
@@ -139,7 +139,7 @@ public:
     return bytes;
   }
 
-private:
+ private:
   /// OpenVDB stamps every archive with a random UUID (header bytes 21..56, after the magic, the
   /// three version numbers and the grid-offsets flag); Atoll derives it from the bytes that
   /// follow, so the same grids give the same file and different grids different UUIDs.
@@ -158,7 +158,8 @@ private:
     hex[12] = '5';                          // version 5: name-based
     hex[16] = "89ab"[(hex[16] - '0') & 3];  // RFC 4122 variant
     const std::string s(hex, 32);
-    const std::string uuid = s.substr(0, 8) + "-" + s.substr(8, 4) + "-" + s.substr(12, 4) + "-" + s.substr(16, 4) + "-" + s.substr(20, 12);
+    const std::string uuid =
+        s.substr(0, 8) + "-" + s.substr(8, 4) + "-" + s.substr(12, 4) + "-" + s.substr(16, 4) + "-" + s.substr(20, 12);
     bytes.replace(kUuidAt, kUuidSize, uuid);
   }
 };
@@ -229,10 +230,10 @@ void writeHeightFieldVdb(const std::string& path, const Grid<float>& height, dou
             tileHi = floorDiv(hi + 1, kLeafDim) * kLeafDim - 1;
           }
           if (tileLo <= tileHi) {
-            tree.sparseFill(openvdb::CoordBBox(openvdb::Coord(ba, bb, static_cast<int32_t>(tileLo)),
-                                               openvdb::Coord(ba + kLeafDim - 1, bb + kLeafDim - 1,
-                                                              static_cast<int32_t>(tileHi))),
-                            1.0f, true);
+            tree.sparseFill(
+                openvdb::CoordBBox(openvdb::Coord(ba, bb, static_cast<int32_t>(tileLo)),
+                                   openvdb::Coord(ba + kLeafDim - 1, bb + kLeafDim - 1, static_cast<int32_t>(tileHi))),
+                1.0f, true);
             acc.clear();
           }
         }
@@ -289,8 +290,7 @@ VdbSummary readVdbSummary(const std::string& path) {
           s.worldMax[k] = -std::numeric_limits<double>::infinity();
         }
         for (int corner = 0; corner < 8; ++corner) {
-          const openvdb::Vec3d p((corner & 1) ? hi.x() : lo.x(), (corner & 2) ? hi.y() : lo.y(),
-                                 (corner & 4) ? hi.z() : lo.z());
+          const openvdb::Vec3d p((corner & 1) ? hi.x() : lo.x(), (corner & 2) ? hi.y() : lo.y(), (corner & 4) ? hi.z() : lo.z());
           const openvdb::Vec3d w = grid->transform().indexToWorld(p);
           for (int k = 0; k < 3; ++k) {
             s.worldMin[k] = std::min(s.worldMin[k], w[k]);
@@ -316,7 +316,7 @@ VdbSummary readVdbSummary(const std::string& path) {
 namespace Atoll::io {
 namespace {
 
-constexpr float kInactiveTolerance = 1e-6f;       // |v| at most this is left inactive
+constexpr float kInactiveTolerance = 1e-6f;            // |v| at most this is left inactive
 constexpr int64_t kMaxDenseVoxels = int64_t(1) << 25;  // dense reads of VDB grids
 
 std::string fmt(double v) {
@@ -327,15 +327,15 @@ std::string fmt(double v) {
 
 void validateVoxelGrid(const Grid3Geometry& g, std::size_t count, const std::string& field) {
   if (g.nx <= 0 || g.ny <= 0 || g.nz <= 0 || count != g.count()) {
-    throw InputError(field, "grid is empty or inconsistent (" + std::to_string(g.nx) + " x " + std::to_string(g.ny) +
-                                " x " + std::to_string(g.nz) + " voxels, " + std::to_string(count) + " values)");
+    throw InputError(field, "grid is empty or inconsistent (" + std::to_string(g.nx) + " x " + std::to_string(g.ny) + " x " +
+                                std::to_string(g.nz) + " voxels, " + std::to_string(count) + " values)");
   }
   if (!(std::isfinite(g.voxelSize) && g.voxelSize > 0.0)) {
     throw InputError(field + ".geometry.voxelSize", "voxel size must be positive and finite, got " + fmt(g.voxelSize));
   }
   if (!(std::isfinite(g.origin.x) && std::isfinite(g.origin.y) && std::isfinite(g.origin.z))) {
-    throw InputError(field + ".geometry.origin", "origin must be finite, got (" + fmt(g.origin.x) + ", " +
-                                                     fmt(g.origin.y) + ", " + fmt(g.origin.z) + ")");
+    throw InputError(field + ".geometry.origin",
+                     "origin must be finite, got (" + fmt(g.origin.x) + ", " + fmt(g.origin.y) + ", " + fmt(g.origin.z) + ")");
   }
 }
 
@@ -354,7 +354,6 @@ openvdb::math::Transform::Ptr voxelTransform(const Grid3Geometry& g) {
 openvdb::CoordBBox indexBox(const Grid3Geometry& g) {
   return openvdb::CoordBBox(openvdb::Coord(0, 0, 0), openvdb::Coord(g.nx - 1, g.ny - 1, g.nz - 1));
 }
-
 
 // ---- Checked reading -------------------------------------------------------------------------
 // OpenVDB 10 trusts the sizes and counts in a file: a truncated or bit-flipped file makes it
@@ -387,9 +386,8 @@ struct CheckedGrid {
 };
 
 class VdbScan {
-public:
-  VdbScan(const std::string& data, const std::string& path, const std::string& grid)
-      : d_(data), path_(path), grid_(grid) {}
+ public:
+  VdbScan(const std::string& data, const std::string& path, const std::string& grid) : d_(data), path_(path), grid_(grid) {}
 
   [[noreturn]] void fail(const std::string& why) const {
     throw IoError("cannot read grid '" + grid_ + "' of VDB file '" + path_ + "': " + why);
@@ -405,8 +403,8 @@ public:
     if (d_.size() < 8 || get<int64_t>("magic") != int64_t(openvdb::OPENVDB_MAGIC)) fail("not a VDB file");
     g.fileVersion = get<uint32_t>("file version");
     if (g.fileVersion < kMinFileVersion || g.fileVersion > openvdb::OPENVDB_FILE_VERSION) {
-      fail("file format version " + std::to_string(g.fileVersion) + " is not supported (" +
-           std::to_string(kMinFileVersion) + " to " + std::to_string(openvdb::OPENVDB_FILE_VERSION) + ")");
+      fail("file format version " + std::to_string(g.fileVersion) + " is not supported (" + std::to_string(kMinFileVersion) +
+           " to " + std::to_string(openvdb::OPENVDB_FILE_VERSION) + ")");
     }
     g.libMajor = get<uint32_t>("library version");
     g.libMinor = get<uint32_t>("library version");
@@ -422,8 +420,7 @@ public:
       const std::string unique = str("grid name");
       std::string type = str("grid type");
       const std::string parent = str("instance parent");
-      const int64_t gp = get<int64_t>("grid position"), bp = get<int64_t>("block position"),
-                    ep = get<int64_t>("end position");
+      const int64_t gp = get<int64_t>("grid position"), bp = get<int64_t>("block position"), ep = get<int64_t>("end position");
       const int64_t here = int64_t(at_), size = int64_t(d_.size());
       if (!(gp >= here && gp <= bp && bp <= ep && ep <= size)) {
         fail("grid " + std::to_string(n) + " claims bytes " + std::to_string(gp) + " to " + std::to_string(ep) +
@@ -497,11 +494,11 @@ public:
     return g;
   }
 
-private:
+ private:
   void need(uint64_t n, const char* what) const {
     if (n > d_.size() - at_) {
-      fail(std::string(what) + " needs " + std::to_string(n) + " bytes at offset " + std::to_string(at_) +
-           ", the file has " + std::to_string(d_.size()) + ": it is truncated or corrupt");
+      fail(std::string(what) + " needs " + std::to_string(n) + " bytes at offset " + std::to_string(at_) + ", the file has " +
+           std::to_string(d_.size()) + ": it is truncated or corrupt");
     }
   }
   template <class T>
@@ -537,11 +534,16 @@ private:
   void skipTransform() {
     const std::string type = str("transform type");
     std::size_t bytes = 0;
-    if (type == "UniformScaleMap" || type == "ScaleMap") bytes = 5 * 24;
-    else if (type == "UniformScaleTranslateMap" || type == "ScaleTranslateMap") bytes = 6 * 24;
-    else if (type == "TranslationMap") bytes = 24;
-    else if (type == "AffineMap" || type == "UnitaryMap") bytes = 128;
-    else fail("transform '" + type + "' is not supported (a linear transform is needed)");
+    if (type == "UniformScaleMap" || type == "ScaleMap")
+      bytes = 5 * 24;
+    else if (type == "UniformScaleTranslateMap" || type == "ScaleTranslateMap")
+      bytes = 6 * 24;
+    else if (type == "TranslationMap")
+      bytes = 24;
+    else if (type == "AffineMap" || type == "UnitaryMap")
+      bytes = 128;
+    else
+      fail("transform '" + type + "' is not supported (a linear transform is needed)");
     need(bytes, "transform");
     for (std::size_t k = 0; k < bytes; k += 8) {
       double v;
@@ -669,7 +671,8 @@ std::string readWholeFile(const std::string& path, const std::string& grid) {
   std::ostringstream ss;
   ss << file.rdbuf();
   if (file.bad() || ss.fail()) {
-    if (ss.str().empty()) throw IoError("cannot read grid '" + grid + "' of VDB file '" + path + "': the file is empty or unreadable");
+    if (ss.str().empty())
+      throw IoError("cannot read grid '" + grid + "' of VDB file '" + path + "': the file is empty or unreadable");
     throw IoError("cannot read grid '" + grid + "' of VDB file '" + path + "': read error");
   }
   return std::move(ss).str();
@@ -724,8 +727,7 @@ openvdb::GridBase::Ptr readNamedGrid(const std::string& path, const std::string&
 
 /// The dense geometry of a grid's active bounding box; checks the box and the transform.
 template <class GridT>
-std::pair<Grid3Geometry, openvdb::CoordBBox> denseBox(const GridT& grid, const std::string& path,
-                                                      const std::string& name) {
+std::pair<Grid3Geometry, openvdb::CoordBBox> denseBox(const GridT& grid, const std::string& path, const std::string& name) {
   const openvdb::CoordBBox box = grid.evalActiveVoxelBoundingBox();
   if (box.empty() || grid.activeVoxelCount() == 0) {
     throw IoError("grid '" + name + "' of VDB file '" + path + "' has no active voxel");
@@ -756,13 +758,11 @@ std::pair<Grid3Geometry, openvdb::CoordBBox> denseBox(const GridT& grid, const s
   const openvdb::Vec3d ez = xf.indexToWorld(openvdb::Vec3d(0, 0, 1)) - o;
   const double vs = ex.x();
   const double tol = 1e-9 * std::abs(vs);
-  const bool aligned = xf.isLinear() && vs > 0.0 && std::isfinite(vs) && std::abs(ex.y()) <= tol &&
-                       std::abs(ex.z()) <= tol && std::abs(ey.x()) <= tol && std::abs(ey.z()) <= tol &&
-                       std::abs(ez.x()) <= tol && std::abs(ez.y()) <= tol && std::abs(ey.y() - vs) <= 1e-6 * vs &&
-                       std::abs(ez.z() - vs) <= 1e-6 * vs;
+  const bool aligned = xf.isLinear() && vs > 0.0 && std::isfinite(vs) && std::abs(ex.y()) <= tol && std::abs(ex.z()) <= tol &&
+                       std::abs(ey.x()) <= tol && std::abs(ey.z()) <= tol && std::abs(ez.x()) <= tol && std::abs(ez.y()) <= tol &&
+                       std::abs(ey.y() - vs) <= 1e-6 * vs && std::abs(ez.z() - vs) <= 1e-6 * vs;
   if (!aligned) {
-    throw IoError("grid '" + name + "' of VDB file '" + path +
-                  "' has a rotated, sheared, non-uniform or non-linear transform");
+    throw IoError("grid '" + name + "' of VDB file '" + path + "' has a rotated, sheared, non-uniform or non-linear transform");
   }
   const openvdb::Vec3d first = xf.indexToWorld(box.min().asVec3d());
   Grid3Geometry g;
@@ -778,8 +778,7 @@ bool finiteValue(float v) { return std::isfinite(v); }
 bool finiteValue(const Vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
 template <class GridT, class OutT, class Convert>
-Grid3<OutT> readDense(const openvdb::GridBase::Ptr& base, const std::string& path, const std::string& name,
-                      Convert convert) {
+Grid3<OutT> readDense(const openvdb::GridBase::Ptr& base, const std::string& path, const std::string& name, Convert convert) {
   const typename GridT::Ptr grid = openvdb::gridPtrCast<GridT>(base);
   const auto [g, box] = denseBox(*grid, path, name);
   using ValueT = typename GridT::ValueType;
@@ -790,8 +789,7 @@ Grid3<OutT> readDense(const openvdb::GridBase::Ptr& base, const std::string& pat
   for (std::size_t n = 0; n < out.size(); ++n) {
     out.values()[n] = convert(src[n]);
     if (!finiteValue(out.values()[n])) {
-      throw IoError("grid '" + name + "' of VDB file '" + path + "' holds a non-finite value at voxel " +
-                    voxelName(g, n));
+      throw IoError("grid '" + name + "' of VDB file '" + path + "' holds a non-finite value at voxel " + voxelName(g, n));
     }
   }
   return out;
@@ -812,8 +810,8 @@ void writeDensityVdb(const std::string& path, const std::vector<std::pair<std::s
     const std::vector<float>& v = grid->values();
     for (std::size_t i = 0; i < v.size(); ++i) {
       if (!std::isfinite(v[i])) {
-        throw InputError(field + " ('" + name + "')", "value at voxel " + voxelName(grid->geometry(), i) + " is " +
-                                                          fmt(v[i]) + ", not finite");
+        throw InputError(field + " ('" + name + "')",
+                         "value at voxel " + voxelName(grid->geometry(), i) + " is " + fmt(v[i]) + ", not finite");
       }
     }
   }
@@ -850,8 +848,8 @@ void writeVectorVdb(const std::string& path, const std::string& gridName, const 
   for (std::size_t i = 0; i < grid.size(); ++i) {
     const Vec3& v = grid.values()[i];
     if (!(std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z))) {
-      throw InputError("grid ('" + gridName + "')", "value at voxel " + voxelName(grid.geometry(), i) + " is (" +
-                                                        fmt(v.x) + ", " + fmt(v.y) + ", " + fmt(v.z) + "), not finite");
+      throw InputError("grid ('" + gridName + "')", "value at voxel " + voxelName(grid.geometry(), i) + " is (" + fmt(v.x) +
+                                                        ", " + fmt(v.y) + ", " + fmt(v.z) + "), not finite");
     }
     values[i] = openvdb::Vec3s(float(v.x), float(v.y), float(v.z));
   }

@@ -26,8 +26,7 @@ CoralReef::CoralReef(const CoralParams& p, double waterLevel) : smoothness_(p.sm
   const double L = waterLevel;
   // Landmarks in x~ (eq. 2.1): beach ring = 2, lagoon ring = 3, reef ring = 4, abyss ring = 5.
   height_ = PiecewiseLinear({2.0, 3.0, 3.0 + p.crestStart, 4.0, 5.0},
-                            {L - p.lagoonDepth, L - p.backReefDepth, L - p.crestDepth, L - p.crestDepth,
-                             L - p.photicDepth});
+                            {L - p.lagoonDepth, L - p.backReefDepth, L - p.crestDepth, L - p.crestDepth, L - p.photicDepth});
 }
 
 double CoralReef::presence(double xt) const {

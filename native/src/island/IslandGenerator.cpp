@@ -32,8 +32,7 @@ void requireFinite(double v, const std::string& field) {
 // Tiny backward wobbles of a hand-drawn stroke (< 0.5% of its extent) are dropped.
 PiecewiseLinear radialProfile(const std::vector<Vec2>& profile) {
   const std::string field = "island.profile.points";
-  if (profile.size() < 2)
-    throw InputError(field, "needs at least 2 points, it has " + std::to_string(profile.size()));
+  if (profile.size() < 2) throw InputError(field, "needs at least 2 points, it has " + std::to_string(profile.size()));
   for (std::size_t i = 0; i < profile.size(); ++i)
     if (!isFinite(profile[i])) throw InputError(field + "[" + std::to_string(i) + "]", "is not a finite point");
   const double s0 = profile.front().x;
@@ -45,8 +44,9 @@ PiecewiseLinear radialProfile(const std::vector<Vec2>& profile) {
     const double r = direction * (profile[i].x - s0);
     if (r <= rs.back()) {
       if (rs.back() - r > 0.005 * extent)
-        throw InputError(field + "[" + std::to_string(i) + "]", "goes backwards at point " + std::to_string(i) + " (from " + valueText(rs.back()) +
-                                    " m to " + valueText(r) + " m from the centre); draw it outwards only");
+        throw InputError(field + "[" + std::to_string(i) + "]", "goes backwards at point " + std::to_string(i) + " (from " +
+                                                                    valueText(rs.back()) + " m to " + valueText(r) +
+                                                                    " m from the centre); draw it outwards only");
       continue;
     }
     rs.push_back(r);
@@ -135,12 +135,12 @@ void validateSketch(const IslandSketch& s) {
   using namespace limits;
   const GridSpec& g = s.grid;
   if (g.nx < 2 || g.ny < 2 || g.nx > kMaxGridSide || g.ny > kMaxGridSide)
-    throw InputError("island.grid.resolution", "each side must be in [2, " + std::to_string(kMaxGridSide) +
-                                                   "], got [" + std::to_string(g.nx) + ", " + std::to_string(g.ny) + "]");
+    throw InputError("island.grid.resolution", "each side must be in [2, " + std::to_string(kMaxGridSide) + "], got [" +
+                                                   std::to_string(g.nx) + ", " + std::to_string(g.ny) + "]");
   const double samples = double(g.nx) * double(g.ny);
   if (samples > kMaxGridSamples)
-    throw InputError("island.grid.resolution", "too many samples (" + valueText(samples) + "), at most " +
-                                                   valueText(kMaxGridSamples));
+    throw InputError("island.grid.resolution",
+                     "too many samples (" + valueText(samples) + "), at most " + valueText(kMaxGridSamples));
   requireMemory(samples * kIslandBytesPerSample, "island.grid.resolution",
                 "an island of " + std::to_string(g.nx) + " x " + std::to_string(g.ny) + " samples");
   if (g.size) {
@@ -157,7 +157,8 @@ void validateSketch(const IslandSketch& s) {
       requirePoint(s.rings[k].points[i], field + "[" + std::to_string(i) + "]");
   }
   requireStrokeSize(s.profile.size(), "island.profile.points");
-  for (std::size_t i = 0; i < s.profile.size(); ++i) requirePoint(s.profile[i], "island.profile.points[" + std::to_string(i) + "]");
+  for (std::size_t i = 0; i < s.profile.size(); ++i)
+    requirePoint(s.profile[i], "island.profile.points[" + std::to_string(i) + "]");
   requireRange(s.subsidence, 0.0, 1.0, "island.subsidence");
   for (std::size_t b = 0; b < s.resistance.size(); ++b)
     requireRange(s.resistance[b], 0.0, 1.0, "island.resistance." + std::string(kResistanceBands[b]));

@@ -95,7 +95,8 @@ inline double turnFraction(double y, double x) {
   const double hi = std::max(ax, ay), lo = std::min(ax, ay);
   if (hi == 0.0) return 0.0;
   const double t = lo / hi, t2 = t * t;
-  double a = t * (0.99997726 + t2 * (-0.33262347 + t2 * (0.19354346 + t2 * (-0.11643287 + t2 * (0.05265332 + t2 * -0.01172120)))));
+  double a =
+      t * (0.99997726 + t2 * (-0.33262347 + t2 * (0.19354346 + t2 * (-0.11643287 + t2 * (0.05265332 + t2 * -0.01172120)))));
   if (ay > ax) a = 0.5 * std::numbers::pi - a;
   if (x < 0.0) a = std::numbers::pi - a;
   if (y < 0.0) a = 2.0 * std::numbers::pi - a;
@@ -143,8 +144,8 @@ RadialLayout RadialLayout::fromRings(const std::array<RingStroke, kRingCount>& r
   for (int k = 0; k < kRingCount; ++k) {
     const std::vector<Vec2> poly = closedPolygon(rings[static_cast<std::size_t>(k)], k);
     if (winding(poly, center) == 0)
-      throw InputError(ringField(k), "the island centre " + fmtPoint(center) +
-                                         " is not inside this ring; every ring must surround the centre");
+      throw InputError(ringField(k),
+                       "the island centre " + fmtPoint(center) + " is not inside this ring; every ring must surround the centre");
     // Radius along every sampled direction, in parallel (each direction is independent).
     std::vector<double> radius(kAngles);
     tbb::parallel_for(tbb::blocked_range<int>(0, kAngles, 64), [&](const tbb::blocked_range<int>& range) {
@@ -158,8 +159,7 @@ RadialLayout RadialLayout::fromRings(const std::array<RingStroke, kRingCount>& r
       const double theta = 2.0 * std::numbers::pi * a / kAngles;
       const Vec2 dir{std::cos(theta), std::sin(theta)};
       const double r = radius[static_cast<std::size_t>(a)];
-      if (!(r > 0.0))
-        throw InputError(ringField(k), "the island centre " + fmtPoint(center) + " lies on the ring");
+      if (!(r > 0.0)) throw InputError(ringField(k), "the island centre " + fmtPoint(center) + " lies on the ring");
       if (k > 0) {
         const double inner = layout.table_[static_cast<std::size_t>(a) * kRingCount + static_cast<std::size_t>(k - 1)];
         if (r <= inner * (1.0 + 1e-9)) {

@@ -70,7 +70,8 @@ std::vector<std::string> checkScene(const io::SceneDocument& doc) {
     }
     if (name == "erosion") {
       const erosion::ErosionOutcome o = runErosion(doc, nullptr, nullptr, nullptr, nullptr, false);
-      std::snprintf(line, sizeof line, "erosion section (preset '%s' on a %s terrain)", o.preset.c_str(), o.representation.c_str());
+      std::snprintf(line, sizeof line, "erosion section (preset '%s' on a %s terrain)", o.preset.c_str(),
+                    o.representation.c_str());
     }
     lines.emplace_back(line);
   }

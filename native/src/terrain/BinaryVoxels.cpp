@@ -12,8 +12,7 @@
 
 namespace Atoll::terrain {
 
-BinaryVoxels::BinaryVoxels(Grid3<std::uint8_t> occupancy, BinaryVoxelParams params,
-                           std::optional<Grid3<float>> hardness)
+BinaryVoxels::BinaryVoxels(Grid3<std::uint8_t> occupancy, BinaryVoxelParams params, std::optional<Grid3<float>> hardness)
     : occupancy_(std::move(occupancy)), params_(params), hardness_(std::move(hardness)) {
   const Grid3Geometry& g = occupancy_.geometry();
   validateVoxelGeometry(g, occupancy_.size(), "occupancy");
@@ -22,8 +21,7 @@ BinaryVoxels::BinaryVoxels(Grid3<std::uint8_t> occupancy, BinaryVoxelParams para
                      "hits per voxel must be positive and finite, got " + std::to_string(params_.hitsPerVoxel));
   }
   if (params_.criticalHits <= 0) {
-    throw InputError("params.criticalHits",
-                     "critical hit count must be positive, got " + std::to_string(params_.criticalHits));
+    throw InputError("params.criticalHits", "critical hit count must be positive, got " + std::to_string(params_.criticalHits));
   }
   if (hardness_) validateVoxelHardness(*hardness_, g, "hardness");
   for (std::uint8_t& v : occupancy_.values()) {
@@ -119,9 +117,8 @@ double BinaryVoxels::hardness(const Vec3& p) const {
   const VoxelLattice::Stencil s = lattice_.stencil(p);
   const std::uint8_t* occ = occupancy_.data();
   const float* hard = hardness_->data();
-  const std::size_t corners[8] = {
-      s.base,        s.base + s.sx,        s.base + s.sy,        s.base + s.sy + s.sx,
-      s.base + s.sz, s.base + s.sz + s.sx, s.base + s.sz + s.sy, s.base + s.sz + s.sy + s.sx};
+  const std::size_t corners[8] = {s.base,        s.base + s.sx,        s.base + s.sy,        s.base + s.sy + s.sx,
+                                  s.base + s.sz, s.base + s.sz + s.sx, s.base + s.sz + s.sy, s.base + s.sz + s.sy + s.sx};
   double best = std::numeric_limits<double>::infinity();
   for (std::size_t c : corners) {
     if (occ[c]) best = std::min(best, double(hard[c]));
@@ -171,8 +168,8 @@ double BinaryVoxels::applyChange(const Vec3& center, double radius, double volum
           ++flipped;
         }
       }
-      hits[index] = static_cast<std::int32_t>(std::clamp<std::int64_t>(h, std::numeric_limits<std::int32_t>::min(),
-                                                                     std::numeric_limits<std::int32_t>::max()));
+      hits[index] = static_cast<std::int32_t>(
+          std::clamp<std::int64_t>(h, std::numeric_limits<std::int32_t>::min(), std::numeric_limits<std::int32_t>::max()));
     }
   });
   if (flipped != 0) std::atomic_ref<std::int64_t>(groundCount_).fetch_add(flipped, std::memory_order_relaxed);

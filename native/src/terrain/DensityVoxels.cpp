@@ -65,9 +65,8 @@ double DensityVoxels::hardness(const Vec3& p) const {
   const VoxelLattice::Stencil s = lattice_.stencil(p);
   const float* rho = density_.data();
   const float* hard = hardness_->data();
-  const std::size_t corners[8] = {
-      s.base,        s.base + s.sx,        s.base + s.sy,        s.base + s.sy + s.sx,
-      s.base + s.sz, s.base + s.sz + s.sx, s.base + s.sz + s.sy, s.base + s.sz + s.sy + s.sx};
+  const std::size_t corners[8] = {s.base,        s.base + s.sx,        s.base + s.sy,        s.base + s.sy + s.sx,
+                                  s.base + s.sz, s.base + s.sz + s.sx, s.base + s.sz + s.sy, s.base + s.sz + s.sy + s.sx};
   double best = std::numeric_limits<double>::infinity();
   for (std::size_t c : corners) {
     if (rho[c] > 0.0f) best = std::min(best, double(hard[c]));

@@ -84,31 +84,26 @@ LoadState load() {
     tried += "\n  " + path + ": " + lastDlError();
   }
   if (handle == nullptr) {
-    s.error = std::string("cannot load the Embree 3 library (") + kSoname +
-              "); set ATOLL_EMBREE_LIBRARY to its path. Tried:" + tried;
+    s.error =
+        std::string("cannot load the Embree 3 library (") + kSoname + "); set ATOLL_EMBREE_LIBRARY to its path. Tried:" + tried;
     return s;
   }
   std::string why;
   EmbreeApi& a = s.api;
-  const bool ok = resolve(handle, "rtcNewDevice", a.newDevice, why) &&
-                  resolve(handle, "rtcReleaseDevice", a.releaseDevice, why) &&
-                  resolve(handle, "rtcGetDeviceError", a.getDeviceError, why) &&
-                  resolve(handle, "rtcSetDeviceErrorFunction", a.setDeviceErrorFunction, why) &&
-                  resolve(handle, "rtcGetDeviceProperty", a.getDeviceProperty, why) &&
-                  resolve(handle, "rtcNewScene", a.newScene, why) &&
-                  resolve(handle, "rtcReleaseScene", a.releaseScene, why) &&
-                  resolve(handle, "rtcSetSceneFlags", a.setSceneFlags, why) &&
-                  resolve(handle, "rtcSetSceneBuildQuality", a.setSceneBuildQuality, why) &&
-                  resolve(handle, "rtcAttachGeometry", a.attachGeometry, why) &&
-                  resolve(handle, "rtcCommitScene", a.commitScene, why) &&
-                  resolve(handle, "rtcNewGeometry", a.newGeometry, why) &&
-                  resolve(handle, "rtcReleaseGeometry", a.releaseGeometry, why) &&
-                  resolve(handle, "rtcSetNewGeometryBuffer", a.setNewGeometryBuffer, why) &&
-                  resolve(handle, "rtcCommitGeometry", a.commitGeometry, why) &&
-                  resolve(handle, "rtcOccluded1", a.occluded1, why) &&
-                  resolve(handle, "rtcIntersect1", a.intersect1, why) &&
-                  resolve(handle, "rtcUpdateGeometryBuffer", a.updateGeometryBuffer, why) &&
-                  resolve(handle, "rtcSetGeometryBuildQuality", a.setGeometryBuildQuality, why);
+  const bool ok =
+      resolve(handle, "rtcNewDevice", a.newDevice, why) && resolve(handle, "rtcReleaseDevice", a.releaseDevice, why) &&
+      resolve(handle, "rtcGetDeviceError", a.getDeviceError, why) &&
+      resolve(handle, "rtcSetDeviceErrorFunction", a.setDeviceErrorFunction, why) &&
+      resolve(handle, "rtcGetDeviceProperty", a.getDeviceProperty, why) && resolve(handle, "rtcNewScene", a.newScene, why) &&
+      resolve(handle, "rtcReleaseScene", a.releaseScene, why) && resolve(handle, "rtcSetSceneFlags", a.setSceneFlags, why) &&
+      resolve(handle, "rtcSetSceneBuildQuality", a.setSceneBuildQuality, why) &&
+      resolve(handle, "rtcAttachGeometry", a.attachGeometry, why) && resolve(handle, "rtcCommitScene", a.commitScene, why) &&
+      resolve(handle, "rtcNewGeometry", a.newGeometry, why) && resolve(handle, "rtcReleaseGeometry", a.releaseGeometry, why) &&
+      resolve(handle, "rtcSetNewGeometryBuffer", a.setNewGeometryBuffer, why) &&
+      resolve(handle, "rtcCommitGeometry", a.commitGeometry, why) && resolve(handle, "rtcOccluded1", a.occluded1, why) &&
+      resolve(handle, "rtcIntersect1", a.intersect1, why) &&
+      resolve(handle, "rtcUpdateGeometryBuffer", a.updateGeometryBuffer, why) &&
+      resolve(handle, "rtcSetGeometryBuildQuality", a.setGeometryBuildQuality, why);
   if (!ok) {
     // The handle stays open on purpose: unloading a library we may have run code from is riskier.
     s.error = "the Embree library '" + a.libraryPath + "' is unusable: " + why;
@@ -130,13 +125,20 @@ const EmbreeApi& embreeApi() {
 
 std::string embreeErrorName(RTCError code) {
   switch (code) {
-    case RTC_ERROR_NONE: return "no error";
-    case RTC_ERROR_UNKNOWN: return "unknown error";
-    case RTC_ERROR_INVALID_ARGUMENT: return "invalid argument";
-    case RTC_ERROR_INVALID_OPERATION: return "invalid operation";
-    case RTC_ERROR_OUT_OF_MEMORY: return "out of memory";
-    case RTC_ERROR_UNSUPPORTED_CPU: return "unsupported CPU";
-    case RTC_ERROR_CANCELLED: return "cancelled";
+    case RTC_ERROR_NONE:
+      return "no error";
+    case RTC_ERROR_UNKNOWN:
+      return "unknown error";
+    case RTC_ERROR_INVALID_ARGUMENT:
+      return "invalid argument";
+    case RTC_ERROR_INVALID_OPERATION:
+      return "invalid operation";
+    case RTC_ERROR_OUT_OF_MEMORY:
+      return "out of memory";
+    case RTC_ERROR_UNSUPPORTED_CPU:
+      return "unsupported CPU";
+    case RTC_ERROR_CANCELLED:
+      return "cancelled";
   }
   return "error " + std::to_string(static_cast<int>(code));
 }

@@ -88,8 +88,8 @@ EmbreeScene::EmbreeScene(const float* positions, std::size_t vertexCount, const 
   // Embree may read 16 bytes at the last vertex: one spare vertex at the end.
   m.vertices = static_cast<float*>(
       api.setNewGeometryBuffer(m.geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), vertexCount + 1));
-  void* ib = api.setNewGeometryBuffer(m.geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(std::uint32_t),
-                                      triangleCount);
+  void* ib =
+      api.setNewGeometryBuffer(m.geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(std::uint32_t), triangleCount);
   m.check("allocating the mesh buffers");
   if (!m.vertices || !ib) throw IoError("Embree could not allocate the mesh buffers");
   std::memcpy(m.vertices, positions, 3 * vertexCount * sizeof(float));
@@ -103,8 +103,7 @@ EmbreeScene::EmbreeScene(const float* positions, std::size_t vertexCount, const 
 
 EmbreeScene::~EmbreeScene() = default;
 
-std::optional<EmbreeScene::Hit> EmbreeScene::firstHit(const float org[3], const float dir[3], float tnear,
-                                                      float tfar) const {
+std::optional<EmbreeScene::Hit> EmbreeScene::firstHit(const float org[3], const float dir[3], float tnear, float tfar) const {
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   RTCRayHit rh;

@@ -12,7 +12,7 @@ namespace Atoll::terrain::detail {
 /// @brief A triangle mesh in an Embree BVH. Ray queries are safe from many threads at once;
 /// moving vertices (vertices() then refit()) is not, and must not overlap queries.
 class EmbreeScene {
-public:
+ public:
   /// @brief Copies `vertexCount` float xyz positions and `triangleCount` index triples.
   /// `movable`: the vertices will move (a refittable BVH).
   /// @throws IoError if Embree cannot be loaded or fails (the message says where).
@@ -37,7 +37,7 @@ public:
   /// @throws IoError if Embree fails.
   void refit();
 
-private:
+ private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

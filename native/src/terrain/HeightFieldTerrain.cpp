@@ -20,8 +20,7 @@ int clampIndex(double v, int lo, int hi) { return static_cast<int>(std::clamp(v,
 void validateHeightGrid(const Grid<float>& grid, const std::string& field) {
   const GridGeometry& g = grid.geometry();
   if (g.nx < 2 || g.ny < 2 || grid.size() != g.count()) {
-    throw InputError(
-        field, "the grid needs at least 2 x 2 samples, got " + std::to_string(g.nx) + " x " + std::to_string(g.ny));
+    throw InputError(field, "the grid needs at least 2 x 2 samples, got " + std::to_string(g.nx) + " x " + std::to_string(g.ny));
   }
   if (!(std::isfinite(g.cellSize.x) && std::isfinite(g.cellSize.y) && g.cellSize.x > 0 && g.cellSize.y > 0)) {
     throw InputError(field + ".geometry.cellSize", "cell size must be positive and finite, got (" + valueText(g.cellSize.x) +
@@ -34,8 +33,8 @@ void validateHeightGrid(const Grid<float>& grid, const std::string& field) {
   for (int j = 0; j < g.ny; ++j) {
     for (int i = 0; i < g.nx; ++i) {
       if (!std::isfinite(grid(i, j))) {
-        throw InputError(field, "value at (" + std::to_string(i) + ", " + std::to_string(j) + ") is " +
-                                    valueText(grid(i, j)) + ", not finite");
+        throw InputError(field, "value at (" + std::to_string(i) + ", " + std::to_string(j) + ") is " + valueText(grid(i, j)) +
+                                    ", not finite");
       }
     }
   }
@@ -43,8 +42,8 @@ void validateHeightGrid(const Grid<float>& grid, const std::string& field) {
 
 void validateChange(const Vec3& center, double radius, double volume) {
   if (!(std::isfinite(center.x) && std::isfinite(center.y) && std::isfinite(center.z))) {
-    throw InputError(
-        "center", "centre must be finite, got (" + valueText(center.x) + ", " + valueText(center.y) + ", " + valueText(center.z) + ")");
+    throw InputError("center", "centre must be finite, got (" + valueText(center.x) + ", " + valueText(center.y) + ", " +
+                                   valueText(center.z) + ")");
   }
   if (!(std::isfinite(radius) && radius > 0.0)) {
     throw InputError("radius", "radius must be positive and finite, got " + valueText(radius));
@@ -174,8 +173,7 @@ bool HeightSurface::kernel(const Vec3& center, double radius, std::vector<Kernel
 // ---------------------------------------------------------------------------------------------
 // HeightFieldTerrain
 
-HeightFieldTerrain::HeightFieldTerrain(Grid<float> height, std::optional<double> floorHeight,
-                                       std::optional<double> headroom) {
+HeightFieldTerrain::HeightFieldTerrain(Grid<float> height, std::optional<double> floorHeight, std::optional<double> headroom) {
   validateHeightGrid(height, "height");
   float lowest = std::numeric_limits<float>::infinity();
   for (float h : height.values()) lowest = std::min(lowest, h);

@@ -109,9 +109,12 @@ struct CombineNode final : Sdf::Node {
   double eval(const Vec3& p) const override {
     const double fa = a->eval(p), fb = b->eval(p);
     switch (op) {
-      case Combine::Union: return std::min(fa, fb);
-      case Combine::Intersection: return std::max(fa, fb);
-      case Combine::Difference: return std::max(fa, -fb);
+      case Combine::Union:
+        return std::min(fa, fb);
+      case Combine::Intersection:
+        return std::max(fa, fb);
+      case Combine::Difference:
+        return std::max(fa, -fb);
     }
     return fa;
   }
@@ -173,9 +176,7 @@ Sdf Sdf::differenceOf(const Sdf& a, const Sdf& b) {
   return Sdf(std::make_shared<CombineNode>(a.node_, b.node_, Combine::Difference));
 }
 
-double Sdf::operator()(const Vec3& p) const {
-  return node_ ? node_->eval(p) : std::numeric_limits<double>::infinity();
-}
+double Sdf::operator()(const Vec3& p) const { return node_ ? node_->eval(p) : std::numeric_limits<double>::infinity(); }
 
 double Sdf::lipschitz() const { return node_ ? node_->lipschitz() : 1.0; }
 
@@ -214,7 +215,8 @@ ImplicitTerrain::ImplicitTerrain(Sdf base, const Box3& bounds, ImplicitTerrainOp
   if (options_.surfaceTolerance == 0.0) options_.surfaceTolerance = 1e-9 * diagonal;
   if (options_.gradientStep == 0.0) options_.gradientStep = 1e-5 * diagonal;
   if (options_.maxStep < options_.minStep)
-    throw InputError("implicitTerrain.maxStep", "must be >= minStep (" + str(options_.minStep) + "), got " + str(options_.maxStep));
+    throw InputError("implicitTerrain.maxStep",
+                     "must be >= minStep (" + str(options_.minStep) + "), got " + str(options_.maxStep));
   baseLipschitz_ = base_.lipschitz();
 
   // Base volume: cell-centred samples, nearly cubic cells, volumeResolution along the longest side.
@@ -335,8 +337,10 @@ ImplicitTerrain::Probe ImplicitTerrain::probe(const Vec3& p, const Vec3& dir, do
   const std::int64_t ci[3] = {cellCoordinate(p.x, o.x), cellCoordinate(p.y, o.y), cellCoordinate(p.z, o.z)};
   for (int axis = 0; axis < 3; ++axis) {
     const double lo = o[axis] + double(ci[axis]) * cellSize_;
-    if (dir[axis] > 0.0) reach = std::min(reach, std::max(lo + cellSize_ - p[axis], 0.0) / dir[axis]);
-    else if (dir[axis] < 0.0) reach = std::min(reach, std::max(p[axis] - lo, 0.0) / -dir[axis]);
+    if (dir[axis] > 0.0)
+      reach = std::min(reach, std::max(lo + cellSize_ - p[axis], 0.0) / dir[axis]);
+    else if (dir[axis] < 0.0)
+      reach = std::min(reach, std::max(p[axis] - lo, 0.0) / -dir[axis]);
   }
   const auto it = cells_.find(cellKey(ci[0], ci[1], ci[2]));
   if (it == cells_.end()) return {f, std::min(f / baseLipschitz_, reach)};
@@ -428,8 +432,7 @@ std::optional<GroundHit> ImplicitTerrain::intersect(const Vec3& a, const Vec3& b
 
 Vec3 ImplicitTerrain::normal(const Vec3& p) const {
   const double e = options_.gradientStep;
-  const Vec3 g(value(p + Vec3(e, 0, 0)) - value(p - Vec3(e, 0, 0)),
-               value(p + Vec3(0, e, 0)) - value(p - Vec3(0, e, 0)),
+  const Vec3 g(value(p + Vec3(e, 0, 0)) - value(p - Vec3(e, 0, 0)), value(p + Vec3(0, e, 0)) - value(p - Vec3(0, e, 0)),
                value(p + Vec3(0, 0, e)) - value(p - Vec3(0, 0, e)));
   const double n = glm::length(g);
   if (!(n > 0.0) || !std::isfinite(n)) return Vec3(0.0, 0.0, 1.0);
@@ -443,7 +446,7 @@ namespace {
 void checkGeometry(const Grid3Geometry& g) {
   if (g.nx < 1 || g.ny < 1 || g.nz < 1)
     throw InputError("implicitTerrain.sample.geometry", "sizes must be >= 1, got " + std::to_string(g.nx) + " x " +
-                                                          std::to_string(g.ny) + " x " + std::to_string(g.nz));
+                                                            std::to_string(g.ny) + " x " + std::to_string(g.nz));
   if (!(g.voxelSize > 0.0) || !std::isfinite(g.voxelSize))
     throw InputError("implicitTerrain.sample.voxelSize", "must be positive and finite, got " + str(g.voxelSize));
   if (!finite(g.origin)) throw InputError("implicitTerrain.sample.origin", "must be finite");

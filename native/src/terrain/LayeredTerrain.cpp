@@ -19,9 +19,8 @@ bool sameGeometry(const GridGeometry& a, const GridGeometry& b) {
 
 }  // namespace
 
-LayeredTerrain::LayeredTerrain(Grid<float> baseHeight, std::vector<Material> materials,
-                               const std::vector<LayerGrid>& layers, int sedimentMaterial,
-                               std::optional<double> headroom)
+LayeredTerrain::LayeredTerrain(Grid<float> baseHeight, std::vector<Material> materials, const std::vector<LayerGrid>& layers,
+                               int sedimentMaterial, std::optional<double> headroom)
     : base_(std::move(baseHeight)), materials_(std::move(materials)), sediment_(sedimentMaterial) {
   validateHeightGrid(base_, "baseHeight");
   if (materials_.empty()) throw InputError("materials", "at least one material is needed");
@@ -51,8 +50,8 @@ LayeredTerrain::LayeredTerrain(Grid<float> baseHeight, std::vector<Material> mat
       for (int i = 0; i < g.nx; ++i) {
         const float t = layers[l].thickness(i, j);
         if (!(std::isfinite(t) && t >= 0.0f)) {
-          throw InputError(field + ".thickness", "thickness at (" + std::to_string(i) + ", " + std::to_string(j) +
-                                                     ") is " + std::to_string(t) + ", not finite and >= 0");
+          throw InputError(field + ".thickness", "thickness at (" + std::to_string(i) + ", " + std::to_string(j) + ") is " +
+                                                     std::to_string(t) + ", not finite and >= 0");
         }
       }
     }

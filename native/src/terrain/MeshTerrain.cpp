@@ -16,9 +16,9 @@
 namespace Atoll::terrain {
 namespace {
 
-constexpr double kMaxStepPerEdge = 0.25;     // a vertex moves at most this share of its shortest edge per change
+constexpr double kMaxStepPerEdge = 0.25;  // a vertex moves at most this share of its shortest edge per change
 constexpr std::size_t kMaxBuckets = 1u << 21;
-constexpr int kFoldRetries = 4;              // halvings of a change that would turn a triangle over
+constexpr int kFoldRetries = 4;  // halvings of a change that would turn a triangle over
 
 std::uint64_t edgeKey(std::uint32_t a, std::uint32_t b) { return (std::uint64_t(a) << 32) | b; }
 
@@ -53,8 +53,8 @@ Box3 finiteBounds(const std::vector<float>& pos) {
 void checkIndices(const std::vector<std::uint32_t>& triangles, std::size_t nv) {
   for (std::size_t k = 0; k < triangles.size(); ++k)
     if (triangles[k] >= nv)
-      throw InputError("mesh.triangles", "triangle " + std::to_string(k / 3) + " uses vertex " +
-                                             std::to_string(triangles[k]) + " of " + std::to_string(nv));
+      throw InputError("mesh.triangles", "triangle " + std::to_string(k / 3) + " uses vertex " + std::to_string(triangles[k]) +
+                                             " of " + std::to_string(nv));
 }
 
 // Orientation and manifoldness: a directed edge belongs to one triangle at most. Returns whether
@@ -74,8 +74,9 @@ bool checkEdges(const std::vector<std::uint32_t>& triangles) {
                                                "disagree on which side is outside (recalculate the normals)");
     }
   }
-  return std::all_of(edges.begin(), edges.end(),
-                     [&](const auto& e) { return edges.count(edgeKey(std::uint32_t(e.first & 0xFFFFFFFFu), std::uint32_t(e.first >> 32))) != 0; });
+  return std::all_of(edges.begin(), edges.end(), [&](const auto& e) {
+    return edges.count(edgeKey(std::uint32_t(e.first & 0xFFFFFFFFu), std::uint32_t(e.first >> 32))) != 0;
+  });
 }
 
 }  // namespace
@@ -326,8 +327,8 @@ void MeshTerrain::gatherFootprint(const Vec3& c, double radius, std::vector<deta
   const Vec3 lo = (c - Vec3(reach) - bucketOrigin_) / bucketSize_, hi = (c + Vec3(reach) - bucketOrigin_) / bucketSize_;
   auto range = [](double v, int n) { return std::clamp(static_cast<int>(std::floor(std::clamp(v, -1.0, double(n)))), 0, n - 1); };
   if (hi.x < 0 || hi.y < 0 || hi.z < 0 || lo.x >= bucketsX_ || lo.y >= bucketsY_ || lo.z >= bucketsZ_) return;
-  const int i0 = range(lo.x, bucketsX_), i1 = range(hi.x, bucketsX_), j0 = range(lo.y, bucketsY_),
-            j1 = range(hi.y, bucketsY_), k0 = range(lo.z, bucketsZ_), k1 = range(hi.z, bucketsZ_);
+  const int i0 = range(lo.x, bucketsX_), i1 = range(hi.x, bucketsX_), j0 = range(lo.y, bucketsY_), j1 = range(hi.y, bucketsY_),
+            k0 = range(lo.z, bucketsZ_), k1 = range(hi.z, bucketsZ_);
   for (int k = k0; k <= k1; ++k)
     for (int j = j0; j <= j1; ++j)
       for (int i = i0; i <= i1; ++i) {
@@ -339,7 +340,8 @@ void MeshTerrain::gatherFootprint(const Vec3& c, double radius, std::vector<deta
           Vec3 n(0.0);  // the sum of its triangles' area vectors
           for (std::uint32_t s = vertexTriangleStart_[v]; s < vertexTriangleStart_[v + 1]; ++s) {
             const std::uint32_t t = vertexTriangles_[s];
-            const Vec3 a = positions_[triangles_[3 * t]], b = positions_[triangles_[3 * t + 1]], e = positions_[triangles_[3 * t + 2]];
+            const Vec3 a = positions_[triangles_[3 * t]], b = positions_[triangles_[3 * t + 1]],
+                       e = positions_[triangles_[3 * t + 2]];
             n += 0.5 * glm::cross(b - a, e - a);
             touched.push_back(t);
           }

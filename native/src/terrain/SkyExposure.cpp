@@ -52,16 +52,15 @@ std::vector<Dir> baseDirections(int n, uint64_t seed) {
 
 void validate(const Grid<float>& height, int raysPerSample) {
   if (raysPerSample < 1 || raysPerSample > kMaxRays) {
-    throw InputError("raysPerSample", "must be in [1, " + std::to_string(kMaxRays) + "], got " +
-                                          std::to_string(raysPerSample));
+    throw InputError("raysPerSample", "must be in [1, " + std::to_string(kMaxRays) + "], got " + std::to_string(raysPerSample));
   }
   const GridGeometry& g = height.geometry();
   if (g.nx <= 0 || g.ny <= 0 || height.size() != g.count()) {
     throw InputError("height", "height grid is empty (" + std::to_string(g.nx) + " x " + std::to_string(g.ny) + ")");
   }
   if (!(std::isfinite(g.cellSize.x) && std::isfinite(g.cellSize.y) && g.cellSize.x > 0 && g.cellSize.y > 0)) {
-    throw InputError("height.cellSize", "cell size must be positive and finite, got (" +
-                                            std::to_string(g.cellSize.x) + ", " + std::to_string(g.cellSize.y) + ")");
+    throw InputError("height.cellSize", "cell size must be positive and finite, got (" + std::to_string(g.cellSize.x) + ", " +
+                                            std::to_string(g.cellSize.y) + ")");
   }
   for (int j = 0; j < g.ny; ++j) {
     for (int i = 0; i < g.nx; ++i) {
@@ -93,8 +92,8 @@ Grid<float> skyExposure(const Grid<float>& height, int raysPerSample, uint64_t s
   const double extent = std::max({(g.nx - 1) * g.cellSize.x, (g.ny - 1) * g.cellSize.y, double(*maxIt) - zRef});
   const double eps = 1e-3 * std::min(g.cellSize.x, g.cellSize.y) + 1e-6 * extent;
 
-  const detail::EmbreeScene scene(tri.positions.data(), tri.positions.size() / 3, tri.triangles.data(),
-                                  tri.triangles.size() / 3, false);
+  const detail::EmbreeScene scene(tri.positions.data(), tri.positions.size() / 3, tri.triangles.data(), tri.triangles.size() / 3,
+                                  false);
   const std::vector<Dir> dirs = baseDirections(raysPerSample, seed);
   const uint64_t seedHash = splitmix64(seed);
   const int nx = g.nx;

@@ -16,10 +16,10 @@ bool sameGeometry(const Grid3Geometry& a, const Grid3Geometry& b) {
   return a.nx == b.nx && a.ny == b.ny && a.nz == b.nz && a.origin == b.origin && a.voxelSize == b.voxelSize;
 }
 
-constexpr int kSnap = 4;                           // the centre snaps to 1 / kSnap voxel
-constexpr int kOffsets = kSnap * kSnap * kSnap;    // stencils per radius
-constexpr int kCachedRadii = 8;                    // radii cached per lattice
-constexpr double kMaxCachedVoxels = 60000.0;       // larger balls are built per call
+constexpr int kSnap = 4;                         // the centre snaps to 1 / kSnap voxel
+constexpr int kOffsets = kSnap * kSnap * kSnap;  // stencils per radius
+constexpr int kCachedRadii = 8;                  // radii cached per lattice
+constexpr double kMaxCachedVoxels = 60000.0;     // larger balls are built per call
 
 }  // namespace
 
@@ -64,7 +64,7 @@ BallStencil makeBallStencil(double radiusVoxels, const Vec3& offset, const int* 
 
 /// The stencils of up to kCachedRadii radii, published lock-free once built.
 class BallStencilCache {
-public:
+ public:
   const BallStencil* find(double radiusVoxels, int offset) {
     for (const auto& slot : slots_) {
       const Entry* e = slot.load(std::memory_order_acquire);
@@ -88,11 +88,9 @@ public:
     return &owned_[n]->stencils[std::size_t(offset)];
   }
 
-  static Vec3 offsetOf(int q) {
-    return Vec3(q % kSnap, (q / kSnap) % kSnap, q / (kSnap * kSnap)) / double(kSnap);
-  }
+  static Vec3 offsetOf(int q) { return Vec3(q % kSnap, (q / kSnap) % kSnap, q / (kSnap * kSnap)) / double(kSnap); }
 
-private:
+ private:
   struct Entry {
     double radius = 0.0;
     std::array<BallStencil, kOffsets> stencils;
@@ -108,8 +106,7 @@ void validateVoxelGeometry(const Grid3Geometry& g, std::size_t valueCount, const
                                 std::to_string(g.nz) + " voxels)");
   }
   if (valueCount != g.count()) {
-    throw InputError(field,
-                     "holds " + std::to_string(valueCount) + " values for " + std::to_string(g.count()) + " voxels");
+    throw InputError(field, "holds " + std::to_string(valueCount) + " values for " + std::to_string(g.count()) + " voxels");
   }
   if (!(std::isfinite(g.voxelSize) && g.voxelSize > 0.0)) {
     throw InputError(field + ".geometry.voxelSize", "voxel size must be positive and finite, got " + valueText(g.voxelSize));
@@ -122,8 +119,8 @@ void validateVoxelGeometry(const Grid3Geometry& g, std::size_t valueCount, const
 
 void validateVoxelHardness(const Grid3<float>& hardness, const Grid3Geometry& g, const std::string& field) {
   if (!sameGeometry(hardness.geometry(), g) || hardness.size() != g.count()) {
-    throw InputError(field, "hardness grid must have the geometry of the terrain grid (" + std::to_string(g.nx) +
-                                " x " + std::to_string(g.ny) + " x " + std::to_string(g.nz) + ")");
+    throw InputError(field, "hardness grid must have the geometry of the terrain grid (" + std::to_string(g.nx) + " x " +
+                                std::to_string(g.ny) + " x " + std::to_string(g.nz) + ")");
   }
   const Grid3Geometry& h = hardness.geometry();
   for (int k = 0; k < h.nz; ++k) {
@@ -176,8 +173,6 @@ bool VoxelLattice::clip(const Vec3& a, const Vec3& d, double& t0, double& t1) co
   }
   return t0 <= t1;
 }
-
-
 
 VoxelBall VoxelLattice::ball(const Vec3& center, double radius) const {
   VoxelBall b;

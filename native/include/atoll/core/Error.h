@@ -9,7 +9,7 @@ namespace Atoll {
 
 /// @brief An input is malformed or out of range; maps to Python's ValueError.
 class InputError : public std::invalid_argument {
-public:
+ public:
   /// @param field dotted path of the bad input (e.g. "island.rings[2]").
   InputError(std::string field, const std::string& what)
       : std::invalid_argument(field + ": " + what), field_(std::move(field)), detail_(what) {}
@@ -18,7 +18,7 @@ public:
   /// @brief What is wrong with it (the message without the field).
   const std::string& detail() const noexcept { return detail_; }
 
-private:
+ private:
   std::string field_;
   std::string detail_;
 };
@@ -37,13 +37,13 @@ auto within(const std::string& prefix, F&& f) -> decltype(f()) {
 
 /// @brief A file could not be read or written; maps to Python's OSError.
 class IoError : public std::runtime_error {
-public:
+ public:
   using std::runtime_error::runtime_error;
 };
 
 /// @brief A long job was cancelled through its CancelToken.
 class Cancelled : public std::runtime_error {
-public:
+ public:
   Cancelled() : std::runtime_error("cancelled") {}
 };
 

@@ -11,10 +11,10 @@ namespace Atoll {
 /// @brief Where the samples of a 2D grid lie in the world.
 /// Sample (i, j) sits at origin + (i * cellSize.x, j * cellSize.y); i runs along X, j along Y.
 struct GridGeometry {
-  int nx = 0;          ///< samples along X
-  int ny = 0;          ///< samples along Y
-  Vec2 origin;         ///< world position of sample (0, 0) [m]
-  Vec2 cellSize{1, 1}; ///< spacing between samples [m]
+  int nx = 0;           ///< samples along X
+  int ny = 0;           ///< samples along Y
+  Vec2 origin;          ///< world position of sample (0, 0) [m]
+  Vec2 cellSize{1, 1};  ///< spacing between samples [m]
 
   /// @brief World position of sample (i, j) [m].
   Vec2 position(int i, int j) const { return {origin.x + i * cellSize.x, origin.y + j * cellSize.y}; }
@@ -25,7 +25,7 @@ struct GridGeometry {
 /// @brief A dense row-major 2D array: value (i, j) is at index j * nx + i.
 template <class T>
 class Grid {
-public:
+ public:
   Grid() = default;
   explicit Grid(const GridGeometry& g, T fill = T{}) : geometry_(g), values_(g.count(), fill) {}
 
@@ -40,7 +40,7 @@ public:
   std::vector<T>& values() { return values_; }
   const std::vector<T>& values() const { return values_; }
 
-private:
+ private:
   std::size_t index(int i, int j) const {
     return static_cast<std::size_t>(j) * static_cast<std::size_t>(geometry_.nx) + static_cast<std::size_t>(i);
   }

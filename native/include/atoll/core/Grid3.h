@@ -25,7 +25,7 @@ struct Grid3Geometry {
 /// @brief Dense 3D array; value (i, j, k) at index (k * ny + j) * nx + i.
 template <class T>
 class Grid3 {
-public:
+ public:
   Grid3() = default;
   explicit Grid3(const Grid3Geometry& g, T fill = T{}) : geometry_(g), values_(g.count(), fill) {}
   const Grid3Geometry& geometry() const { return geometry_; }
@@ -37,7 +37,7 @@ public:
   std::vector<T>& values() { return values_; }
   const std::vector<T>& values() const { return values_; }
 
-private:
+ private:
   Grid3Geometry geometry_;
   std::vector<T> values_;
 };

@@ -10,15 +10,15 @@ namespace Atoll {
 
 /// @brief Where a segment first enters the ground.
 struct GroundHit {
-  Vec3 point;     ///< first point of the segment inside (or on) the ground [m]
-  Vec3 normal;    ///< unit outward normal of the ground there
-  double t = 0;   ///< fraction of the segment travelled, in [0, 1]
+  Vec3 point;    ///< first point of the segment inside (or on) the ground [m]
+  Vec3 normal;   ///< unit outward normal of the ground there
+  double t = 0;  ///< fraction of the segment travelled, in [0, 1]
 };
 
 /// @brief A read-only view of the ground. Implementations must be safe to query from many
 /// threads at once while nobody changes them.
 class GroundQuery {
-public:
+ public:
   virtual ~GroundQuery() = default;
 
   /// @brief The region where the terrain is defined; particles leaving it are lost [m].

@@ -14,8 +14,8 @@ inline double valueNoise(double x, double y, std::uint64_t seed) {
   const double fx = std::floor(x), fy = std::floor(y);
   const auto ix = static_cast<std::int64_t>(fx), iy = static_cast<std::int64_t>(fy);
   auto lattice = [&](std::int64_t i, std::int64_t j) {
-    const std::uint64_t h = mix64(seed ^ mix64(static_cast<std::uint64_t>(i) * 0x9E3779B97F4A7C15ULL ^
-                                               mix64(static_cast<std::uint64_t>(j))));
+    const std::uint64_t h =
+        mix64(seed ^ mix64(static_cast<std::uint64_t>(i) * 0x9E3779B97F4A7C15ULL ^ mix64(static_cast<std::uint64_t>(j))));
     return static_cast<double>(h >> 11) * 0x1.0p-52 - 1.0;
   };
   auto fade = [](double t) { return t * t * t * (t * (t * 6.0 - 15.0) + 10.0); };

@@ -7,7 +7,7 @@ namespace Atoll {
 
 /// @brief y(x) through knots (x_k, y_k) with strictly increasing x_k; constant outside [x_0, x_n].
 class PiecewiseLinear {
-public:
+ public:
   PiecewiseLinear() = default;
   /// @brief Knots must be non-empty with strictly increasing x (checked by the caller's validation).
   PiecewiseLinear(std::vector<double> xs, std::vector<double> ys);
@@ -18,7 +18,7 @@ public:
   const std::vector<double>& ys() const { return ys_; }
   bool empty() const { return xs_.empty(); }
 
-private:
+ private:
   std::vector<double> xs_;
   std::vector<double> ys_;
 };

@@ -10,7 +10,7 @@ namespace Atoll {
 
 /// @brief Shared between a job and its caller: the caller may cancel, the job reports progress.
 class JobControl {
-public:
+ public:
   /// @brief Ask the job to stop at its next check.
   void cancel() { cancelled_.store(true); }
   bool cancelled() const { return cancelled_.load(); }
@@ -22,7 +22,7 @@ public:
     if (cancelled_.load()) throw Cancelled();
   }
 
-private:
+ private:
   std::atomic<bool> cancelled_{false};
   std::atomic<double> progress_{0.0};
 };

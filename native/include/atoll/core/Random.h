@@ -16,7 +16,7 @@ constexpr std::uint64_t mix64(std::uint64_t x) {
 
 /// @brief A random stream identified by (seed, a, b); draws are numbered by an internal counter.
 class RandomStream {
-public:
+ public:
   constexpr RandomStream(std::uint64_t seed, std::uint64_t a, std::uint64_t b = 0)
       : key_(mix64(seed ^ mix64(a ^ mix64(b + 0x632be59bd9b4e019ULL)))) {}
   /// @brief Next 64 random bits.
@@ -26,7 +26,7 @@ public:
   /// @brief Uniform double in [lo, hi).
   constexpr double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
 
-private:
+ private:
   std::uint64_t key_;
   std::uint64_t counter_ = 0;
 };

@@ -4,8 +4,8 @@
 /// the surface, along a stroke. Emitters are pure functions of (seed, iteration, index).
 #include <cstdint>
 
-#include "atoll/core/Vec3.h"
 #include "atoll/core/GroundQuery.h"
+#include "atoll/core/Vec3.h"
 
 namespace Atoll::erosion {
 
@@ -18,7 +18,7 @@ struct Emission {
 /// @brief Produces the start of particle `index` of `iteration`. Must be deterministic in its
 /// arguments and safe to call from many threads (draw with RandomStream(seed, iteration, index)).
 class Emitter {
-public:
+ public:
   virtual ~Emitter() = default;
   virtual Emission emit(const GroundQuery& terrain, std::uint64_t seed, int iteration, int index) const = 0;
 };

@@ -42,12 +42,12 @@ struct RainEmitterParams {
 
 /// @brief Rain: drops released at `altitude` uniformly over `area` (or as the mask says).
 class RainEmitter final : public Emitter {
-public:
+ public:
   /// @throws InputError naming the field for a bad area, altitude, velocity, mask or maxTries.
   explicit RainEmitter(RainEmitterParams params);
   Emission emit(const GroundQuery& terrain, std::uint64_t seed, int iteration, int index) const override;
 
-private:
+ private:
   RainEmitterParams params_;
   std::vector<double> cdf_;  // cumulative weights of the mask cells (empty: uniform)
 };
@@ -63,27 +63,27 @@ struct SourceEmitterParams {
 
 /// @brief A river source: a point with a small jitter and an initial velocity.
 class SourceEmitter final : public Emitter {
-public:
+ public:
   /// @throws InputError naming the field for a non-finite value, a negative radius or bad maxTries.
   explicit SourceEmitter(SourceEmitterParams params);
   Emission emit(const GroundQuery& terrain, std::uint64_t seed, int iteration, int index) const override;
 
-private:
+ private:
   SourceEmitterParams params_;
 };
 
 // ---------------------------------------------------------------------------------------------
 /// @brief Parameters of CoastEmitter.
 struct CoastEmitterParams {
-  std::optional<AreaXY> area;   ///< where to look for water [m]; unset: the terrain's bounds
-  double waterLevel = 0.0;      ///< L [m]
-  double band = 10.0;           ///< emissions lie closer than this to the shore, horizontally [m], > 0
-  double depth = 2.0;           ///< emissions lie between L - depth and L [m], > 0
-  double speed = 1.0;           ///< initial speed towards the shore [m/s], >= 0
-  std::optional<Vec3> velocity; ///< if set, the initial velocity of every emission instead [m/s]
-  int probeDirections = 16;     ///< horizontal directions probed for the shore [1], >= 4
-  int probeSteps = 16;          ///< probes along each direction, band / probeSteps apart [1], >= 1
-  int maxTries = 256;           ///< draws before giving up [1], >= 1
+  std::optional<AreaXY> area;    ///< where to look for water [m]; unset: the terrain's bounds
+  double waterLevel = 0.0;       ///< L [m]
+  double band = 10.0;            ///< emissions lie closer than this to the shore, horizontally [m], > 0
+  double depth = 2.0;            ///< emissions lie between L - depth and L [m], > 0
+  double speed = 1.0;            ///< initial speed towards the shore [m/s], >= 0
+  std::optional<Vec3> velocity;  ///< if set, the initial velocity of every emission instead [m/s]
+  int probeDirections = 16;      ///< horizontal directions probed for the shore [1], >= 4
+  int probeSteps = 16;           ///< probes along each direction, band / probeSteps apart [1], >= 1
+  int maxTries = 256;            ///< draws before giving up [1], >= 1
 };
 
 /// @brief Waves (§5.6.2): particles in the water (below the water level, outside the ground)
@@ -95,13 +95,13 @@ struct CoastEmitterParams {
 /// therefore always truly within the band; features narrower than the probe spacing may be
 /// missed.
 class CoastEmitter final : public Emitter {
-public:
+ public:
   /// @throws InputError naming the field for a bad area, non-finite level, non-positive band or
   /// depth, negative speed, non-finite velocity or bad probe counts.
   explicit CoastEmitter(CoastEmitterParams params);
   Emission emit(const GroundQuery& terrain, std::uint64_t seed, int iteration, int index) const override;
 
-private:
+ private:
   CoastEmitterParams params_;
 };
 
@@ -120,12 +120,12 @@ struct SurfaceEmitterParams {
 /// places the particle at hit + normal * offset (redrawn if that is inside the ground or outside
 /// the bounds, or if the column holds no ground).
 class SurfaceEmitter final : public Emitter {
-public:
+ public:
   /// @throws InputError naming the field for a bad area, offset, velocity or maxTries.
   explicit SurfaceEmitter(SurfaceEmitterParams params);
   Emission emit(const GroundQuery& terrain, std::uint64_t seed, int iteration, int index) const override;
 
-private:
+ private:
   SurfaceEmitterParams params_;
 };
 
@@ -141,7 +141,7 @@ struct StrokeEmitterParams {
 
 /// @brief Particles along a 3D polyline (straight segments), uniform in arc length.
 class StrokeEmitter final : public Emitter {
-public:
+ public:
   /// @throws InputError naming the field for too few points, non-finite values, a negative
   /// radius or bad maxTries.
   explicit StrokeEmitter(StrokeEmitterParams params);
@@ -149,7 +149,7 @@ public:
   /// @brief Length of the polyline [m].
   double length() const { return arc_.back(); }
 
-private:
+ private:
   StrokeEmitterParams params_;
   std::vector<double> arc_;  // arc length at each point
 };

@@ -19,16 +19,16 @@ using flow::FlowField;  // the flow layer (flow/) owns velocity fields; erosion 
 
 /// @brief The mass balance and statistics of a run. Volumes in m^3.
 struct ErosionReport {
-  double detached = 0.0;      ///< total volume picked up by particles
-  double deposited = 0.0;     ///< total volume laid down by particles
-  double suspended = 0.0;     ///< still carried by retired particles (max steps, or dissolved: depositOnSettle false)
-  double lost = 0.0;          ///< carried out of the terrain's bounds
-  double notApplied = 0.0;    ///< requested changes the terrain could not make (no matter / no room)
-  double volumeBefore = 0.0;  ///< terrain matter volume before the run
-  double volumeAfter = 0.0;   ///< terrain matter volume after the run
-  std::uint64_t particles = 0;      ///< particles emitted
-  std::uint64_t steps = 0;          ///< integration steps of all particles
-  std::uint64_t contacts = 0;       ///< ground contacts
+  double detached = 0.0;               ///< total volume picked up by particles
+  double deposited = 0.0;              ///< total volume laid down by particles
+  double suspended = 0.0;              ///< still carried by retired particles (max steps, or dissolved: depositOnSettle false)
+  double lost = 0.0;                   ///< carried out of the terrain's bounds
+  double notApplied = 0.0;             ///< requested changes the terrain could not make (no matter / no room)
+  double volumeBefore = 0.0;           ///< terrain matter volume before the run
+  double volumeAfter = 0.0;            ///< terrain matter volume after the run
+  std::uint64_t particles = 0;         ///< particles emitted
+  std::uint64_t steps = 0;             ///< integration steps of all particles
+  std::uint64_t contacts = 0;          ///< ground contacts
   std::uint64_t skippedEmissions = 0;  ///< emissions the emitter could not place
   std::vector<std::vector<Vec3>> trajectories;  ///< recorded particle paths (ErosionParams::recordTrajectories)
 

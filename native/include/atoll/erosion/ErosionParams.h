@@ -39,17 +39,17 @@ struct ErosionParams {
   ParticleParams particle;
   Medium air = Atoll::erosion::air();
   Medium water = Atoll::erosion::water();
-  double waterLevel = 0.0;         ///< L: water below, air above [m]
-  double gravity = 9.81;           ///< |g| [m/s^2], pointing to -Z
-  int particlesPerIteration = 100; ///< #P (Table 5.1)
-  int iterations = 10;             ///< #N (Table 5.1)
-  double timeStep = 0.05;          ///< Verlet step [s]
-  int maxSteps = 2000;             ///< steps before a particle is retired (its load stays in suspension)
-  int maxBounces = 200;            ///< ground contacts before a particle settles
-  double restSpeed = 1e-3;         ///< a particle slower than this on the ground settles [m/s]
-  bool depositOnSettle = true;     ///< a settling particle lays down its load; false: it keeps it (dissolved matter, corrosion)
-  std::uint64_t seed = 0;          ///< seed of every random draw (counter-based, per particle)
-  int recordTrajectories = 0;      ///< record the paths of this many particles of each iteration
+  double waterLevel = 0.0;          ///< L: water below, air above [m]
+  double gravity = 9.81;            ///< |g| [m/s^2], pointing to -Z
+  int particlesPerIteration = 100;  ///< #P (Table 5.1)
+  int iterations = 10;              ///< #N (Table 5.1)
+  double timeStep = 0.05;           ///< Verlet step [s]
+  int maxSteps = 2000;              ///< steps before a particle is retired (its load stays in suspension)
+  int maxBounces = 200;             ///< ground contacts before a particle settles
+  double restSpeed = 1e-3;          ///< a particle slower than this on the ground settles [m/s]
+  bool depositOnSettle = true;      ///< a settling particle lays down its load; false: it keeps it (dissolved matter, corrosion)
+  std::uint64_t seed = 0;           ///< seed of every random draw (counter-based, per particle)
+  int recordTrajectories = 0;       ///< record the paths of this many particles of each iteration
 };
 
 }  // namespace Atoll::erosion

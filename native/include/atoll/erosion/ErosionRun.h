@@ -23,14 +23,14 @@ namespace Atoll::erosion {
 /// @brief What an erosion run produced. Height-based runs fill the 2D grids, volumetric ones
 /// (density or binary voxels, implicit) the 3D grids; every run fills `mesh`.
 struct ErosionOutcome {
-  std::string preset;          ///< preset name
-  std::string representation;  ///< height_field, layered, density_voxels, binary_voxels, implicit, mesh
-  bool conservesMatter = true; ///< false for presets that simulate corrosion on purpose
+  std::string preset;           ///< preset name
+  std::string representation;   ///< height_field, layered, density_voxels, binary_voxels, implicit, mesh
+  bool conservesMatter = true;  ///< false for presets that simulate corrosion on purpose
   ErosionReport report;
-  std::optional<Grid<float>> height;        ///< final heights [m]
-  std::optional<Grid<float>> erosion;       ///< height removed per sample [m]
-  std::optional<Grid<float>> deposition;    ///< height added per sample [m]
-  std::optional<Grid3<float>> density;      ///< final density per voxel [0, 1]
+  std::optional<Grid<float>> height;            ///< final heights [m]
+  std::optional<Grid<float>> erosion;           ///< height removed per sample [m]
+  std::optional<Grid<float>> deposition;        ///< height added per sample [m]
+  std::optional<Grid3<float>> density;          ///< final density per voxel [0, 1]
   std::optional<Grid3<float>> voxelErosion;     ///< density removed per voxel [0, 1]
   std::optional<Grid3<float>> voxelDeposition;  ///< density added per voxel [0, 1]
   /// @brief The material per voxel, as its hardness (1 = reference rock, larger = harder), when
@@ -39,8 +39,8 @@ struct ErosionOutcome {
   TriangleMesh mesh;  ///< the final ground surface (height field grid, iso-surface of the density, or the eroded mesh)
   std::vector<float> vertexErosion;     ///< mesh representation: how far each vertex moved in [m]
   std::vector<float> vertexDeposition;  ///< mesh representation: how far each vertex moved out [m]
-  std::string sceneJson;    ///< the resolved erosion section: preset with overrides applied
-  int flowRefreshes = 0;    ///< flow fields rebuilt during the run ("refresh_every")
+  std::string sceneJson;                ///< the resolved erosion section: preset with overrides applied
+  int flowRefreshes = 0;                ///< flow fields rebuilt during the run ("refresh_every")
 };
 
 /// @brief The flow of one medium (air or water) through a run.

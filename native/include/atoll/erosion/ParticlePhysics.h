@@ -30,8 +30,8 @@ inline double hinderedSettling(double load, double capacity, double exponent = 5
 
 /// @brief Stokes' settling velocity along Z (eq. 5.9): w_s = 2/9 g r^2 (rho_p - rho_f) / mu f(C),
 /// negative (downwards) for grains denser than the fluid [m/s].
-inline double settlingVelocity(double gravity, double grainRadius, double particleDensity, double fluidDensity,
-                               double viscosity, double hindrance) {
+inline double settlingVelocity(double gravity, double grainRadius, double particleDensity, double fluidDensity, double viscosity,
+                               double hindrance) {
   return -2.0 / 9.0 * gravity * grainRadius * grainRadius * (particleDensity - fluidDensity) / viscosity * hindrance;
 }
 

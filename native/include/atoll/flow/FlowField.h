@@ -11,18 +11,18 @@ namespace Atoll::flow {
 
 /// @brief v_fluid(p) [m/s]. Must be safe to call from many threads at once.
 class FlowField {
-public:
+ public:
   virtual ~FlowField() = default;
   virtual Vec3 velocity(const Vec3& p) const = 0;
 };
 
 /// @brief The same velocity everywhere.
 class UniformFlow final : public FlowField {
-public:
+ public:
   explicit UniformFlow(Vec3 v) : v_(v) {}
   Vec3 velocity(const Vec3&) const override { return v_; }
 
-private:
+ private:
   Vec3 v_;
 };
 

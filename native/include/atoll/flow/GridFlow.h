@@ -17,7 +17,7 @@ enum class OutsideGrid {
 /// geometry.position(i, j, k). Exact on fields linear in x, y and z. Imported VDB vector grids
 /// and StableFluids outputs become this.
 class GridFlow final : public FlowField {
-public:
+ public:
   /// @param velocities the samples [m/s], all finite; every size >= 1 (a size of 1 is constant
   /// along that axis), voxel size > 0.
   /// @throws InputError naming the field for empty sizes, a bad voxel size or non-finite values.
@@ -26,7 +26,7 @@ public:
   const Grid3<Vec3>& grid() const { return grid_; }
   OutsideGrid outside() const { return outside_; }
 
-private:
+ private:
   Grid3<Vec3> grid_;
   OutsideGrid outside_;
 };

@@ -12,7 +12,7 @@ namespace Atoll::flow {
 /// @brief The meander field of Table 5.1, footnote 1: v(p) = speed * (0, sin(wavenumber * x), 0).
 /// The thesis writes (0, sin(p_x), 0): wavenumber 1 [1/m] and speed 1 [m/s].
 class MeanderFlow final : public FlowField {
-public:
+ public:
   /// @param wavenumber k [1/m] (wavelength 2 pi / k), finite.
   /// @param speed peak lateral speed [m/s], finite.
   /// @throws InputError for non-finite values.
@@ -24,7 +24,7 @@ public:
   double wavenumber() const { return wavenumber_; }
   double speed() const { return speed_; }
 
-private:
+ private:
   double wavenumber_, speed_;
 };
 

@@ -14,16 +14,16 @@ namespace Atoll::flow {
 
 /// @brief Parameters of the stable-fluids solver.
 struct StableFluidsParams {
-  Grid3Geometry grid;                ///< cells: centre of cell (i, j, k) at grid.position(i, j, k); sizes >= 2, voxelSize > 0 [m]
+  Grid3Geometry grid;  ///< cells: centre of cell (i, j, k) at grid.position(i, j, k); sizes >= 2, voxelSize > 0 [m]
   Vec3 inflowVelocity{5.0, 0.0, 0.0};  ///< velocity entering the domain and far-field value [m/s], non-zero horizontal part
-  int steps = 50;                    ///< time steps towards a quasi-steady field [1], >= 0
-  double timeStep = 0.0;             ///< [s]; 0: voxelSize / |inflowVelocity| (one cell per step)
-  int pressureIterations = 40;       ///< most conjugate-gradient iterations per step [1], >= 1 (warm-started)
-  int finalPressureIterations = 400; ///< most iterations of the last projection, before the field is returned [1], >= 0
+  int steps = 50;                      ///< time steps towards a quasi-steady field [1], >= 0
+  double timeStep = 0.0;               ///< [s]; 0: voxelSize / |inflowVelocity| (one cell per step)
+  int pressureIterations = 40;         ///< most conjugate-gradient iterations per step [1], >= 1 (warm-started)
+  int finalPressureIterations = 400;   ///< most iterations of the last projection, before the field is returned [1], >= 0
   /// @brief A step's iterations stop when no fluid cell's net outflow (divergence * voxelSize)
   /// exceeds stepTolerance * |inflowVelocity| [1], >= 0.
   double stepTolerance = 1e-3;
-  double pressureTolerance = 1e-5;   ///< the same for the final projection [1], >= 0
+  double pressureTolerance = 1e-5;  ///< the same for the final projection [1], >= 0
 };
 
 /// @brief Stam's stable fluids (1999) on a staggered (MAC) grid around a terrain: semi-Lagrangian
@@ -40,7 +40,7 @@ struct StableFluidsParams {
 /// Every pass writes each cell or face from values of the previous pass only, and every sum adds
 /// per-row partial sums in row order, so the result is bit-identical whatever the thread count.
 class StableFluids {
-public:
+ public:
   /// @param solid true for points inside an obstacle (thread-safe; evaluated at cell centres).
   /// @throws InputError naming the field for bad parameters.
   StableFluids(const StableFluidsParams& params, const std::function<bool(const Vec3&)>& solid);
@@ -72,7 +72,7 @@ public:
   /// @brief Conjugate-gradient iterations the last projection took (0: it was already within tolerance).
   int lastPressureIterations() const { return lastIterations_; }
 
-private:
+ private:
   void setup();
   void advect();
   void enforceFixedFaces();
@@ -90,19 +90,21 @@ private:
   // on every side (ghosts hold 0 and have no connections), so stencils need no bounds checks.
   struct PressureLevel {
     int nx = 0, ny = 0, nz = 0;
-    std::size_t px = 0, pxy = 0;  // padded strides along Y and Z
-    int factor[3] = {1, 1, 1};    // aggregation factor from the finer level
+    std::size_t px = 0, pxy = 0;        // padded strides along Y and Z
+    int factor[3] = {1, 1, 1};          // aggregation factor from the finer level
     std::vector<double> diag, invDiag;  // 0 for solid and inactive cells
     std::vector<double> wx, wy, wz;     // weight of the connection to the +X, +Y, +Z neighbour
     std::vector<double> x, b, scratch;  // unknowns, right-hand side, work
     static PressureLevel sized(int nx, int ny, int nz);
-    std::size_t index(int i, int j, int k) const { return (std::size_t(k) + 1) * pxy + (std::size_t(j) + 1) * px + std::size_t(i) + 1; }
+    std::size_t index(int i, int j, int k) const {
+      return (std::size_t(k) + 1) * pxy + (std::size_t(j) + 1) * px + std::size_t(i) + 1;
+    }
     void finish();
     bool coarsenable() const;
     PressureLevel coarsen() const;
     template <class F>
-    void forCells(const F& f) const;                        // f(n) for every cell n, row by row
-    double applyAt(const double* x, std::size_t n) const;   // (A x) at cell n
+    void forCells(const F& f) const;                       // f(n) for every cell n, row by row
+    double applyAt(const double* x, std::size_t n) const;  // (A x) at cell n
     void apply(const std::vector<double>& in, std::vector<double>& out) const;
     void residual();
     void jacobi();
@@ -115,13 +117,13 @@ private:
   StableFluidsParams params_;
   double dt_ = 0.0;
   Grid3<std::uint8_t> solid_;
-  Grid3<double> u_, v_, w_;              // face velocities
+  Grid3<double> u_, v_, w_;                 // face velocities
   Grid3<double> fixedU_, fixedV_, fixedW_;  // fixed value of a face, NaN where the face is free
-  Grid3<double> oldU_, oldV_, oldW_;     // advection: the velocities of the previous step
-  std::vector<PressureLevel> levels_;    // fine pressure operator first, then coarser ones
-  std::vector<double> solverScratch_[5]; // conjugate gradients: r, d, A d, preconditioned r, row sums
+  Grid3<double> oldU_, oldV_, oldW_;        // advection: the velocities of the previous step
+  std::vector<PressureLevel> levels_;       // fine pressure operator first, then coarser ones
+  std::vector<double> solverScratch_[5];    // conjugate gradients: r, d, A d, preconditioned r, row sums
   int lastIterations_ = 0;
-  std::vector<double> stepPressure_;     // last step's pressure * dt / (rho h), padded: the next step's first guess
+  std::vector<double> stepPressure_;  // last step's pressure * dt / (rho h), padded: the next step's first guess
 };
 
 /// @brief Convenience: runs StableFluids(params, solid) and returns its velocity grid [m/s].

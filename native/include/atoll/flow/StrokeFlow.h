@@ -24,8 +24,7 @@ struct FlowStroke {
 
 /// @brief A grease-pencil stroke seen from the top, placed at `height` [m]: a FlowStroke whose
 /// points are (x, y, height). Give it a verticalSigma for the thickness of the layer it moves.
-FlowStroke planarStroke(const std::vector<Vec2>& points, double height, double speed, double sigma,
-                        double verticalSigma = 0.0);
+FlowStroke planarStroke(const std::vector<Vec2>& points, double height, double speed, double sigma, double verticalSigma = 0.0);
 
 /// @brief Eq. 2.3 in 3D: v(p) = sum over strokes C of speed_C T_C(p*) exp(-|p - p*|^2 / (2 sigma_C^2)),
 /// with p* the point of C closest to p and T_C its unit tangent there. With a verticalSigma
@@ -35,7 +34,7 @@ FlowStroke planarStroke(const std::vector<Vec2>& points, double height, double s
 /// widths (exp(-10) ~ 4e-5) and rasterised once on a regular grid over `region`; velocity()
 /// interpolates it trilinearly there and evaluates eq. 2.3 directly (slowly) outside.
 class StrokeFlow final : public FlowField {
-public:
+ public:
   /// @param strokes the strokes (may be empty: no flow).
   /// @param region box to rasterise over [m] (min < max), e.g. the terrain's bounds.
   /// @param rasterSpacing grid spacing [m], horizontal and vertical; 0: a sixth of the narrowest
@@ -52,7 +51,7 @@ public:
   /// @brief Vertical spacing of the raster actually used [m] (0 without strokes).
   double verticalRasterSpacing() const { return verticalSpacing_; }
 
-private:
+ private:
   struct Curve {
     std::vector<Vec3> points;    // splined samples, z scaled by zScale [m]
     std::vector<Vec3> tangents;  // unit tangents at the samples, in world space

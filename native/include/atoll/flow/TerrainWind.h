@@ -21,8 +21,9 @@ struct WindScale {
 /// @brief Parameters of TerrainWindFlow (thesis §3.5.3, after Paris et al. 2019).
 struct TerrainWindParams {
   Vec2 prevailingWind{10.0, 0.0};  ///< a: prevailing wind (direction and speed) [m/s]
-  double venturi = 0.005;          ///< k_w: speed-up per metre of height above referenceHeight [1/m], >= 0 (our default; the thesis gives none)
-  double referenceHeight = 0.0;    ///< height where the speed is |a| [m] (the water level for currents)
+  double venturi =
+      0.005;  ///< k_w: speed-up per metre of height above referenceHeight [1/m], >= 0 (our default; the thesis gives none)
+  double referenceHeight = 0.0;  ///< height where the speed is |a| [m] (the water level for currents)
   /// @brief The two scales of the thesis and of Desertscape: radii 200 m and 50 m, weights 0.8
   /// and 0.2, deviation coefficients 30 and 5.
   std::vector<WindScale> scales{{200.0, 0.8, 30.0}, {50.0, 0.2, 5.0}};
@@ -45,7 +46,7 @@ struct TerrainWindParams {
 /// altitude; it is computed at the height-field samples and interpolated bilinearly (clamped
 /// beyond the border). On flat ground at referenceHeight it is exactly a.
 class TerrainWindFlow final : public FlowField {
-public:
+ public:
   /// @param heights the terrain height field [m] (at least 2 x 2 finite samples).
   /// @throws InputError naming the field for a bad grid or parameters (non-finite wind, negative
   /// venturi, no scale, non-positive radius, non-finite weight or deviation).
@@ -57,7 +58,7 @@ public:
   /// a VDB vector grid or to feed a GridFlow.
   Grid3<Vec3> toGrid(const Grid3Geometry& geometry) const;
 
-private:
+ private:
   Grid<Vec2> wind_;
 };
 

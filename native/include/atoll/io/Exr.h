@@ -14,9 +14,9 @@ namespace Atoll::io {
 /// Float grids are stored as 32-bit FLOAT, uint grids as 32-bit UINT. The grids are borrowed,
 /// not owned, and must outlive the writeExr call.
 struct ExrChannel {
-  std::string name;                      ///< EXR channel name (non-empty, unique in the file)
-  const Grid<float>* floats = nullptr;   ///< values in the caller's units (e.g. metres)
-  const Grid<uint32_t>* uints = nullptr; ///< integer labels/ids
+  std::string name;                       ///< EXR channel name (non-empty, unique in the file)
+  const Grid<float>* floats = nullptr;    ///< values in the caller's units (e.g. metres)
+  const Grid<uint32_t>* uints = nullptr;  ///< integer labels/ids
 };
 
 /// @brief An EXR image read back: its channels as grids, by channel name.
@@ -24,8 +24,8 @@ struct ExrImage {
   /// @brief Size of the image and, when the file carries the `atoll:origin` and
   /// `atoll:cellSize` attributes, the world placement [m]; otherwise origin 0 and cell 1.
   GridGeometry geometry;
-  std::map<std::string, Grid<float>> floats;   ///< FLOAT and HALF channels (as 32-bit floats)
-  std::map<std::string, Grid<uint32_t>> uints; ///< UINT channels
+  std::map<std::string, Grid<float>> floats;    ///< FLOAT and HALF channels (as 32-bit floats)
+  std::map<std::string, Grid<uint32_t>> uints;  ///< UINT channels
 };
 
 /// @brief Writes grids as one scanline, ZIP-compressed EXR file.

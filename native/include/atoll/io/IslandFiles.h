@@ -9,9 +9,9 @@ namespace Atoll::io {
 
 /// @brief Paths of the files written for one island.
 struct IslandFilePaths {
-  std::string exr;  ///< channels height, coral, xtilde (FLOAT) and region (UINT)
-  std::string png;  ///< shaded top-view preview, north up
-  std::string ply;  ///< quad mesh with per-vertex height, coral, xtilde and region
+  std::string exr;    ///< channels height, coral, xtilde (FLOAT) and region (UINT)
+  std::string png;    ///< shaded top-view preview, north up
+  std::string ply;    ///< quad mesh with per-vertex height, coral, xtilde and region
   std::string scene;  ///< the scene JSON that produced them (empty if not written)
 };
 

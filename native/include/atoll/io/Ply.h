@@ -10,9 +10,9 @@ namespace Atoll::io {
 
 /// @brief A triangle or quad mesh with named per-vertex attributes, as stored in a PLY file.
 struct PlyMesh {
-  std::vector<float> positions;      ///< x, y, z per vertex [m]
-  std::vector<uint32_t> faceIndices; ///< verticesPerFace vertex indices per face
-  int verticesPerFace = 3;           ///< 3 (triangles) or 4 (quads)
+  std::vector<float> positions;       ///< x, y, z per vertex [m]
+  std::vector<uint32_t> faceIndices;  ///< verticesPerFace vertex indices per face
+  int verticesPerFace = 3;            ///< 3 (triangles) or 4 (quads)
   /// @brief Per-vertex float properties (one value per vertex), written as PLY `float`.
   std::vector<std::pair<std::string, std::vector<float>>> floatProperties;
   /// @brief Per-vertex 8-bit properties (one value per vertex), written as PLY `uchar`.

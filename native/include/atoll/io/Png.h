@@ -25,7 +25,6 @@ void writePng(const std::string& path, int width, int height, const std::vector<
 /// @throws InputError if the grids are empty or differ in size, a height or the water level is
 ///         not finite, the cell size is not positive, or a region id has no colour.
 std::vector<uint8_t> shadedRelief(const Grid<float>& height, const Grid<uint8_t>& regions,
-                                  const std::vector<std::array<uint8_t, 3>>& regionColours,
-                                  double waterLevel);
+                                  const std::vector<std::array<uint8_t, 3>>& regionColours, double waterLevel);
 
 }  // namespace Atoll::io

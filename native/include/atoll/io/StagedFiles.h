@@ -11,7 +11,7 @@ namespace Atoll::io {
 
 /// @brief The files one run writes into one folder, staged until commit().
 class StagedFiles {
-public:
+ public:
   /// @brief Creates `folder` (and its parents) if needed; a folder created here is removed
   /// again if the run fails. @throws IoError if it cannot be created.
   explicit StagedFiles(std::string folder);
@@ -30,7 +30,7 @@ public:
   /// @throws IoError naming the file if one is missing or cannot be renamed.
   void commit();
 
-private:
+ private:
   std::string folder_;
   std::vector<std::string> created_;  ///< folders this created, deepest first
   bool committed_ = false;

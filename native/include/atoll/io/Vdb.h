@@ -14,14 +14,12 @@
 namespace Atoll::io {
 
 /// @brief Writes the ground of a height field as a density volume: a FloatGrid named
-/// "density" (grid class left unknown, as OpenVDB would skip ZIP for a fog volume), 1 inside the ground (between `bottom` [m] and the surface), 0 outside, and on the voxels
-/// cut by the surface or the bottom the fraction of the voxel's height lying inside (an
-/// anti-aliasing ramp one voxel wide). Voxels are cubes of `voxelSize` [m]; voxel (a, b, c) is
-/// centred at world (origin.x + a*voxelSize, origin.y + b*voxelSize, c*voxelSize), so voxel
-/// columns start on the grid's first sample and voxel centres lie at whole multiples of
-/// voxelSize in Z. Columns cover the grid's extent and sample it bilinearly. The surface is
-/// clipped to at most 2^24 voxels above `bottom`. Written with ZIP + active-mask compression
-/// only (no Blosc); deterministic.
+/// "density" (grid class left unknown, as OpenVDB would skip ZIP for a fog volume), 1 inside the ground (between `bottom` [m] and
+/// the surface), 0 outside, and on the voxels cut by the surface or the bottom the fraction of the voxel's height lying inside
+/// (an anti-aliasing ramp one voxel wide). Voxels are cubes of `voxelSize` [m]; voxel (a, b, c) is centred at world (origin.x +
+/// a*voxelSize, origin.y + b*voxelSize, c*voxelSize), so voxel columns start on the grid's first sample and voxel centres lie at
+/// whole multiples of voxelSize in Z. Columns cover the grid's extent and sample it bilinearly. The surface is clipped to at most
+/// 2^24 voxels above `bottom`. Written with ZIP + active-mask compression only (no Blosc); deterministic.
 /// @throws InputError if the grid is empty, a height or the cell size is not finite, the cell
 ///         size is not positive, voxelSize is not positive and finite, bottom is not finite,
 ///         or the volume would need more than 2^30 voxel columns.
@@ -29,8 +27,7 @@ namespace Atoll::io {
 ///         directory, the disk is full, EFBIG; message names the path and the reason). The
 ///         file is written in place: callers wanting atomic replacement write to a temporary
 ///         name and rename.
-void writeHeightFieldVdb(const std::string& path, const Grid<float>& height, double voxelSize,
-                         double bottom);
+void writeHeightFieldVdb(const std::string& path, const Grid<float>& height, double voxelSize, double bottom);
 
 /// @brief What one grid of a VDB file holds.
 struct VdbGridSummary {
@@ -67,8 +64,7 @@ VdbSummary readVdbSummary(const std::string& path);
 ///         a grid is empty, its voxel size is not positive and finite, its origin not finite,
 ///         or a value is not finite (message names the grid and the bad value).
 /// @throws IoError if the file cannot be written or the write is short (as writeHeightFieldVdb).
-void writeDensityVdb(const std::string& path,
-                     const std::vector<std::pair<std::string, const Grid3<float>*>>& grids);
+void writeDensityVdb(const std::string& path, const std::vector<std::pair<std::string, const Grid3<float>*>>& grids);
 
 /// @brief Writes a dense vector grid as a Vec3SGrid named `gridName` (every voxel active, so
 /// it reads back with the same box; values rounded to float), placed like writeDensityVdb.

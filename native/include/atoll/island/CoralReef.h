@@ -8,9 +8,7 @@ namespace Atoll::island {
 
 /// @brief eq. 2.6 about the water level L: h_subsid = L + (1 - lambda) (h0 - L).
 /// With L = 0 this is the thesis' (1 - lambda) h0; the drawn coastline stays where it is drawn.
-inline double subside(double h0, double lambda, double waterLevel) {
-  return waterLevel + (1.0 - lambda) * (h0 - waterLevel);
-}
+inline double subside(double h0, double lambda, double waterLevel) { return waterLevel + (1.0 - lambda) * (h0 - waterLevel); }
 
 /// @brief eq. 2.7: smax(a, b, k) = a + (b - a) / (1 + exp(-k (b - a))). Tends to max(a, b) as k grows.
 double smoothMax(double a, double b, double k);
@@ -18,7 +16,7 @@ double smoothMax(double a, double b, double k);
 /// @brief The coral feature height field h_coral(x~), kept up near the water level whatever
 /// the subsidence, and where corals grow at all (presence in [0, 1]).
 class CoralReef {
-public:
+ public:
   CoralReef() = default;
   CoralReef(const CoralParams& params, double waterLevel);
 
@@ -31,7 +29,7 @@ public:
   /// @brief Final height: a + presence * (smax(a, h_coral, k) - a).
   double blend(double subsided, double xtilde) const;
 
-private:
+ private:
   PiecewiseLinear height_;
   double smoothness_ = 1.0;
   bool enabled_ = true;

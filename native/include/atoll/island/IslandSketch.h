@@ -38,27 +38,27 @@ struct CoralParams {
 
 /// @brief Where and how finely the island is sampled.
 struct GridSpec {
-  int nx = 512;                      ///< samples along X
-  int ny = 512;                      ///< samples along Y
-  std::optional<Vec2> size;          ///< extent [m]; default fits the abyss ring with a margin
-  std::optional<Vec2> center;        ///< centre of the grid [m]; default the island centre
+  int nx = 512;                ///< samples along X
+  int ny = 512;                ///< samples along Y
+  std::optional<Vec2> size;    ///< extent [m]; default fits the abyss ring with a margin
+  std::optional<Vec2> center;  ///< centre of the grid [m]; default the island centre
 };
 
 /// @brief Everything the island generator needs.
 struct IslandSketch {
-  std::optional<Vec2> center;                    ///< island centre [m]; default centroid of the 'island' ring
-  std::array<RingStroke, kRingCount> rings;      ///< indexed like kRingNames
-  std::vector<Vec2> profile;                     ///< front view (s, z) [m]: s from the centre outwards, z height
-  std::vector<WindStroke> wind;                  ///< may be empty
-  std::array<double, 6> resistance = {0.7, 0.2, 0.0, 0.3, 0.6, 1.0};  ///< rho per band: island, beach, lagoon, reef, fore reef, abyss
-  double waterLevel = 0.0;                       ///< L [m]
-  double subsidence = 0.3;                       ///< lambda in [0, 1] (eq. 2.6)
+  std::optional<Vec2> center;                ///< island centre [m]; default centroid of the 'island' ring
+  std::array<RingStroke, kRingCount> rings;  ///< indexed like kRingNames
+  std::vector<Vec2> profile;                 ///< front view (s, z) [m]: s from the centre outwards, z height
+  std::vector<WindStroke> wind;              ///< may be empty
+  std::array<double, 6> resistance = {0.7, 0.2, 0.0,
+                                      0.3, 0.6, 1.0};  ///< rho per band: island, beach, lagoon, reef, fore reef, abyss
+  double waterLevel = 0.0;                             ///< L [m]
+  double subsidence = 0.3;                             ///< lambda in [0, 1] (eq. 2.6)
   CoralParams coral;
   GridSpec grid;
 };
 
 /// @brief Names of the resistance bands, in the order of IslandSketch::resistance.
-inline constexpr std::array<std::string_view, 6> kResistanceBands = {"island", "beach", "lagoon",
-                                                                     "reef", "fore_reef", "abyss"};
+inline constexpr std::array<std::string_view, 6> kResistanceBands = {"island", "beach", "lagoon", "reef", "fore_reef", "abyss"};
 
 }  // namespace Atoll::island

@@ -17,7 +17,7 @@ double piecewiseDistance(double r, const double* radii, int n);
 
 /// @brief Ring radii sampled at uniform angles around the centre; answers r_i(theta) and x~(p).
 class RadialLayout {
-public:
+ public:
   /// @brief Angular samples per ring.
   static constexpr int kAngles = 2048;
 
@@ -39,7 +39,7 @@ public:
   /// @brief Piecewise parametric distance x~ at a world point (eq. 2.1).
   double xtilde(Vec2 p) const;
 
-private:
+ private:
   Vec2 center_;
   std::vector<double> table_;  // kAngles x kRingCount, angle-major
   std::array<double, kRingCount> meanRadius_{};

@@ -23,8 +23,8 @@ enum class Region : std::uint8_t {
 inline constexpr int kRegionCount = 7;
 
 /// @brief Region names as they appear in files, attributes and the UI.
-inline constexpr std::array<std::string_view, kRegionCount> kRegionNames = {
-    "island", "beach", "lagoon", "back_reef", "reef_crest", "fore_reef", "abyss"};
+inline constexpr std::array<std::string_view, kRegionCount> kRegionNames = {"island",     "beach",     "lagoon", "back_reef",
+                                                                            "reef_crest", "fore_reef", "abyss"};
 
 /// @brief Display colours (linear RGB 0..1) for previews and default materials.
 inline constexpr std::array<std::array<float, 3>, kRegionCount> kRegionColours = {{
@@ -40,8 +40,7 @@ inline constexpr std::array<std::array<float, 3>, kRegionCount> kRegionColours =
 /// @brief The rings of the top-view sketch, centre outwards. Ring k is the outer boundary of
 /// the band x~ in [k, k+1) (eq. 2.1); the 'reef' band holds back reef and reef crest.
 inline constexpr int kRingCount = 5;
-inline constexpr std::array<std::string_view, kRingCount> kRingNames = {"island", "beach", "lagoon", "reef",
-                                                                        "abyss"};
+inline constexpr std::array<std::string_view, kRingCount> kRingNames = {"island", "beach", "lagoon", "reef", "abyss"};
 
 /// @brief Ring index of a ring name, if it is one.
 inline std::optional<int> ringIndex(std::string_view name) {

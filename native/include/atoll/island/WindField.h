@@ -15,7 +15,7 @@ namespace Atoll::island {
 /// The thesis writes C'(q); we use the arc-length tangent scaled by a strength in metres so the
 /// displacement does not depend on how fast or densely the stroke was drawn (docs/island.md).
 class WindField {
-public:
+ public:
   WindField() = default;
   /// @brief Splines the strokes and rasterises Phi over `extent` (plus a margin) at a spacing
   /// fine enough for the narrowest stroke (sigma / 6), never finer than the output grid needs.
@@ -32,7 +32,7 @@ public:
   /// @brief Raster spacing actually used [m].
   Vec2 rasterSpacing() const { return raster_.geometry().cellSize; }
 
-private:
+ private:
   struct Curve {
     SampledCurve samples;
     double sigma;

@@ -6,9 +6,9 @@
 
 namespace Atoll::mesh {
 
-using Atoll::TriangleMesh;
 using Atoll::heightFieldMesh;
 using Atoll::heightFieldQuads;
+using Atoll::TriangleMesh;
 
 /// @brief A closed solid under a height field: the surface of heightFieldMesh (vertices 0 ..
 /// nx*ny - 1), the same grid at z = bottom facing down (vertices nx*ny ..), and walls along the

@@ -52,7 +52,7 @@ struct BinaryVoxelParams {
 ///
 /// Bounds: the box of the voxel cubes.
 class BinaryVoxels final : public ErodibleTerrain {
-public:
+ public:
   /// @brief Takes occupancy (any non-zero value is ground) and an optional hardness grid.
   /// @throws InputError on an empty grid, a non-positive or non-finite voxel size, a non-finite
   ///         origin, bad params (alpha not positive and finite, C <= 0) or a bad hardness grid.
@@ -96,7 +96,7 @@ public:
   /// @brief Unit normal of the ground at voxel (i, j, k) (see the class comment).
   Vec3 voxelNormal(int i, int j, int k) const;
 
-private:
+ private:
   Grid3<std::uint8_t> occupancy_;
   Grid3<std::int32_t> hits_;
   BinaryVoxelParams params_;

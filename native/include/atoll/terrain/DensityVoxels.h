@@ -5,9 +5,9 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <type_traits>
 #include <optional>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "atoll/core/Grid3.h"
@@ -44,7 +44,7 @@ namespace Atoll::terrain {
 ///
 /// Bounds: the box of the voxel cubes.
 class DensityVoxels final : public ErodibleTerrain {
-public:
+ public:
   /// @brief Takes densities in [0, 1] and an optional hardness grid (same geometry, values > 0).
   /// @throws InputError on an empty grid, a non-positive or non-finite voxel size, a non-finite
   ///         origin, a density outside [0, 1] or NaN, a bad hardness grid.
@@ -89,7 +89,7 @@ public:
   /// @brief The shared voxel arithmetic.
   const VoxelLattice& lattice() const { return lattice_; }
 
-private:
+ private:
   double removeFromBall(std::vector<VoxelWeight>& ball, double amount);  // [density units], returns what was removed
 
   Grid3<float> density_;

@@ -41,8 +41,7 @@ struct TerrainState {
 /// one at a time, or, where changeReach() is finite, concurrently for changes whose centres lie
 /// in tiles more than 2 * changeReach apart (they touch disjoint data).
 class ErodibleTerrain : public GroundQuery {
-public:
-
+ public:
   /// @brief The matter a contact of a particle of `radius` can reach [m^3]: its capacity is a
   /// fraction of it (eq. 5.5). Surface representations (height fields, stacks, meshes) have
   /// ground on one side of a contact only: the half ball, 2/3 pi R^3; volumetric ones (voxels,
@@ -78,7 +77,6 @@ public:
   /// @brief The terrain as plain grids or a mesh; volumetric results are sampled on `voxels`
   /// where the representation has no grid of its own (implicit terrains).
   virtual TerrainState state(const Grid3Geometry& voxels) const = 0;
-
 };
 
 }  // namespace Atoll::terrain

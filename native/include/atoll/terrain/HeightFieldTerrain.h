@@ -29,7 +29,7 @@ struct KernelCell {
 /// grid's rectangle the height is the clamped edge value, but the ground only exists over the
 /// rectangle (intersections are searched there only). Const methods are safe for concurrent use.
 class HeightSurface {
-public:
+ public:
   HeightSurface() = default;
   /// @brief Takes a validated grid (at least 2 x 2 samples, positive cell size, finite heights).
   explicit HeightSurface(Grid<float> height);
@@ -96,7 +96,7 @@ public:
   /// returns false when nothing is touched (centre off the grid and no sample within radius).
   bool kernel(const Vec3& center, double radius, std::vector<KernelCell>& out) const;
 
-private:
+ private:
   Grid<float> height_;
   int nx_ = 0, ny_ = 0;
   double minX_ = 0, minY_ = 0, maxX_ = 0, maxY_ = 0;
@@ -174,7 +174,7 @@ void validateChange(const Vec3& center, double radius, double volume);
 /// Bounds: X and Y the grid's rectangle (sample centres), Z from floorHeight() to the initial
 /// maximum height + headroom() (default: the grid's horizontal diagonal, at least 1 m).
 class HeightFieldTerrain final : public ErodibleTerrain {
-public:
+ public:
   /// @brief Wraps heights [m]; sample (i, j) at height.geometry().position(i, j), Z up.
   /// @param floorHeight bottom of the erodible matter [m], at most the lowest sample (default:
   ///        the lowest sample - 1 m); rounded to float.
@@ -221,7 +221,7 @@ public:
   /// @brief The shared surface geometry (for callers that want the inline queries).
   const HeightSurface& surface() const { return surface_; }
 
-private:
+ private:
   HeightSurface surface_;
   Grid<float> erosion_, deposition_;
   double floor_ = 0.0;

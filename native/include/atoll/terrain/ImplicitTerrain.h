@@ -21,7 +21,7 @@ namespace Atoll::terrain {
 /// difference). Immutable and cheap to copy (the tree is shared); safe to evaluate from many
 /// threads at once. Evaluation allocates nothing.
 class Sdf {
-public:
+ public:
   /// @brief Node of the tree; implementations are private to ImplicitTerrain.cpp.
   struct Node;
 
@@ -59,7 +59,7 @@ public:
   /// @brief True for the empty shape.
   bool empty() const { return !node_; }
 
-private:
+ private:
   explicit Sdf(std::shared_ptr<const Node> node) : node_(std::move(node)) {}
   std::shared_ptr<const Node> node_;
 };
@@ -95,7 +95,7 @@ struct ImplicitTerrainOptions {
 /// far, or ImplicitTerrainOptions::metaballCellSize), each metaball listed in every cell its
 /// bounding box touches (at most 8): evaluating f~ looks up one cell only.
 class ImplicitTerrain final : public ErodibleTerrain {
-public:
+ public:
   /// @param base the uneroded ground; must not be empty.
   /// @param bounds region where the terrain is defined [m] (min < max); also the region of the
   /// base volume estimate.
@@ -160,7 +160,7 @@ public:
   /// f [m]: clamp(0.5 - f / voxelSize, 0, 1) (1 deep inside, 0 well outside, 0.5 on the surface).
   static float densityFromDistance(double f, double voxelSize);
 
-private:
+ private:
   struct PackedBall {
     Vec3 center;
     double radius;

@@ -51,7 +51,7 @@ struct LayerGrid {
 /// Bounds: X and Y the grid's rectangle (sample centres), Z from the lowest base to the initial
 /// highest surface + headroom (default: the grid's horizontal diagonal, at least 1 m).
 class LayeredTerrain final : public ErodibleTerrain {
-public:
+ public:
   /// @brief Stacks `layers` (bottom first) over `baseHeight` [m].
   /// @param materials the materials, indexed by id; hardness > 0, names non-empty.
   /// @param layers layer grids with the geometry of baseHeight, bottom first; in each cell the
@@ -127,7 +127,7 @@ public:
   /// @throws InputError if the material is unknown.
   Grid<float> materialThicknessGrid(int material) const;
 
-private:
+ private:
   std::size_t cell(int i, int j) const {
     return static_cast<std::size_t>(j) * static_cast<std::size_t>(base_.nx()) + static_cast<std::size_t>(i);
   }

@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "atoll/core/Vec3.h"
 #include "atoll/core/TriangleMesh.h"
+#include "atoll/core/Vec3.h"
 #include "atoll/terrain/ErodibleTerrain.h"
 
 namespace Atoll::terrain {
@@ -19,7 +19,7 @@ namespace Atoll::terrain {
 namespace detail {
 class EmbreeScene;
 struct FootprintVertex;  // a vertex a change moves (MeshTerrain.cpp)
-}
+}  // namespace detail
 
 /// @brief A triangle mesh terrain. Ground is the side the triangles' normals (counter-clockwise
 /// winding) point away from.
@@ -49,7 +49,7 @@ struct FootprintVertex;  // a vertex a change moves (MeshTerrain.cpp)
 /// side (a ray inwards from the contact): pi (R^2 h - h^3 / 3) for a thickness h <= R, half
 /// the ball for thicker ground -- a thin wall is not eaten through in one contact.
 class MeshTerrain final : public ErodibleTerrain {
-public:
+ public:
   /// @brief Takes a triangle mesh [m]. Every edge must belong to one triangle (a border) or to
   /// two with opposite directions (consistently oriented, manifold); a closed mesh must enclose a
   /// positive volume (normals outwards), an open one must face up on the whole.
@@ -80,15 +80,15 @@ public:
   /// @brief Per vertex, how far it moved outwards (deposition) so far [m], >= 0.
   const std::vector<float>& vertexDeposition() const { return deposition_; }
 
-private:
+ private:
   Vec3 vertex(std::size_t v) const { return positions_[v] + origin_; }
   Vec3 triangleNormal(std::uint32_t t) const;  // unit, counter-clockwise
   double triangleVolume(std::size_t t) const;  // projected area times mean height above zRef_
   void rebuildBuckets();
   // Steps of the constructor, once positions_ and triangles_ are set.
-  void checkOrientation() const;                              // normals outwards, or up for an open mesh
-  double buildVertexTables();                                 // vertex -> triangles, maxStep_; returns the mean edge [m]
-  void placeBuckets(const Box3& box, double meanEdge);        // bounds_ and the bucket grid over `box`
+  void checkOrientation() const;                        // normals outwards, or up for an open mesh
+  double buildVertexTables();                           // vertex -> triangles, maxStep_; returns the mean edge [m]
+  void placeBuckets(const Box3& box, double meanEdge);  // bounds_ and the bucket grid over `box`
   // Steps of applyChange (c relative to origin_).
   void gatherFootprint(const Vec3& c, double radius, std::vector<detail::FootprintVertex>& near,
                        std::vector<std::uint32_t>& touched) const;
@@ -97,23 +97,23 @@ private:
                         const std::vector<std::uint32_t>& touched, const std::vector<Vec3>& before, double scale);
   void recordMoves(const std::vector<detail::FootprintVertex>& near, const std::vector<Vec3>& start);
 
-  std::vector<Vec3> positions_;          // relative to origin_ (precision of the float BVH)
+  std::vector<Vec3> positions_;  // relative to origin_ (precision of the float BVH)
   std::vector<std::uint32_t> triangles_;
   Vec3 origin_{0.0};
-  double zRef_ = 0.0;                    // lowest point, relative to origin_
+  double zRef_ = 0.0;                                                 // lowest point, relative to origin_
   std::vector<std::uint32_t> vertexTriangleStart_, vertexTriangles_;  // vertex -> triangles (CSR)
-  std::vector<double> maxStep_;          // per vertex, largest move per change [m]
+  std::vector<double> maxStep_;                                       // per vertex, largest move per change [m]
   std::vector<float> erosion_, deposition_;
   bool closed_ = false;
-  double size_ = 1.0;                    // the mesh's diagonal [m]
+  double size_ = 1.0;  // the mesh's diagonal [m]
   Box3 bounds_;
   // Vertices bucketed on a uniform grid (as they were at the last rebuild).
   double bucketSize_ = 1.0;
   int bucketsX_ = 1, bucketsY_ = 1, bucketsZ_ = 1;
   Vec3 bucketOrigin_{0.0};
   std::vector<std::uint32_t> bucketStart_, bucketVertices_;
-  double movedSinceRebuild_ = 0.0;       // largest accumulated move of a vertex since then [m]
-  std::vector<double> moved_;            // per vertex, move since the last rebuild [m]
+  double movedSinceRebuild_ = 0.0;  // largest accumulated move of a vertex since then [m]
+  std::vector<double> moved_;       // per vertex, move since the last rebuild [m]
   std::unique_ptr<detail::EmbreeScene> scene_;
   bool dirty_ = false;
 };

@@ -21,12 +21,12 @@ namespace Atoll::terrain {
 /// Offsets in voxels; the rows run along X, in Grid3 order.
 struct BallStencil {
   struct Row {
-    int dj = 0, dk = 0;     ///< the row's Y and Z offsets from the base voxel [voxels]
-    int di0 = 0;            ///< X offset of its first voxel [voxels]
-    int n = 0;              ///< voxels in the row (>= 1)
-    std::size_t first = 0;  ///< index of its first weight in `weights`
-    double maxWeight = 0.0; ///< its largest weight
-    double sum = 0.0;       ///< the sum of its weights, in order
+    int dj = 0, dk = 0;      ///< the row's Y and Z offsets from the base voxel [voxels]
+    int di0 = 0;             ///< X offset of its first voxel [voxels]
+    int n = 0;               ///< voxels in the row (>= 1)
+    std::size_t first = 0;   ///< index of its first weight in `weights`
+    double maxWeight = 0.0;  ///< its largest weight
+    double sum = 0.0;        ///< the sum of its weights, in order
   };
   std::vector<Row> rows;
   std::vector<double> weights;  ///< row by row, each >= 0
@@ -60,7 +60,7 @@ struct VoxelWeight {
 /// @brief Cached index arithmetic of a voxel grid whose voxel (i, j, k) is the cube of edge
 /// voxelSize centred at geometry.position(i, j, k). Safe for concurrent use.
 class VoxelLattice {
-public:
+ public:
   VoxelLattice() = default;
   /// @brief Takes a validated geometry (see validateVoxelGeometry).
   explicit VoxelLattice(const Grid3Geometry& g);
@@ -158,7 +158,7 @@ public:
     return static_cast<double>(sum);
   }
 
-private:
+ private:
   Grid3Geometry g_;
   Vec3 lo_{0.0}, hi_{0.0};
   double inv_ = 1.0;

@@ -40,8 +40,10 @@ json migrate1to2(json doc) {
   const auto names = erosionPresetNames();
   if (std::find(names.begin(), names.end(), preset.get<std::string>()) == names.end()) return doc;
   const json p = json::parse(erosionPresetJson(preset.get<std::string>()));
-  if (p.contains("erosion") && p["erosion"].contains("seed")) erosion["seed"] = p["erosion"]["seed"];
-  else erosion["seed"] = erosion::ErosionParams{}.seed;
+  if (p.contains("erosion") && p["erosion"].contains("seed"))
+    erosion["seed"] = p["erosion"]["seed"];
+  else
+    erosion["seed"] = erosion::ErosionParams{}.seed;
   return doc;
 }
 
@@ -62,7 +64,8 @@ const std::vector<SectionKind>& sceneSections() {
 
 const json& SceneDocument::section(std::string_view name) const {
   auto it = sections.find(std::string(name));
-  if (it == sections.end()) throw InputError(std::string(name), "is missing: the scene has no \"" + std::string(name) + "\" section");
+  if (it == sections.end())
+    throw InputError(std::string(name), "is missing: the scene has no \"" + std::string(name) + "\" section");
   return *it;
 }
 
@@ -88,15 +91,16 @@ SceneDocument readDocument(const json& document) {
     if (!known) throw InputError(k, "unknown section or key (known: " + knownKeys() + ")");
   }
   ifPresent(document, "schema", [&](const json& v) {
-    if (!v.is_string() || v.get<std::string>() != "atoll.scene") throw InputError("schema", "must be \"atoll.scene\", got " + shown(v));
+    if (!v.is_string() || v.get<std::string>() != "atoll.scene")
+      throw InputError("schema", "must be \"atoll.scene\", got " + shown(v));
   });
   SceneDocument doc;
   doc.fileVersion = kSceneVersion;  // a document without a version is read as a current one
   ifPresent(document, "version", [&](const json& v) {
     doc.fileVersion = integer(v, "version");
     if (doc.fileVersion < 1 || doc.fileVersion > kSceneVersion)
-      throw InputError("version", "scene version " + std::to_string(doc.fileVersion) + " is not supported (this Atoll reads 1 to " +
-                                      std::to_string(kSceneVersion) + ")");
+      throw InputError("version", "scene version " + std::to_string(doc.fileVersion) +
+                                      " is not supported (this Atoll reads 1 to " + std::to_string(kSceneVersion) + ")");
   });
   ifPresent(document, "seed", [&](const json& v) {
     if (!v.is_number_unsigned() && !(v.is_number_integer() && v.get<long long>() >= 0))

@@ -35,7 +35,7 @@ using namespace json_fields;
 
 using limits::kMaxVoxels;
 using namespace flow;
-constexpr double kMaxSpeed = 1e5;              // flow speeds and scales [m/s]
+constexpr double kMaxSpeed = 1e5;             // flow speeds and scales [m/s]
 constexpr double kMaxFluidCellSteps = 2.5e8;  // Stable Fluids work: cells x steps
 
 Vec3 vec3(const json& j, const std::string& path) { return vector3(j, path); }
@@ -82,9 +82,10 @@ json resolve(const json& s, std::optional<std::uint64_t> documentSeed) {
     for (const char* medium : {"air", "water"})
       if (s["flow"].contains(medium) && !s["flow"][medium].is_object() && !s["flow"][medium].is_null())
         throw InputError(p + ".flow." + medium, "must be an object or null, got " + shown(s["flow"][medium]));
-  allowKeys(s, p, {"preset", "terrain", "emitter", "flow", "particle", "air", "water", "water_level", "gravity",
-                   "particles", "iterations", "time_step", "max_steps", "max_bounces", "rest_speed", "deposit_on_settle", "seed",
-                   "record_trajectories"});
+  allowKeys(
+      s, p,
+      {"preset", "terrain", "emitter", "flow", "particle", "air", "water", "water_level", "gravity", "particles", "iterations",
+       "time_step", "max_steps", "max_bounces", "rest_speed", "deposit_on_settle", "seed", "record_trajectories"});
   const std::string name = s.contains("preset") ? text(s["preset"], p + ".preset") : "rain";
   json merged = json::parse(erosionPresetJson(name));
   json params = json::object();
@@ -124,10 +125,11 @@ VoxelBlock voxelise(const Grid<float>& h, double voxel, int nz, double bottom) {
   const GridGeometry& g = h.geometry();
   Grid3Geometry v{g.nx, g.ny, nz, Vec3(g.origin.x, g.origin.y, bottom), voxel};
   if (double(v.nx) * v.ny * v.nz > kMaxVoxels)
-    throw InputError("erosion.terrain.cells", "the terrain needs " + valueText(double(v.nx) * v.ny * v.nz) +
-                                                  " voxels, at most 2^27 (134217728)");
-  limits::requireMemory(double(v.nx) * v.ny * v.nz * kBytesPerVoxel, "erosion.terrain.cells", "a voxel terrain of " +
-                        std::to_string(v.nx) + " x " + std::to_string(v.ny) + " x " + std::to_string(v.nz) + " voxels");
+    throw InputError("erosion.terrain.cells",
+                     "the terrain needs " + valueText(double(v.nx) * v.ny * v.nz) + " voxels, at most 2^27 (134217728)");
+  limits::requireMemory(
+      double(v.nx) * v.ny * v.nz * kBytesPerVoxel, "erosion.terrain.cells",
+      "a voxel terrain of " + std::to_string(v.nx) + " x " + std::to_string(v.ny) + " x " + std::to_string(v.nz) + " voxels");
   VoxelBlock b{Grid3<float>(v, 0.0f), Grid3<float>(v, 1.0f)};
   for (int k = 0; k < nz; ++k)
     for (int j = 0; j < g.ny; ++j)
@@ -142,7 +144,8 @@ VoxelBlock voxelise(const Grid<float>& h, double voxel, int nz, double bottom) {
 void buildMeshTerrain(Built& b, TriangleMesh m, const std::string& field, const std::string& what = "the mesh") {
   const double triangles = double(m.triangles.size()) / 3.0;
   if (triangles > limits::kMaxMeshTriangles)
-    throw InputError(field, what + " has " + valueText(triangles) + " triangles, at most " + valueText(limits::kMaxMeshTriangles));
+    throw InputError(field,
+                     what + " has " + valueText(triangles) + " triangles, at most " + valueText(limits::kMaxMeshTriangles));
   limits::requireMemory(triangles * kBytesPerTriangle, field, "a mesh terrain of " + valueText(triangles) + " triangles");
   for (std::size_t k = 0; k < m.positions.size(); ++k)
     if (!(std::abs(m.positions[k]) <= limits::kWorldExtent))
@@ -158,8 +161,8 @@ void buildMeshTerrain(Built& b, TriangleMesh m, const std::string& field, const 
   const Box3 box = mt->bounds();
   const double step = std::max(box.max.x - box.min.x, box.max.y - box.min.y) / 128.0;
   if (!(step > 0.0)) throw InputError(field, what + " has no horizontal extent");
-  b.voxels = {limits::clampedCeil((box.max.x - box.min.x) / step, 2, 129), limits::clampedCeil((box.max.y - box.min.y) / step, 2, 129),
-              2, box.min, step};
+  b.voxels = {limits::clampedCeil((box.max.x - box.min.x) / step, 2, 129),
+              limits::clampedCeil((box.max.y - box.min.y) / step, 2, 129), 2, box.min, step};
   b.mesh = mt.get();
   b.ground = std::move(mt);
 }
@@ -171,7 +174,8 @@ void buildGivenMesh(Built& b, const json& t, const TriangleMesh* givenMesh, cons
   } else {
     const std::string path = text(t["mesh"], p + ".mesh");
     const PlyMesh ply = fileAt(p + ".mesh", [&] { return readPly(path); });
-    if (ply.verticesPerFace != 3) throw InputError(p + ".mesh", "the PLY file '" + path + "' must hold triangles, it holds quads");
+    if (ply.verticesPerFace != 3)
+      throw InputError(p + ".mesh", "the PLY file '" + path + "' must hold triangles, it holds quads");
     buildMeshTerrain(b, TriangleMesh{ply.positions, ply.faceIndices}, p + ".mesh", "the mesh of '" + path + "'");
   }
 }
@@ -181,7 +185,8 @@ std::vector<int> terrainCells(const json& t, const std::string& p) {
   std::vector<int> cells;
   ifPresent(t, "cells", [&](const json& v) {
     if (!v.is_array() || v.size() < 2 || v.size() > 3)
-      throw InputError(p + ".cells", "must be [nx, ny] or [nx, ny, nz], got " + (v.is_array() ? std::to_string(v.size()) + " values" : shown(v)));
+      throw InputError(p + ".cells", "must be [nx, ny] or [nx, ny, nz], got " +
+                                         (v.is_array() ? std::to_string(v.size()) + " values" : shown(v)));
     for (std::size_t k = 0; k < v.size(); ++k) {
       const std::string q = p + ".cells[" + std::to_string(k) + "]";
       cells.push_back(integer(v[k], q));
@@ -297,8 +302,8 @@ void buildBinaryVoxels(Built& b, VoxelBlock block) {
   b.voxels = block.density.geometry();
   Grid3<std::uint8_t> occupancy(b.voxels, 0);
   for (std::size_t k = 0; k < occupancy.size(); ++k) occupancy.data()[k] = block.density.data()[k] > 0.5f ? 1 : 0;
-  auto bv = std::make_unique<terrain::BinaryVoxels>(std::move(occupancy), terrain::BinaryVoxelParams{},
-                                                    std::move(block.hardness));
+  auto bv =
+      std::make_unique<terrain::BinaryVoxels>(std::move(occupancy), terrain::BinaryVoxelParams{}, std::move(block.hardness));
   b.binaryVoxels = bv.get();
   b.ground = std::move(bv);
 }
@@ -326,8 +331,7 @@ void buildImplicit(Built& b, const std::string& p, const std::string& initial) {
     base = terrain::Sdf::heightField(h);
     box = {Vec3(g.origin.x, g.origin.y, *lo - std::max(0.5 * (*hi - *lo), 20.0 * g.cellSize.x)),
            Vec3(g.position(g.nx - 1, g.ny - 1).x, g.position(g.nx - 1, g.ny - 1).y, *hi + 0.5 * (*hi - *lo) + 10.0)};
-    b.voxels = {g.nx, g.ny, limits::clampedCeil((box.max.z - box.min.z) / g.cellSize.x, 2, 1024),
-                box.min, g.cellSize.x};
+    b.voxels = {g.nx, g.ny, limits::clampedCeil((box.max.z - box.min.z) / g.cellSize.x, 2, 1024), box.min, g.cellSize.x};
     if (double(b.voxels.nx) * b.voxels.ny * b.voxels.nz > kMaxVoxels)
       throw InputError(p + ".cells", "the implicit terrain's result volume needs " +
                                          valueText(double(b.voxels.nx) * b.voxels.ny * b.voxels.nz) + " voxels, at most 2^27");
@@ -370,8 +374,9 @@ Built buildTerrain(const json& t, const Grid<float>* given, const TriangleMesh* 
   } else if (r == "implicit") {
     buildImplicit(b, p, initial);
   } else {
-    throw InputError(p + ".representation", "'" + b.representation +
-                                               "' is not one of height_field, layered, density_voxels, binary_voxels, implicit, mesh");
+    throw InputError(
+        p + ".representation",
+        "'" + b.representation + "' is not one of height_field, layered, density_voxels, binary_voxels, implicit, mesh");
   }
   return b;
 }
@@ -425,7 +430,7 @@ AreaXY areaOf(const json& e, const std::string& path, const Box3& box) {
 // A source that stays at a height above the ground below it as the ground changes (a river
 // spring, a crater): the height is looked up at every emission, from the current terrain.
 class AboveGroundSource final : public Emitter {
-public:
+ public:
   // aboveGround and jitter come checked, as the reader reads them (coordinateAt, lengthAt).
   AboveGroundSource(Vec2 xy, double aboveGround, double jitter, Vec3 velocity, double spread)
       : xy_(xy), above_(aboveGround), jitter_(jitter), velocity_(velocity), spread_(spread) {
@@ -447,7 +452,7 @@ public:
     return {p, velocity_ + Vec3(speed * std::cos(angle), speed * std::sin(angle), 0.0)};
   }
 
-private:
+ private:
   Vec2 xy_;
   double above_, jitter_;
   Vec3 velocity_;
@@ -494,9 +499,9 @@ std::unique_ptr<Emitter> buildEmitter(const json& e, const terrain::ErodibleTerr
     ifPresent(e, "jitter", [&](const json& v) { s.jitterRadius = lengthAt(v, p + ".jitter", true); });
     ifPresent(e, "velocity", [&](const json& v) { s.initialVelocity = vec3(v, p + ".velocity"); });
     if (e.contains("above_ground"))
-      return std::make_unique<AboveGroundSource>(Vec2{s.position.x, s.position.y}, coordinateAt(e["above_ground"], p + ".above_ground"),
-                                                 s.jitterRadius, s.initialVelocity,
-                                                 e.contains("spread") ? number(e["spread"], p + ".spread") : 0.0);
+      return std::make_unique<AboveGroundSource>(
+          Vec2{s.position.x, s.position.y}, coordinateAt(e["above_ground"], p + ".above_ground"), s.jitterRadius,
+          s.initialVelocity, e.contains("spread") ? number(e["spread"], p + ".spread") : 0.0);
     return within(p, [&] { return std::unique_ptr<Emitter>(std::make_unique<SourceEmitter>(s)); });
   }
   if (kind == "coast") {
@@ -553,7 +558,8 @@ void checkContactWork(const ErosionParams& P, const Built& b) {
   if (contacts * ball > limits::kMaxContactWork) {
     const bool radiusIsTheCause = ball > 1000.0;
     throw InputError(radiusIsTheCause ? "erosion.particle.radius" : "erosion.particles",
-                     valueText(contacts) + " ground contacts at most (particles x iterations x max_bounces), each changing up to " +
+                     valueText(contacts) +
+                         " ground contacts at most (particles x iterations x max_bounces), each changing up to " +
                          valueText(ball) + " cells (a radius of " + valueText(radius) + " m on " + valueText(cell) +
                          " m cells), are " + valueText(contacts * ball) + " cell updates, more than " +
                          valueText(limits::kMaxContactWork) + "; use fewer particles or contacts, or a smaller radius");
@@ -705,10 +711,12 @@ std::unique_ptr<FlowField> stableFluidsFlow(const json& f, const std::string& p,
   const double fluidCells = readFluidCells(f, p, c);
   ifPresent(f, "steps", [&](const json& v) { s.steps = integer(v, p + ".steps"); });
   if (s.steps < 1 || s.steps > limits::kMaxFluidSteps)
-    throw InputError(p + ".steps", "must be in [1, " + std::to_string(limits::kMaxFluidSteps) + "], got " + std::to_string(s.steps));
+    throw InputError(p + ".steps",
+                     "must be in [1, " + std::to_string(limits::kMaxFluidSteps) + "], got " + std::to_string(s.steps));
   if (fluidCells * s.steps > kMaxFluidCellSteps)
     throw InputError(p + ".steps", std::to_string(s.steps) + " steps on " + valueText(fluidCells) + " cells are " +
-                                       valueText(fluidCells * s.steps) + " cell updates, at most " + valueText(kMaxFluidCellSteps));
+                                       valueText(fluidCells * s.steps) + " cell updates, at most " +
+                                       valueText(kMaxFluidCellSteps));
   const Box3 box = b.view->bounds();
   const double top = p.find(".water") != std::string::npos ? std::min(box.max.z, waterLevel) : box.max.z;
   const Vec3 size(box.max.x - box.min.x, box.max.y - box.min.y, top - box.min.z);
@@ -758,7 +766,8 @@ std::unique_ptr<FlowField> buildFlow(const json& f, const std::string& p, const 
   if (kind == "terrain_wind") return terrainWind(f, p, b, waterLevel);
   if (kind == "stable_fluids") return stableFluidsFlow(f, p, b, waterLevel);
   if (kind == "vdb") return vdbFlow(f, p);
-  throw InputError(p + ".kind", "'" + kind + "' is not a flow (none, uniform, meander, strokes, terrain_wind, stable_fluids, vdb)");
+  throw InputError(p + ".kind",
+                   "'" + kind + "' is not a flow (none, uniform, meander, strokes, terrain_wind, stable_fluids, vdb)");
 }
 
 }  // namespace

@@ -9,8 +9,8 @@
 namespace Atoll::io {
 namespace {
 
-using nlohmann::json;
 using island::IslandSketch;
+using nlohmann::json;
 using namespace json_fields;
 
 void parseCoral(const json& j, island::CoralParams& c) {
@@ -69,10 +69,14 @@ void parseIsland(const json& j, IslandSketch& s) {
     allowKeys(r, rp, {"region", "points", "closed"});
     auto region = r.find("region");
     if (region == r.end()) throw InputError(rp + ".region", "is missing (one of island, beach, lagoon, reef, abyss)");
-    if (!region->is_string()) throw InputError(rp + ".region", "must be one of island, beach, lagoon, reef, abyss, got " + shown(*region));
+    if (!region->is_string())
+      throw InputError(rp + ".region", "must be one of island, beach, lagoon, reef, abyss, got " + shown(*region));
     const auto k = island::ringIndex(region->get<std::string>());
-    if (!k) throw InputError(rp + ".region", "'" + region->get<std::string>() + "' is not a ring (use island, beach, lagoon, reef or abyss)");
-    if (seen[static_cast<std::size_t>(*k)]) throw InputError(rp + ".region", "ring '" + region->get<std::string>() + "' is given twice");
+    if (!k)
+      throw InputError(rp + ".region",
+                       "'" + region->get<std::string>() + "' is not a ring (use island, beach, lagoon, reef or abyss)");
+    if (seen[static_cast<std::size_t>(*k)])
+      throw InputError(rp + ".region", "ring '" + region->get<std::string>() + "' is given twice");
     seen[static_cast<std::size_t>(*k)] = true;
     auto pts = r.find("points");
     if (pts == r.end()) throw InputError(rp + ".points", "is missing");
@@ -148,25 +152,24 @@ json islandSectionJson(const IslandSketch& s) {
   for (std::size_t b = 0; b < island::kResistanceBands.size(); ++b)
     resistance[std::string(island::kResistanceBands[b])] = s.resistance[b];
   const auto& c = s.coral;
-  return {{"center", optionalPoint(s.center)},
-        {"rings", rings},
-        {"profile", {{"points", pointsJson(s.profile)}}},
-        {"wind", wind},
-        {"resistance", resistance},
-        {"water_level", s.waterLevel},
-        {"subsidence", s.subsidence},
-        {"coral",
-         {{"enabled", c.enabled},
-          {"lagoon_depth", c.lagoonDepth},
-          {"back_reef_depth", c.backReefDepth},
-          {"crest_depth", c.crestDepth},
-          {"photic_depth", c.photicDepth},
-          {"crest_start", c.crestStart},
-          {"smoothness", c.smoothness}}},
-        {"grid",
-         {{"resolution", {s.grid.nx, s.grid.ny}},
-          {"size", optionalPoint(s.grid.size)},
-          {"center", optionalPoint(s.grid.center)}}}};
+  return {
+      {"center", optionalPoint(s.center)},
+      {"rings", rings},
+      {"profile", {{"points", pointsJson(s.profile)}}},
+      {"wind", wind},
+      {"resistance", resistance},
+      {"water_level", s.waterLevel},
+      {"subsidence", s.subsidence},
+      {"coral",
+       {{"enabled", c.enabled},
+        {"lagoon_depth", c.lagoonDepth},
+        {"back_reef_depth", c.backReefDepth},
+        {"crest_depth", c.crestDepth},
+        {"photic_depth", c.photicDepth},
+        {"crest_start", c.crestStart},
+        {"smoothness", c.smoothness}}},
+      {"grid",
+       {{"resolution", {s.grid.nx, s.grid.ny}}, {"size", optionalPoint(s.grid.size)}, {"center", optionalPoint(s.grid.center)}}}};
 }
 
 }  // namespace Atoll::io

@@ -23,8 +23,8 @@ inline constexpr int kSceneVersion = 2;
 
 /// @brief A kind of section a scene may hold.
 struct SectionKind {
-  std::string_view name;     ///< its key in the document
-  std::string_view engine;   ///< the engine that reads it (thesis chapter)
+  std::string_view name;    ///< its key in the document
+  std::string_view engine;  ///< the engine that reads it (thesis chapter)
 };
 
 /// @brief Every section a scene may hold, in the order `atoll run` runs them (a section may use
@@ -33,9 +33,9 @@ const std::vector<SectionKind>& sceneSections();
 
 /// @brief A parsed, migrated and checked scene document.
 struct SceneDocument {
-  int fileVersion = kSceneVersion;     ///< the version the file was written in (current if it gives none)
-  std::optional<std::uint64_t> seed;   ///< the document's seed, if it gives one
-  json sections = json::object();      ///< each section present, by name, as written (migrated)
+  int fileVersion = kSceneVersion;    ///< the version the file was written in (current if it gives none)
+  std::optional<std::uint64_t> seed;  ///< the document's seed, if it gives one
+  json sections = json::object();     ///< each section present, by name, as written (migrated)
 
   bool has(std::string_view name) const { return sections.contains(std::string(name)); }
   /// @brief The section `name`; InputError(name, "is missing") if the document has none.
