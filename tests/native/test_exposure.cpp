@@ -137,14 +137,14 @@ TEST(SkyExposure, BadInputsThrowTypedErrors) {
       EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
     }
   };
-  expectField([&] { skyExposure(h, 0, 1); }, "raysPerSample", "got 0");
-  expectField([&] { skyExposure(h, 4097, 1); }, "raysPerSample", "4097");
+  expectField([&] { skyExposure(h, 0, 1); }, "rays", "got 0");
+  expectField([&] { skyExposure(h, 4097, 1); }, "rays", "4097");
   expectField([&] { skyExposure(Grid<float>(), 16, 1); }, "height", "empty");
   Grid<float> nan = h;
   nan(5, 6) = std::numeric_limits<float>::quiet_NaN();
   expectField([&] { skyExposure(nan, 16, 1); }, "height", "(5, 6)");
   Grid<float> badCell(geom(8, 8, {0, 0}, -1.0), 0.0f);
-  expectField([&] { skyExposure(badCell, 16, 1); }, "height.cellSize", "positive");
+  expectField([&] { skyExposure(badCell, 16, 1); }, "cell_size", "positive");
 }
 
 TEST(SkyExposure, SingleRowHasNoSurfaceAndSeesEverything) {

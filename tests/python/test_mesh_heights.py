@@ -203,11 +203,11 @@ def test_the_engine_checks_what_reaches_it():
     triangle = np.array([[0, 1, 2]], dtype=np.uint32)
     broken = vertices.copy()
     broken[2, 2] = np.nan
-    with pytest.raises(ValueError, match=r"^positions: vertex 2"):
+    with pytest.raises(ValueError, match=r"^vertices: vertex 2"):
         native.sample_mesh_heights(broken, triangle, (0, 0), (1, 1), (2, 2), 0.0)
     with pytest.raises(ValueError, match=r"^triangles: triangle 0 uses vertex 7"):
         native.sample_mesh_heights(vertices, np.array([[0, 1, 7]], dtype=np.uint32), (0, 0), (1, 1), (2, 2), 0.0)
-    with pytest.raises(ValueError, match=r"^grid: is 2 x 0"):
+    with pytest.raises(ValueError, match=r"^shape: is 2 x 0"):
         native.sample_mesh_heights(vertices, triangle, (0, 0), (1, 1), (0, 2), 0.0)
-    with pytest.raises(ValueError, match=r"^grid.cellSize\[0\]"):
+    with pytest.raises(ValueError, match=r"^cell_size\[0\]"):
         native.sample_mesh_heights(vertices, triangle, (0, 0), (0, 1), (2, 2), 0.0)

@@ -22,7 +22,7 @@ namespace {
 
 void validate(const std::vector<float>& pos, const std::vector<std::uint32_t>& triangles, const GridGeometry& grid) {
   if (pos.empty() || pos.size() % 3 != 0)
-    throw InputError("positions", "needs x, y, z per vertex, got " + std::to_string(pos.size()) + " numbers");
+    throw InputError("vertices", "needs x, y, z per vertex, got " + std::to_string(pos.size()) + " numbers");
   if (triangles.empty() || triangles.size() % 3 != 0)
     throw InputError("triangles",
                      "needs at least one triangle of 3 vertex indices, got " + std::to_string(triangles.size()) + " indices");
@@ -30,13 +30,13 @@ void validate(const std::vector<float>& pos, const std::vector<std::uint32_t>& t
   if (double(nt) > limits::kMaxMeshTriangles)
     throw InputError("triangles", std::to_string(nt) + " triangles; at most " +
                                       std::to_string(static_cast<long long>(limits::kMaxMeshTriangles)));
-  if (nv >= std::numeric_limits<std::uint32_t>::max()) throw InputError("positions", "too many vertices for 32-bit indices");
+  if (nv >= std::numeric_limits<std::uint32_t>::max()) throw InputError("vertices", "too many vertices for 32-bit indices");
   for (std::size_t v = 0; v < nv; ++v) {
     for (int a = 0; a < 3; ++a) {
       const double c = pos[3 * v + a];
       if (!(std::abs(c) <= limits::kWorldExtent))
-        throw InputError("positions", "vertex " + std::to_string(v) + " has coordinate " + valueText(c) +
-                                          " (must be finite, within " + valueText(limits::kWorldExtent) + " m)");
+        throw InputError("vertices", "vertex " + std::to_string(v) + " has coordinate " + valueText(c) +
+                                         " (must be finite, within " + valueText(limits::kWorldExtent) + " m)");
     }
   }
   for (std::size_t k = 0; k < triangles.size(); ++k)
@@ -45,11 +45,11 @@ void validate(const std::vector<float>& pos, const std::vector<std::uint32_t>& t
                                         " of " + std::to_string(nv));
   if (grid.nx < 1 || grid.ny < 1 || grid.nx > limits::kMaxGridSide || grid.ny > limits::kMaxGridSide ||
       double(grid.nx) * grid.ny > limits::kMaxGridSamples)
-    throw InputError("grid", "is " + std::to_string(grid.nx) + " x " + std::to_string(grid.ny) + " samples; 1 to " +
-                                 std::to_string(limits::kMaxGridSide) + " per side");
-  limits::requirePoint(grid.origin, "grid.origin");
-  limits::requireLength(grid.cellSize.x, "grid.cellSize[0]");
-  limits::requireLength(grid.cellSize.y, "grid.cellSize[1]");
+    throw InputError("shape", "is " + std::to_string(grid.nx) + " x " + std::to_string(grid.ny) + " samples; 1 to " +
+                                  std::to_string(limits::kMaxGridSide) + " per side");
+  limits::requirePoint(grid.origin, "origin");
+  limits::requireLength(grid.cellSize.x, "cell_size[0]");
+  limits::requireLength(grid.cellSize.y, "cell_size[1]");
 }
 
 Vec3 vertex(const std::vector<float>& positions, std::uint32_t v) {

@@ -52,15 +52,15 @@ std::vector<Dir> baseDirections(int n, uint64_t seed) {
 
 void validate(const Grid<float>& height, int raysPerSample) {
   if (raysPerSample < 1 || raysPerSample > kMaxRays) {
-    throw InputError("raysPerSample", "must be in [1, " + std::to_string(kMaxRays) + "], got " + std::to_string(raysPerSample));
+    throw InputError("rays", "must be in [1, " + std::to_string(kMaxRays) + "], got " + std::to_string(raysPerSample));
   }
   const GridGeometry& g = height.geometry();
   if (g.nx <= 0 || g.ny <= 0 || height.size() != g.count()) {
     throw InputError("height", "height grid is empty (" + std::to_string(g.nx) + " x " + std::to_string(g.ny) + ")");
   }
   if (!(std::isfinite(g.cellSize.x) && std::isfinite(g.cellSize.y) && g.cellSize.x > 0 && g.cellSize.y > 0)) {
-    throw InputError("height.cellSize", "cell size must be positive and finite, got (" + std::to_string(g.cellSize.x) + ", " +
-                                            std::to_string(g.cellSize.y) + ")");
+    throw InputError("cell_size", "cell size must be positive and finite, got (" + std::to_string(g.cellSize.x) + ", " +
+                                      std::to_string(g.cellSize.y) + ")");
   }
   for (int j = 0; j < g.ny; ++j) {
     for (int i = 0; i < g.nx; ++i) {
