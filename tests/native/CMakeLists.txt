@@ -11,13 +11,14 @@ include(GoogleTest)
 gtest_discover_tests(atoll_tests DISCOVERY_TIMEOUT 60)
 
 # The build enforces the layers' direction (native/CMakeLists.txt): a file of the terrain layer
-# that includes an io header does not compile, while the same file does in the io layer.
+# that includes an io header does not compile (g++: "No such file", clang: "file not found"), while
+# the same file does in the io layer.
 add_library(atoll_layer_violation OBJECT EXCLUDE_FROM_ALL layers/upward_include.cpp)
 target_link_libraries(atoll_layer_violation PRIVATE atoll_terrain)
 add_library(atoll_layer_control OBJECT EXCLUDE_FROM_ALL layers/upward_include.cpp)
 target_link_libraries(atoll_layer_control PRIVATE atoll_io)
 add_test(NAME layers.upward_include_fails
          COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target atoll_layer_violation)
-set_tests_properties(layers.upward_include_fails PROPERTIES PASS_REGULAR_EXPRESSION "atoll/io/Vdb.h: No such file")
+set_tests_properties(layers.upward_include_fails PROPERTIES PASS_REGULAR_EXPRESSION "atoll/io/Vdb.h.*(No such file|file not found)")
 add_test(NAME layers.same_include_compiles_in_io
          COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target atoll_layer_control)
