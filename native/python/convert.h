@@ -3,6 +3,8 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
+#include <cstring>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -51,6 +53,29 @@ Grid<T> fromNumpy(const py::array_t<T, py::array::c_style | py::array::forcecast
   Grid<T> grid(g);
   std::copy(a.data(), a.data() + grid.size(), grid.data());
   return grid;
+}
+
+/// @brief A grid as picklable state: its placement and its values as bytes (none for an absent grid).
+template <class T>
+py::object gridState(const std::optional<Grid<T>>& g) {
+  if (!g) return py::none();
+  const GridGeometry& q = g->geometry();
+  return py::make_tuple(q.nx, q.ny, q.origin.x, q.origin.y, q.cellSize.x, q.cellSize.y,
+                        py::bytes(reinterpret_cast<const char*>(g->data()), g->size() * sizeof(T)));
+}
+
+/// @brief The grid of gridState's state; InputError if the values do not fit its size.
+template <class T>
+std::optional<Grid<T>> gridFromState(const py::object& s) {
+  if (s.is_none()) return std::nullopt;
+  const auto t = s.cast<py::tuple>();
+  GridGeometry q{
+      t[0].cast<int>(), t[1].cast<int>(), {t[2].cast<double>(), t[3].cast<double>()}, {t[4].cast<double>(), t[5].cast<double>()}};
+  Grid<T> g(q);
+  const std::string bytes = t[6].cast<std::string>();
+  if (bytes.size() != g.size() * sizeof(T)) throw InputError("state", "a grid's values do not match its size");
+  std::memcpy(g.data(), bytes.data(), bytes.size());
+  return g;
 }
 
 }  // namespace Atoll::python

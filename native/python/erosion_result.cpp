@@ -52,28 +52,7 @@ py::dict reportDict(const ErosionOutcome& o) {
   return d;
 }
 
-// Pickling: every field as plain Python values and numpy copies, and back.
-template <class T>
-py::object gridState(const std::optional<Grid<T>>& g) {
-  if (!g) return py::none();
-  const GridGeometry& q = g->geometry();
-  return py::make_tuple(q.nx, q.ny, q.origin.x, q.origin.y, q.cellSize.x, q.cellSize.y,
-                        py::bytes(reinterpret_cast<const char*>(g->data()), g->size() * sizeof(T)));
-}
-
-template <class T>
-std::optional<Grid<T>> gridFromState(const py::object& s) {
-  if (s.is_none()) return std::nullopt;
-  const auto t = s.cast<py::tuple>();
-  GridGeometry q{
-      t[0].cast<int>(), t[1].cast<int>(), {t[2].cast<double>(), t[3].cast<double>()}, {t[4].cast<double>(), t[5].cast<double>()}};
-  Grid<T> g(q);
-  const std::string bytes = t[6].cast<std::string>();
-  if (bytes.size() != g.size() * sizeof(T)) throw InputError("state", "a grid's values do not match its size");
-  std::memcpy(g.data(), bytes.data(), bytes.size());
-  return g;
-}
-
+// Pickling: every field as plain Python values and bytes (convert.h), and back.
 template <class T>
 py::object grid3State(const std::optional<Grid3<T>>& g) {
   if (!g) return py::none();

@@ -43,32 +43,24 @@ IslandFields islandFromFields(const Array<float>& height, const Array<std::uint8
 }
 
 py::tuple islandState(const IslandFields& f) {
-  const GridGeometry g = f.height.geometry();
-  auto bytes = [](const auto& grid) {
-    return py::bytes(reinterpret_cast<const char*>(grid.data()), grid.size() * sizeof(*grid.data()));
-  };
-  return py::make_tuple(g.nx, g.ny, g.origin.x, g.origin.y, g.cellSize.x, g.cellSize.y, f.waterLevel, f.center.x, f.center.y,
-                        bytes(f.height), bytes(f.regions), bytes(f.coral), bytes(f.xtilde));
+  return py::make_tuple(f.waterLevel, f.center.x, f.center.y, gridState<float>(f.height), gridState<std::uint8_t>(f.regions),
+                        gridState<float>(f.coral), gridState<float>(f.xtilde));
 }
 
 IslandFields islandFromState(const py::tuple& t) {
-  if (t.size() != 13) throw InputError("state", "is not the state of an Island");
-  const GridGeometry g{
-      t[0].cast<int>(), t[1].cast<int>(), {t[2].cast<double>(), t[3].cast<double>()}, {t[4].cast<double>(), t[5].cast<double>()}};
+  if (t.size() != 7) throw InputError("state", "is not the state of an Island");
   IslandFields f;
-  f.waterLevel = t[6].cast<double>();
-  f.center = {t[7].cast<double>(), t[8].cast<double>()};
-  auto fill = [&](auto& grid, const py::handle& b) {
-    using G = std::decay_t<decltype(grid)>;
-    grid = G(g);
-    const std::string s = b.cast<std::string>();
-    if (s.size() != grid.size() * sizeof(*grid.data())) throw InputError("state", "a grid's values do not match its size");
-    std::memcpy(grid.data(), s.data(), s.size());
+  f.waterLevel = t[0].cast<double>();
+  f.center = {t[1].cast<double>(), t[2].cast<double>()};
+  auto grid = [](const py::handle& s, auto&& read) {
+    auto g = read(py::reinterpret_borrow<py::object>(s));
+    if (!g) throw InputError("state", "an Island has every grid");
+    return std::move(*g);
   };
-  fill(f.height, t[9]);
-  fill(f.regions, t[10]);
-  fill(f.coral, t[11]);
-  fill(f.xtilde, t[12]);
+  f.height = grid(t[3], [](const py::object& s) { return gridFromState<float>(s); });
+  f.regions = grid(t[4], [](const py::object& s) { return gridFromState<std::uint8_t>(s); });
+  f.coral = grid(t[5], [](const py::object& s) { return gridFromState<float>(s); });
+  f.xtilde = grid(t[6], [](const py::object& s) { return gridFromState<float>(s); });
   return f;
 }
 

@@ -149,3 +149,30 @@ def test_cancelled_job():
     job.cancel()
     with pytest.raises(atoll.Cancelled):
         atoll.generate_island(small_scene(), job)
+
+
+def test_the_island_is_the_engine_s_own_type_its_arrays_views_and_it_pickles():
+    import pickle
+
+    scene = atoll.default_scene()
+    scene["island"]["grid"]["resolution"] = [40, 40]
+    island = atoll.generate_island(scene)
+    assert type(island) is atoll.Island and island.height.base is not None  # a view of the island, no copy
+    again = pickle.loads(pickle.dumps(island))
+    for name in ("height", "regions", "coral", "xtilde"):
+        np.testing.assert_array_equal(getattr(again, name), getattr(island, name))
+        assert getattr(again, name).dtype == getattr(island, name).dtype
+    assert (again.origin, again.cell_size, again.water_level, again.center) == (
+        island.origin,
+        island.cell_size,
+        island.water_level,
+        island.center,
+    )
+    rebuilt = atoll.Island(
+        island.height, island.regions, island.coral, island.xtilde, island.origin, island.cell_size, 0.0, island.center
+    )
+    np.testing.assert_array_equal(rebuilt.height, island.height)
+    with pytest.raises(ValueError, match="regions/coral/xtilde"):
+        atoll.Island(
+            island.height, island.regions[:-1], island.coral, island.xtilde, island.origin, island.cell_size, 0.0, (0, 0)
+        )
