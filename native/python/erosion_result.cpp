@@ -1,6 +1,7 @@
 // The result of an erosion run, bound once: the engine's ErosionOutcome itself, its grids and
 // mesh seen from numpy without copies (views that keep the result alive), written by
-// the same io::writeErosionFiles as the CLI's, and picklable (the worker process sends it back).
+// the same io::writeErosionFiles as the CLI's, picklable, and constructible from its fields (the
+// worker process rebuilds it from the arrays it sends back).
 #include <pybind11/stl.h>
 
 #include <algorithm>

@@ -27,7 +27,7 @@ def resolve_erosion(scene: dict | str) -> dict:
 #: Height-based representations fill height/erosion/deposition ((ny, nx) float32 [m]); volumetric
 #: ones fill density/voxel_erosion/voxel_deposition ((nz, ny, nx) float32, fractions of a voxel);
 #: the "mesh" representation fills vertex_erosion/vertex_deposition (per vertex of mesh_vertices
-#: [m]). Every run has a triangle mesh of its surface. Its arrays are read-only views; it pickles.
+#: [m]). Every run has a triangle mesh of its surface. Its arrays are views of the result; it pickles.
 ErosionResult = _atoll.ErosionResult
 
 
