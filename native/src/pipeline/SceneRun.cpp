@@ -23,18 +23,17 @@ struct ErosionInputs {
   std::optional<Grid<float>> heights;
 };
 
-ErosionInputs erosionInputs(const io::SceneDocument& doc, const Grid<float>* given, const island::IslandFields* island,
-                            bool needHeights) {
+ErosionInputs erosionInputs(const io::SceneDocument& doc, const Grid<float>* given, const island::IslandFields* island) {
   ErosionInputs in;
   in.resolved = io::resolveErosionSection(doc.section("erosion"), doc.seed);
-  if (!given && needHeights && io::erosionInput(in.resolved) == "island" && doc.has("island"))
+  if (!given && io::erosionInput(in.resolved) == "island" && doc.has("island"))
     in.heights = island ? island->height : islandOf(doc, nullptr).height;
   return in;
 }
 
 erosion::ErosionOutcome runErosion(const io::SceneDocument& doc, const Grid<float>* given, const TriangleMesh* mesh,
                                    const island::IslandFields* island, JobControl* job, bool runParticles) {
-  ErosionInputs in = erosionInputs(doc, given, island, true);
+  ErosionInputs in = erosionInputs(doc, given, island);
   erosion::ErosionOutcome out;
   io::ErosionLinks links{given ? given : (in.heights ? &*in.heights : nullptr), mesh};
   erosion::ErosionSetup setup = io::buildErosionSetup(in.resolved, links, out);
