@@ -91,8 +91,10 @@ void printErosion(const Atoll::erosion::ErosionOutcome& o, double seconds) {
   std::printf("erosion '%s' on %s: %llu particles (%llu could not be placed), %llu steps, %llu contacts in %.2f s\n",
               o.preset.c_str(), o.representation.c_str(), (unsigned long long)r.particles, (unsigned long long)r.skippedEmissions,
               (unsigned long long)r.steps, (unsigned long long)r.contacts, s);
-  std::printf("  matter: detached %.6g m3, deposited %.6g m3, in suspension %.6g m3, lost %.6g m3, not applied %.6g m3\n",
-              r.detached, r.deposited, r.suspended, r.lost, r.notApplied);
+  std::printf(
+      "  matter: detached %.6g m3, carried from the source %.6g m3, deposited %.6g m3, in suspension %.6g m3, lost %.6g m3\n"
+      "  asked of the terrain and not given (taken by other particles first, or no room) %.6g m3\n",
+      r.detached, r.emitted, r.deposited, r.suspended, r.lost, r.notApplied);
   std::printf("  terrain volume %.9g -> %.9g m3 (balance error %.3g m3)%s\n", r.volumeBefore, r.volumeAfter, r.terrainBalance(),
               o.conservesMatter ? "" : "; this preset does not conserve matter by design (corrosion)");
 }

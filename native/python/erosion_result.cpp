@@ -36,6 +36,7 @@ py::dict reportDict(const ErosionOutcome& o) {
   py::dict d;
   d["detached"] = r.detached;
   d["deposited"] = r.deposited;
+  d["emitted"] = r.emitted;
   d["suspended"] = r.suspended;
   d["lost"] = r.lost;
   d["not_applied"] = r.notApplied;
@@ -84,7 +85,7 @@ py::tuple outcomeState(const ErosionOutcome& o) {
     paths.append(q);
   }
   py::tuple report = py::make_tuple(r.detached, r.deposited, r.suspended, r.lost, r.notApplied, r.volumeBefore, r.volumeAfter,
-                                    r.particles, r.steps, r.contacts, r.skippedEmissions, paths);
+                                    r.particles, r.steps, r.contacts, r.skippedEmissions, paths, r.emitted);
   return py::make_tuple(o.preset, o.representation, o.conservesMatter, report, gridState(o.height), gridState(o.erosion),
                         gridState(o.deposition), grid3State(o.density), grid3State(o.voxelErosion), grid3State(o.voxelDeposition),
                         grid3State(o.voxelMaterial), o.mesh.positions, o.mesh.triangles, o.vertexErosion, o.vertexDeposition,
@@ -109,6 +110,7 @@ ErosionOutcome outcomeFromState(const py::tuple& t) {
   o.report.steps = r[8].cast<std::uint64_t>();
   o.report.contacts = r[9].cast<std::uint64_t>();
   o.report.skippedEmissions = r[10].cast<std::uint64_t>();
+  if (r.size() > 12) o.report.emitted = r[12].cast<double>();
   for (const auto& p : r[11].cast<py::list>()) {
     std::vector<Vec3> path;
     for (const auto& x : p.cast<py::list>()) {
@@ -206,6 +208,7 @@ ErosionOutcome outcomeFromFields(const py::kwargs& kw) {
     auto count = [&](const char* k) { return r.contains(k) ? r[k].cast<std::uint64_t>() : std::uint64_t(0); };
     o.report.detached = num("detached");
     o.report.deposited = num("deposited");
+    o.report.emitted = num("emitted");
     o.report.suspended = num("suspended");
     o.report.lost = num("lost");
     o.report.notApplied = num("not_applied");
@@ -272,7 +275,7 @@ void bindErosionResult(py::module_& m) {
       .def_readonly("representation", &O::representation,
                     "height_field, layered, density_voxels, binary_voxels, implicit or mesh")
       .def_property_readonly("report", &reportDict,
-                             "The mass balance: detached, deposited, suspended, lost, not_applied, volume_before/after "
+                             "The mass balance: detached, deposited, emitted, suspended, lost, not_applied, volume_before/after "
                              "[m^3], particles, steps, contacts, skipped_emissions, conserves_matter, balanced, flow_refreshes")
       .def_property_readonly(
           "scene", [](const O& o) { return py::module_::import("json").attr("loads")(o.sceneJson); },

@@ -79,7 +79,7 @@ class ErosionResult:
     @property
     def report(self) -> dict:
         """
-        The mass balance: detached, deposited, suspended, lost, not_applied, volume_before/after [m^3], particles, steps, contacts, skipped_emissions, conserves_matter, balanced, flow_refreshes
+        The mass balance: detached, deposited, emitted, suspended, lost, not_applied, volume_before/after [m^3], particles, steps, contacts, skipped_emissions, conserves_matter, balanced, flow_refreshes
         """
     @property
     def representation(self) -> str:

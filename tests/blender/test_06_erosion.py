@@ -714,9 +714,11 @@ def test_mesh_surface_erodes_the_mesh_itself(atoll):
     deposition = mesh_attribute(mesh, "deposition", np.float32)
     assert erosion.max() > 0.0
     np.testing.assert_array_less(moved, erosion + deposition + 1e-3)
-    # Rain falls from above: the underside of the rock stays put.
+    # Rain falls from above: the top wears, the underside (where only water running round the
+    # rock reaches) barely.
     below = before[:, 2] < 8.0 - 5.0
-    assert moved[below].max() < 1e-5  # (float round trip through the object transform)
+    above = before[:, 2] > 8.0 + 3.0
+    assert moved[below].mean() < 0.1 * moved[above].mean(), (moved[below].mean(), moved[above].mean())
     report = json.loads(rock[erosion_build.REPORT_PROPERTY])
     assert report["balanced"] and report["contacts"] > 0
 

@@ -21,7 +21,7 @@ constexpr double kPi = std::numbers::pi;
 // The kernel as the documentation writes it, independently of the implementation.
 double coneKernel(const Vec3& c, double R, double Q, const Vec3& p) {
   const double d = std::sqrt((p.x - c.x) * (p.x - c.x) + (p.y - c.y) * (p.y - c.y) + (p.z - c.z) * (p.z - c.z));
-  return d < R ? 3.0 * Q / (kPi * R * R * R) * (1.0 - d / R) : 0.0;
+  return d < R ? 3.0 * Q / (kPi * R * R) * (1.0 - d / R) : 0.0;  // moves a plane through c by Q
 }
 
 Box3 cube(double half) { return Box3{Vec3(-half), Vec3(half)}; }
@@ -40,8 +40,9 @@ ImplicitTerrainOptions withMinStep(double step) {
 
 }  // namespace
 
-TEST(ImplicitTerrain, MetaballKernelIntegratesToQRadially) {
-  // Simpson on int_0^R 4 pi r^2 dF(r) dr, with dF from the implementation.
+TEST(ImplicitTerrain, MetaballMovesAPlaneThroughItsCentreByQ) {
+  // Simpson on int_0^R 2 pi r dF(r) dr over the disc where the plane cuts the ball: to first
+  // order the volume a distance field's zero set moves by.
   const double R = 1.7, Q = -2.3;
   const Metaball ball{Vec3(0.3, -0.2, 1.0), R, Q};
   const int n = 2000;
@@ -50,28 +51,34 @@ TEST(ImplicitTerrain, MetaballKernelIntegratesToQRadially) {
   for (int i = 0; i <= n; ++i) {
     const double r = i * h;
     const double w = (i == 0 || i == n) ? 1.0 : (i % 2 ? 4.0 : 2.0);
-    sum += w * 4.0 * kPi * r * r * ImplicitTerrain::metaballKernel(ball, ball.center + Vec3(r, 0, 0));
+    sum += w * 2.0 * kPi * r * ImplicitTerrain::metaballKernel(ball, ball.center + Vec3(r, 0, 0));
   }
   EXPECT_NEAR(sum * h / 3.0, Q, 1e-6 * std::abs(Q));
 }
 
-TEST(ImplicitTerrain, ErodedMinusBaseIntegratesToQOverTheBall) {
-  // 3D midpoint quadrature of f - f~ around one metaball added to a terrain: the change the
-  // terrain applies, not only the static kernel.
-  ImplicitTerrain terrain(Sdf::halfSpaceBelow(0.0), cube(10.0));
-  const Vec3 c(0.1, 0.2, 0.05);
-  const double R = 2.0, Q = 1.5;
-  EXPECT_EQ(terrain.applyChange(c, R, Q), Q);
-  const int n = 120;
-  const double h = 2.0 * R / n;
-  double sum = 0.0;
-  for (int k = 0; k < n; ++k)
-    for (int j = 0; j < n; ++j)
-      for (int i = 0; i < n; ++i) {
-        const Vec3 p = c - Vec3(R) + Vec3(i + 0.5, j + 0.5, k + 0.5) * h;
-        sum += terrain.base()(p) - terrain.value(p);
-      }
-  EXPECT_NEAR(sum * h * h * h, Q, 2e-3 * Q);
+TEST(ImplicitTerrain, ReturnsTheChangeOfTheSurfaceItMade) {
+  // The volume under the zero set, counted on a fine lattice (120^3 midpoints) before and after
+  // one metaball: applyChange returns it, and it is Q on a plane through the centre.
+  for (const double Q : {0.3, -0.3}) {
+    ImplicitTerrain terrain(Sdf::halfSpaceBelow(0.0), cube(10.0));
+    const Vec3 c(0.1, 0.2, 0.0);
+    const double R = 2.0;
+    auto inside = [&](const ImplicitTerrain& t) {
+      const int n = 120;
+      const double h = 2.0 * R / n;
+      double count = 0.0;
+      for (int k = 0; k < n; ++k)
+        for (int j = 0; j < n; ++j)
+          for (int i = 0; i < n; ++i) count += t.value(c - Vec3(R) + Vec3(i + 0.5, j + 0.5, k + 0.5) * h) < 0.0;
+      return count * h * h * h;
+    };
+    const double before = inside(terrain);
+    const double returned = terrain.applyChange(c, R, Q);
+    const double measured = inside(terrain) - before;
+    // Q to first order: the kernel is read at the displaced surface, a little off the plane.
+    EXPECT_NEAR(measured, Q, 0.06 * std::abs(Q));
+    EXPECT_NEAR(returned, measured, 0.03 * std::abs(Q));
+  }
 }
 
 TEST(ImplicitTerrain, DepositionAddsGroundDetachmentDigs) {
@@ -85,16 +92,18 @@ TEST(ImplicitTerrain, DepositionAddsGroundDetachmentDigs) {
   EXPECT_FALSE(terrain.inside(below));
 }
 
-TEST(ImplicitTerrain, MatterVolumeIsBaseEstimatePlusSumOfQ) {
+TEST(ImplicitTerrain, MatterVolumeIsBaseEstimatePlusTheChangesMade) {
   ImplicitTerrain terrain(Sdf::sphere(Vec3(0.0), 5.0), cube(8.0));
   const double sphere = 4.0 / 3.0 * kPi * 125.0;
   EXPECT_NEAR(terrain.baseVolume(), sphere, 0.01 * sphere);
   EXPECT_EQ(terrain.matterVolume(), terrain.baseVolume());
-  terrain.applyChange(Vec3(5, 0, 0), 1.0, 0.75);
-  terrain.applyChange(Vec3(0, 5, 0), 0.5, -0.25);
+  const double a = terrain.applyChange(Vec3(5, 0, 0), 1.0, 0.75);
+  const double b = terrain.applyChange(Vec3(0, 5, 0), 0.5, -0.25);
   EXPECT_EQ(terrain.applyChange(Vec3(0, 0, 5), 0.5, 0.0), 0.0);  // nothing added
   EXPECT_EQ(terrain.metaballCount(), 2u);
-  EXPECT_NEAR(terrain.matterVolume(), terrain.baseVolume() + 0.5, 1e-12);
+  EXPECT_GT(a, 0.0);
+  EXPECT_LT(b, 0.0);
+  EXPECT_NEAR(terrain.matterVolume(), terrain.baseVolume() + a + b, 1e-12);
 }
 
 TEST(ImplicitTerrain, SpatialHashEqualsBruteForceWithTenThousandMetaballs) {
@@ -174,7 +183,7 @@ TEST(ImplicitTerrain, SphereTracingFindsTheBottomOfAMetaballHole) {
   // f~ = z + A (1 + z / R) for -R < z < 0, zero at z = -A / (1 + A / R) = -2/3.
   const double R = 2.0, A = 1.0;
   ImplicitTerrain terrain(Sdf::halfSpaceBelow(0.0), cube(10.0));
-  terrain.applyChange(Vec3(0.0), R, -A * kPi * R * R * R / 3.0);
+  terrain.applyChange(Vec3(0.0), R, -A * kPi * R * R / 3.0);
   const auto hit = terrain.intersect(Vec3(0, 0, 5), Vec3(0, 0, -5));
   ASSERT_TRUE(hit.has_value());
   EXPECT_NEAR(hit->point.z, -A / (1.0 + A / R), 1e-7);
@@ -187,7 +196,7 @@ TEST(ImplicitTerrain, SphereTracingFindsTheBottomOfAMetaballHole) {
     for (int i = 0; i < 200; ++i) {
       const double mid = 0.5 * (lo + hi);
       const Vec3 p(x, 0.2, mid);
-      (p.z - coneKernel(Vec3(0.0), R, -A * kPi * R * R * R / 3.0, p) <= 0.0 ? hi : lo) = mid;
+      (p.z - coneKernel(Vec3(0.0), R, -A * kPi * R * R / 3.0, p) <= 0.0 ? hi : lo) = mid;
     }
     EXPECT_NEAR(h2->point.z, hi, 1e-7);
   }

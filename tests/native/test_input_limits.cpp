@@ -193,7 +193,7 @@ TEST(ErosionLimits, RunsBeyondTheLimitsAreRefusedBeforeTheyStart) {
 
   // A radius covering the whole terrain makes every contact cost every voxel.
   json wind = {{"erosion", {{"preset", "wind"}, {"particles", 100000}, {"iterations", 10}, {"particle", {{"radius", 5.0}}}}}};
-  EXPECT_TRUE(startsWith(erosionRefusal(wind), "erosion.particle.radius: 2e+08 ground contacts at most")) << erosionRefusal(wind);
+  EXPECT_TRUE(startsWith(erosionRefusal(wind), "erosion.particle.radius: 2e+09 ground contacts at most")) << erosionRefusal(wind);
 
   json fluids = {{"erosion", {{"preset", "underwater"}, {"terrain", {{"cells", {24, 24}}}}}}};
   fluids["erosion"]["flow"] = {{"water", {{"kind", "stable_fluids"}, {"inflow", {1, 0, 0}}, {"cells", {2000, 2000, 200}}}}};

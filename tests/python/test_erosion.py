@@ -20,30 +20,105 @@ def run(preset, **overrides):
 
 
 def balanced(report):
+    """The report's own identities: particles carry only what the terrain gave (plus what they
+    were emitted with), and the terrain changed by what was laid minus what was taken."""
     scale = max(report["detached"], report["deposited"], 1e-9)
-    particle = report["detached"] - report["deposited"] - report["suspended"] - report["lost"]
-    terrain = (report["volume_after"] - report["volume_before"]) - (
-        report["deposited"] - report["detached"] - report["not_applied"]
-    )
+    particle = report["detached"] + report["emitted"] - report["deposited"] - report["suspended"] - report["lost"]
+    terrain = (report["volume_after"] - report["volume_before"]) - (report["deposited"] - report["detached"])
     return abs(particle) <= 1e-9 * scale, abs(terrain) <= 1e-6 * scale + 1e-9 * report["volume_before"]
 
 
-@pytest.mark.parametrize("representation", ["height_field", "layered", "density_voxels", "binary_voxels", "implicit"])
-def test_mass_balance_on_every_representation(representation):
-    r = run(
-        "rain",
-        particles=150,
-        iterations=2,
-        terrain={"representation": representation, "cells": [40, 40], "cell_size": 20.0, "initial": "mountains"},
-    )
+def mesh_volume(vertices, faces):
+    v = vertices.astype(np.float64)
+    a, b, c = v[faces[:, 0]], v[faces[:, 1]], v[faces[:, 2]]
+    return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
+
+
+def measured_matter(result):
+    """The terrain's matter [m^3] from the returned arrays, not from the report: heights times
+    the cell area, densities times the voxel volume, or the divergence theorem on the mesh."""
+    if result.mesh_based:
+        return mesh_volume(result.mesh_vertices, result.mesh_faces)
+    if result.height is not None:
+        cx, cy = result.cell_size
+        return float(result.height.astype(np.float64).sum() * cx * cy)
+    return float(result.density.astype(np.float64).sum() * result.voxel_size**3)
+
+
+def icosphere(radius, subdivisions=3):
+    t = (1.0 + 5**0.5) / 2.0
+    v = [(-1, t, 0), (1, t, 0), (-1, -t, 0), (1, -t, 0), (0, -1, t), (0, 1, t), (0, -1, -t), (0, 1, -t)]
+    v += [(t, 0, -1), (t, 0, 1), (-t, 0, -1), (-t, 0, 1)]
+    f = [(0, 11, 5), (0, 5, 1), (0, 1, 7), (0, 7, 10), (0, 10, 11), (1, 5, 9), (5, 11, 4), (11, 10, 2), (10, 7, 6)]
+    f += [(7, 1, 8), (3, 9, 4), (3, 4, 2), (3, 2, 6), (3, 6, 8), (3, 8, 9), (4, 9, 5), (2, 4, 11), (6, 2, 10)]
+    f += [(8, 6, 7), (9, 8, 1)]
+    verts = [np.array(p, float) / np.linalg.norm(p) for p in v]
+    for _ in range(subdivisions):
+        cache, faces = {}, []
+
+        def middle(i, j, cache=cache):
+            key = (min(i, j), max(i, j))
+            if key not in cache:
+                m = verts[i] + verts[j]
+                verts.append(m / np.linalg.norm(m))
+                cache[key] = len(verts) - 1
+            return cache[key]
+
+        for a, b, c in f:
+            ab, bc, ca = middle(a, b), middle(b, c), middle(c, a)
+            faces += [(a, ab, ca), (b, bc, ab), (c, ca, bc), (ab, bc, ca)]
+        f = faces
+    return np.array(verts) * radius, np.array(f, dtype=np.int64)
+
+
+CONSERVING = [
+    ("height_field", "rain", {"terrain": {"cells": [40, 40], "cell_size": 20.0}}),
+    ("layered", "rain", {"terrain": {"representation": "layered", "cells": [40, 40], "cell_size": 20.0}}),
+    ("density_voxels", "tunnel", {}),
+    ("density_voxels", "wind", {}),
+    ("density_voxels", "volcano", {"particles": 150, "iterations": 3, "terrain": {"cells": [40, 40, 20], "cell_size": 125.0}}),
+    ("binary_voxels", "rain", {"terrain": {"representation": "binary_voxels", "cells": [40, 40, 20], "cell_size": 20.0}}),
+    ("mesh", "rain", {"particle": {"radius": 6.0}, "water_level": -1000.0, "terrain": {"representation": "mesh"}}),
+]
+
+
+@pytest.mark.parametrize(("representation", "preset", "overrides"), CONSERVING, ids=[f"{r}-{p}" for r, p, _ in CONSERVING])
+def test_matter_measured_from_the_returned_terrain_is_conserved(representation, preset, overrides):
+    # The change of the terrain's matter, measured on the arrays the run returns against the same
+    # run without particles, is what the particles laid minus what they took: no matter is made
+    # or lost, within 1e-6 of the volume detached (the thesis' conserving presets, §5.5).
+    mesh = icosphere(100.0) if representation == "mesh" else None
+    control = atoll.erode({"erosion": {"preset": preset, **overrides, "particles": 0}}, mesh=mesh)
+    r = atoll.erode({"erosion": {"preset": preset, **overrides}}, mesh=mesh)
     assert r.representation == representation
-    assert r.report["detached"] > 0 and r.report["contacts"] > 0
-    particle_ok, terrain_ok = balanced(r.report)
-    assert particle_ok, r.report
-    assert terrain_ok, r.report
-    if representation != "binary_voxels":  # whole voxels: matter moves in voxel-sized steps
-        assert r.report["balanced"]
+    report = r.report
+    assert report["detached"] > 0 and report["contacts"] > 0
+    measured = measured_matter(r) - measured_matter(control)
+    assert measured == pytest.approx(report["deposited"] - report["detached"], abs=1e-6 * report["detached"]), report
+    particle_ok, terrain_ok = balanced(report)
+    assert particle_ok and terrain_ok and report["balanced"], report
     assert len(r.mesh_vertices) > 0 and r.mesh_faces.max() < len(r.mesh_vertices)
+
+
+def test_the_volcano_s_initial_load_is_booked_as_emitted():
+    r = run("volcano", particles=150, iterations=3, terrain={"cells": [40, 40, 20], "cell_size": 125.0})
+    report = r.report
+    assert report["emitted"] > 0
+    # Without the emitted load the particles' books would not close.
+    missing = report["detached"] - report["deposited"] - report["suspended"] - report["lost"]
+    assert missing == pytest.approx(-report["emitted"], rel=1e-9)
+
+
+def test_implicit_terrains_report_the_change_of_their_surface():
+    # Metaballs: the report follows the zero set (sampled per ball), so the density sampled on the
+    # returned grid changes by deposited - detached within a few per cent of the detached volume.
+    control = run("meanders", particles=0)
+    r = run("meanders")
+    report = r.report
+    measured = measured_matter(r) - measured_matter(control)
+    assert report["detached"] > 100.0
+    assert measured == pytest.approx(report["deposited"] - report["detached"], abs=0.05 * report["detached"])
+    assert balanced(report)[0]
 
 
 def test_same_result_whatever_the_thread_count():
@@ -387,3 +462,17 @@ def test_the_result_is_the_engine_s_own_type_its_arrays_views_and_it_pickles():
     np.testing.assert_array_equal(rebuilt.height, r.height)
     with pytest.raises(ValueError, match="hieght"):
         atoll.ErosionResult(hieght=r.height)
+
+
+def test_headroom_sets_how_high_particles_fly():
+    # The rain starts just above the ground, and never above the top of the terrain's bounds: the
+    # highest ground plus the headroom.
+    terrain = {"cells": [40, 40], "cell_size": 20.0}
+    top = run("rain", particles=0, terrain=terrain).height.max()
+    start = {}
+    for headroom in (5.0, 300.0):
+        r = run("rain", particles=10, iterations=1, record_trajectories=10, terrain={**terrain, "headroom": headroom})
+        start[headroom] = max(p[0][2] for p in r.trajectories)
+    assert start[5.0] <= top + 5.0 + 1e-3 < start[300.0]
+    with pytest.raises(atoll.SceneError, match="erosion.terrain.headroom: only height_field and layered"):
+        run("tunnel", terrain={"headroom": 5.0})

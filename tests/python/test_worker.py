@@ -150,7 +150,7 @@ def test_the_worker_reports_bad_erosion_input_as_in_process():
 
 @pytest.mark.parametrize("worker", [False, True], ids=["thread", "worker"])
 def test_cancelling_a_running_job_returns_at_once(worker):
-    job = atoll.jobs.ErosionJob(erosion_inputs(particles=100_000, iterations=100), worker=worker).start()
+    job = atoll.jobs.ErosionJob(erosion_inputs(particles=10_000, iterations=100), worker=worker).start()
     time.sleep(0.5)  # well under way (the whole run takes minutes)
     done, _ = job.poll()
     assert not done and atoll.jobs.running_jobs() == [job]

@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <string>
 
 #include "atoll/core/Error.h"
@@ -17,21 +18,33 @@
 namespace Atoll::erosion {
 namespace {
 
-// One contact's exchange with the ground; applied to the terrain after the iteration.
+// A change of the ground: matter added (volume > 0) or removed (< 0) in a ball.
 struct Change {
   Vec3 center;
   double radius;
-  double detached;
-  double deposited;
+  double volume;
 };
 
+// One ground contact of a particle, as traced against the terrain frozen at the start of the
+// iteration: what it asks to detach, and the share of its load that then settles.
+struct Contact {
+  Vec3 point;
+  double detach;
+  double share;
+};
+
+// How a particle's trace ended.
+enum class End { Settled, Suspended, Lost };
+
 struct ParticleOutcome {
-  std::vector<Change> changes;
+  std::vector<Contact> contacts;  // in time order
   std::vector<Vec3> path;
-  double suspended = 0.0;
-  double lost = 0.0;
+  Vec3 restPoint{0.0};  // where a settled particle lays down what it still carries
+  double radius = 0.0;
+  double initialLoad = 0.0;  // sediment at emission [m^3]
+  End end = End::Suspended;
   std::uint64_t steps = 0;
-  std::uint64_t contacts = 0;
+  std::uint64_t contactCount = 0;
   bool skipped = false;
 };
 
@@ -41,40 +54,65 @@ void check(bool ok, const std::string& field, double value, const char* rule) {
 
 bool finite(const Vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
-// Traces one particle from its emission until it settles, leaves, or runs out of steps.
-// Reads the terrain only; the changes it would make are returned.
+// The particle's per-medium constants, computed once per trace.
+struct MediumMotion {
+  double buoyant;  // eq. 5.7 over the mass [m/s^2 along Z]
+  double stokes;   // eq. 5.9 without f(C) [m/s along Z]
+  const Medium* medium;
+  const FlowField* flow;
+};
+
+// A particle on the ground is at rest when its speed along the ground is below rest_speed and
+// it no longer leaves the ground faster than one step of its own weight sends it back: the
+// settling speed w_s (which always pushes it into the ground) is not part of the test.
+// `u`: its velocity after the bounce, carried by the fluid; `pull`: its weight's acceleration
+// along the normal [m/s^2].
+bool atRest(const Vec3& u, const Vec3& normal, double pull, const ErosionParams& P) {
+  const double un = glm::dot(u, normal);
+  const Vec3 along = u - normal * un;
+  if (glm::dot(along, along) >= P.restSpeed * P.restSpeed) return false;
+  return std::abs(un) <= (1.0 + P.particle.restitution) * pull * P.timeStep + P.restSpeed;
+}
+
+// Traces one particle from its emission until it settles, leaves, or its lifetime ends. Reads
+// the terrain only: the contacts it would make are returned, and applied after the iteration
+// with what the terrain actually gives (reconcile()).
 ParticleOutcome trace(const terrain::ErodibleTerrain& ground, const ErosionParams& P, const Emission& start, double radius,
                       const FlowField* airFlow, const FlowField* waterFlow, bool record) {
   const ParticleParams& pp = P.particle;
   ParticleOutcome out;
+  out.radius = radius;
   const double volume = ground.contactVolume(radius);
   const double capacity = pp.capacityFactor * volume;  // C_max as a volume [m^3]
   double load = pp.initialLoad * capacity;
+  out.initialLoad = load;
   const Box3 box = ground.bounds();
   const double dt = P.timeStep;
   const double standOff = 1e-3 * radius + 1e-6;  // leave the ground by this much after a contact
+  const double reach2 = 4.0 * radius * radius;   // contacts closer than 2R share matter
+  auto motionIn = [&](const Medium& m, const FlowField* flow) {
+    return MediumMotion{buoyantAcceleration(P.gravity, pp.density, m.density),
+                        settlingVelocity(P.gravity, pp.grainRadius, pp.density, m.density, m.viscosity, 1.0), &m, flow};
+  };
+  const MediumMotion inAir = motionIn(P.air, airFlow), inWater = motionIn(P.water, waterFlow);
 
   Vec3 p = start.position;
   Vec3 v = start.velocity;  // the particle's own velocity, integrated from eq. 5.7
   if (record) out.path.push_back(p);
-  int bounces = 0;
-  bool settled = false;
-  for (int step = 0; step < P.maxSteps; ++step) {
+  const int steps = stepLimit(P), maxContacts = contactLimit(P);
+  int contacts = 0;
+  long long lastContact = std::numeric_limits<int>::min();  // step of the previous contact
+  for (int step = 0; step < steps; ++step) {
     ++out.steps;
-    const bool underwater = p.z < P.waterLevel;
-    const Medium& medium = underwater ? P.water : P.air;
-    const FlowField* flow = underwater ? waterFlow : airFlow;
-    const double az = buoyantAcceleration(P.gravity, pp.density, medium.density);
-    const Vec3 acceleration = Vec3(0.0, 0.0, az) - v * medium.drag;
-    const double ws = settlingVelocity(P.gravity, pp.grainRadius, pp.density, medium.density, medium.viscosity,
-                                       hinderedSettling(load, capacity));
-    Vec3 drift(0.0, 0.0, ws);  // eq. 5.10: w_s + alpha v_fluid
-    if (flow) drift += flow->velocity(p) * pp.flowCoupling;
+    const MediumMotion& m = p.z < P.waterLevel ? inWater : inAir;
+    const Vec3 acceleration = Vec3(0.0, 0.0, m.buoyant) - v * m.medium->drag;
+    const Vec3 carried = m.flow ? m.flow->velocity(p) * pp.flowCoupling : Vec3(0.0);           // alpha v_fluid (eq. 5.10)
+    const Vec3 drift = carried + Vec3(0.0, 0.0, m.stokes * hinderedSettling(load, capacity));  // + w_s
     // Velocity Verlet (constant acceleration over the step).
     const Vec3 next = p + (v + drift) * dt + acceleration * (0.5 * dt * dt);
     const Vec3 vNext = v + acceleration * dt;
     if (!box.contains(next)) {
-      out.lost = load;
+      out.end = End::Lost;
       if (record) out.path.push_back(next);
       return out;
     }
@@ -83,49 +121,64 @@ ParticleOutcome trace(const terrain::ErodibleTerrain& ground, const ErosionParam
       p = next;
       v = vNext;
       if (record) out.path.push_back(p);
+      // Adrift in still fluid with nothing pulling it down (as dense as the fluid): it stays
+      // in suspension; tracing it further changes nothing.
+      if (m.buoyant == 0.0 && glm::dot(v + drift, v + drift) < P.restSpeed * P.restSpeed) break;
       continue;
     }
-    ++out.contacts;
+    ++contacts;
+    ++out.contactCount;
     const Vec3 impact = vNext + drift;  // velocity relative to the (still) ground
     const double speed = glm::length(impact);
-    // Detachment (eq. 5.3-5.5), limited by what the particle can still carry and by the matter
-    // in its (half-)sphere.
+    // Detachment (eq. 5.3-5.5): the rate epsilon acts on the (half-)sphere for the time the
+    // particle is in contact, one step; limited by what the particle can still carry and by
+    // the matter in its (half-)sphere.
+    // How long this contact lasts: since the previous one for a particle that slides or skims
+    // along the ground, at most contact_time (an impact after a flight).
+    const double duration = std::min(P.contactTime, (step - lastContact) * dt);
+    lastContact = step;
     const double tau = shearStress(speed, radius, pp.shearExponent);
     const double epsilon = erosionRate(pp.erosionFactor, tau, pp.criticalShear, ground.hardness(hit->point));
-    // The terrain is frozen during the iteration: discount what this particle already took nearby.
-    double available = ground.matterNear(hit->point, radius, hit->normal);
-    // (its recent contacts only: a particle moves on, older ones are far behind)
-    const std::size_t recent = out.changes.size() > 32 ? out.changes.size() - 32 : 0;
-    for (std::size_t k = recent; k < out.changes.size(); ++k) {
-      const Change& c = out.changes[k];
-      if (glm::length(c.center - hit->point) < radius + c.radius) available -= c.detached - c.deposited;
+    double detach = 0.0;
+    if (epsilon > 0.0 && load < capacity) {
+      // The terrain is frozen during the iteration: discount what this particle already took
+      // nearby (its recent contacts: a particle moves on, older ones are far behind).
+      double available = ground.matterNear(hit->point, radius, hit->normal);
+      const std::size_t recent = out.contacts.size() > 32 ? out.contacts.size() - 32 : 0;
+      for (std::size_t k = recent; k < out.contacts.size(); ++k) {
+        const Vec3 e = out.contacts[k].point - hit->point;
+        if (glm::dot(e, e) < reach2) available -= out.contacts[k].detach;
+      }
+      detach = std::clamp(epsilon * volume * duration, 0.0, std::max(0.0, std::min(capacity - load, available)));
     }
-    // epsilon is a rate (eq. 5.4): it acts on the (half-)sphere for the duration of the contact, one step.
-    const double detached = std::clamp(epsilon * volume * dt, 0.0, std::max(0.0, std::min(capacity - load, available)));
-    load += detached;
-    // Deposition (eq. 5.6): the share of the load that settles grows with omega |w_s| against
-    // the speed that keeps it in suspension.
-    const double wsAfter = std::abs(settlingVelocity(P.gravity, pp.grainRadius, pp.density, medium.density, medium.viscosity,
-                                                     hinderedSettling(load, capacity)));
-    const double share = std::min(1.0, pp.depositionFactor * wsAfter / (wsAfter + speed + 1e-12));
-    const double deposited = load * share;
-    load -= deposited;
-    if (detached > 0.0 || deposited > 0.0) out.changes.push_back({hit->point, radius, detached, deposited});
-    // Bounce (coefficient of restitution) and step back out of the ground.
+    load += detach;
+    // Deposition (eq. 5.6): over contact_time, the share min(1, omega |w_s| / (|w_s| + |v|)) of
+    // the load settles (more where settling is fast against the speed that keeps it in
+    // suspension); over a shorter contact, the share that compounds to it.
+    const double wsAfter = std::abs(m.stokes * hinderedSettling(load, capacity));
+    const double perContactTime = std::min(1.0, pp.depositionFactor * wsAfter / (wsAfter + speed + 1e-12));
+    const double share = duration == P.contactTime || perContactTime >= 1.0
+                             ? perContactTime
+                             : -std::expm1(std::log1p(-perContactTime) * (duration / P.contactTime));
+    load -= load * share;
+    if (detach > 0.0 || share > 0.0) out.contacts.push_back({hit->point, detach, share});
+    // Bounce (coefficient of restitution), step back out of the ground, and go on along it for
+    // the rest of the step: the part of the move the ground did not stop (without it a particle
+    // sliding down a slope would creep, slower the shorter the step).
     v = bounce(vNext, hit->normal, pp.restitution);
-    p = hit->point + hit->normal * standOff;
+    const Vec3 from = hit->point + hit->normal * standOff;
+    const Vec3 rest = next - hit->point;
+    const Vec3 to = from + (rest - hit->normal * glm::dot(rest, hit->normal));
+    const auto blocked = box.contains(to) ? ground.intersect(from, to) : std::nullopt;
+    p = !box.contains(to) ? from : blocked ? blocked->point + blocked->normal * standOff : to;
     if (record) out.path.push_back(p);
-    ++bounces;
-    if (bounces >= P.maxBounces || glm::length(v + drift) < P.restSpeed) {
-      settled = true;
-      break;
+    if (contacts >= maxContacts || atRest(v + carried, hit->normal, std::abs(m.buoyant * hit->normal.z), P)) {
+      out.end = End::Settled;
+      out.restPoint = p;
+      return out;
     }
   }
-  if (settled && P.depositOnSettle) {
-    if (load > 0.0) out.changes.push_back({p, radius, 0.0, load});  // the rest settles where it stops
-  } else {
-    out.suspended = load;
-  }
+  out.end = End::Suspended;
   return out;
 }
 
@@ -135,10 +188,11 @@ ParticleOutcome trace(const terrain::ErodibleTerrain& ground, const ErosionParam
 // tiles of one colour lie at least two reaches apart, so their changes touch disjoint data and
 // are applied concurrently, each tile in particle order, colour after colour. The result
 // depends on the tiling only, never on the thread count.
-void applyChanges(terrain::ErodibleTerrain& ground, const std::vector<const Change*>& changes, std::vector<double>& applied) {
+void applyChanges(terrain::ErodibleTerrain& ground, const std::vector<Change>& changes, std::vector<double>& applied) {
+  applied.assign(changes.size(), 0.0);
   if (changes.empty()) return;
   double maxRadius = 0.0;
-  for (const Change* c : changes) maxRadius = std::max(maxRadius, c->radius);
+  for (const Change& c : changes) maxRadius = std::max(maxRadius, c.radius);
   const Vec3 reach = ground.changeReach(maxRadius);
   const Box3 box = ground.bounds();
   constexpr int kMaxTiles = 64;  // per axis
@@ -151,8 +205,8 @@ void applyChanges(terrain::ErodibleTerrain& ground, const std::vector<const Chan
     if (n[axis] < 3) n[axis] = 1;  // fewer than three tiles cannot be coloured apart
   }
   auto apply = [&](std::uint32_t c) {
-    const Change& ch = *changes[c];
-    applied[c] = ground.applyChange(ch.center, ch.radius, ch.deposited - ch.detached);
+    const Change& ch = changes[c];
+    applied[c] = ground.applyChange(ch.center, ch.radius, ch.volume);
   };
   if (n[0] * n[1] * n[2] == 1) {  // nothing to share out: one at a time, in particle order
     for (std::size_t c = 0; c < changes.size(); ++c) apply(static_cast<std::uint32_t>(c));
@@ -164,7 +218,7 @@ void applyChanges(terrain::ErodibleTerrain& ground, const std::vector<const Chan
   };
   std::vector<std::vector<std::uint32_t>> tiles(static_cast<std::size_t>(n[0] * n[1] * n[2]));
   for (std::size_t c = 0; c < changes.size(); ++c) {
-    const Vec3& p = changes[c]->center;
+    const Vec3& p = changes[c].center;
     const int t = (tileOf(p, 2) * n[1] + tileOf(p, 1)) * n[0] + tileOf(p, 0);
     tiles[static_cast<std::size_t>(t)].push_back(static_cast<std::uint32_t>(c));
   }
@@ -186,6 +240,73 @@ void applyChanges(terrain::ErodibleTerrain& ground, const std::vector<const Chan
       }
     });
   }
+}
+
+// Buffers reused from one iteration to the next.
+struct Scratch {
+  std::vector<Change> changes;
+  std::vector<double> applied;
+};
+
+// Applies one iteration's traces to the terrain so that matter is conserved: every detachment
+// first (on the terrain as it was at the start of the iteration, the state the particles were
+// traced on), then each particle's deposits, computed from what it actually carries (what the
+// terrain gave, not what it asked for), then those deposits. What the terrain has no room for
+// stays in suspension. Everything in particle order: the same whatever the thread count.
+void settleIteration(terrain::ErodibleTerrain& ground, std::vector<ParticleOutcome>& outcomes, bool depositOnSettle,
+                     ErosionReport& report, Scratch& s) {
+  s.changes.clear();
+  for (const ParticleOutcome& out : outcomes) {
+    if (out.skipped) continue;
+    for (const Contact& c : out.contacts) {
+      if (c.detach > 0.0) s.changes.push_back({c.point, out.radius, -c.detach});
+    }
+  }
+  applyChanges(ground, s.changes, s.applied);
+  ground.changesApplied();
+  std::size_t d = 0;  // next detachment of s.applied
+  std::vector<Change> deposits;
+  for (ParticleOutcome& out : outcomes) {
+    if (out.skipped) {
+      ++report.skippedEmissions;
+      continue;
+    }
+    ++report.particles;
+    report.steps += out.steps;
+    report.contacts += out.contactCount;
+    report.emitted += out.initialLoad;
+    double load = out.initialLoad;
+    for (const Contact& c : out.contacts) {
+      if (c.detach > 0.0) {
+        const double got = -s.applied[d++];  // what the terrain's samples moved by (rounding included)
+        report.notApplied += c.detach - got;
+        report.detached += got;
+        load += got;
+      }
+      const double laid = load * c.share;
+      if (laid > 0.0) {
+        deposits.push_back({c.point, out.radius, laid});
+        load -= laid;
+      }
+    }
+    if (out.end == End::Settled && depositOnSettle) {
+      if (load > 0.0) deposits.push_back({out.restPoint, out.radius, load});  // the rest settles where it stops
+    } else if (out.end == End::Lost) {
+      report.lost += load;
+    } else {
+      report.suspended += load;
+    }
+    if (!out.path.empty()) report.trajectories.push_back(std::move(out.path));
+  }
+  applyChanges(ground, deposits, s.applied);
+  ground.changesApplied();
+  for (std::size_t k = 0; k < deposits.size(); ++k) {
+    const double laid = s.applied[k];
+    report.deposited += laid;
+    report.suspended += deposits[k].volume - laid;  // no room for it: it stays in the water
+    report.notApplied += deposits[k].volume - laid;
+  }
+  s.changes.swap(deposits);  // keeps both buffers' capacity
 }
 
 }  // namespace
@@ -222,6 +343,8 @@ void validateErosionParams(const ErosionParams& P) {
         double(P.particlesPerIteration) * P.iterations, "at most 1e7 particles in one run (particles x iterations)");
   check(P.timeStep > 0.0 && P.timeStep <= 100.0, "erosion.time_step", P.timeStep, "in (0, 100] seconds");
   check(P.maxSteps >= 1 && P.maxSteps <= limits::kMaxParticleSteps, "erosion.max_steps", P.maxSteps, "in [1, 1e5]");
+  check(P.contactTime > 0.0 && P.contactTime <= 100.0, "erosion.contact_time", P.contactTime, "in (0, 100] seconds");
+  check(P.lifetime > 0.0 && P.lifetime <= 1e7, "erosion.lifetime", P.lifetime, "in (0, 1e7] seconds");
   check(P.maxBounces >= 1 && P.maxBounces <= limits::kMaxParticleSteps, "erosion.max_bounces", P.maxBounces, "in [1, 1e5]");
   check(P.restSpeed >= 0.0 && P.restSpeed <= 1e5, "erosion.rest_speed", P.restSpeed, "in [0, 1e5] m/s");
   check(P.recordTrajectories >= 0 && P.recordTrajectories <= 100000, "erosion.record_trajectories", P.recordTrajectories,
@@ -236,8 +359,7 @@ ErosionReport erode(terrain::ErodibleTerrain& ground, const ErosionParams& P, co
   const ParticleParams& pp = P.particle;
   const int n = P.particlesPerIteration;
   std::vector<ParticleOutcome> outcomes(static_cast<std::size_t>(n));
-  std::vector<const Change*> changes;
-  std::vector<double> applied;
+  Scratch scratch;
   for (int iteration = 0; iteration < P.iterations; ++iteration) {
     reportProgress(job, double(iteration) / std::max(1, P.iterations));
     if (beforeIteration) beforeIteration(iteration);
@@ -262,32 +384,7 @@ ErosionReport erode(terrain::ErodibleTerrain& ground, const ErosionParams& P, co
       }
     });
     if (stop.load() || (job && job->cancelled())) throw Cancelled();
-    // The bookkeeping in particle order, then the terrain changes in a fixed tiled order:
-    // the same terrain whatever the thread count.
-    changes.clear();
-    for (ParticleOutcome& out : outcomes) {
-      if (out.skipped) {
-        ++report.skippedEmissions;
-        continue;
-      }
-      ++report.particles;
-      report.steps += out.steps;
-      report.contacts += out.contacts;
-      report.suspended += out.suspended;
-      report.lost += out.lost;
-      for (const Change& c : out.changes) {
-        report.detached += c.detached;
-        report.deposited += c.deposited;
-        changes.push_back(&c);
-      }
-      if (!out.path.empty()) report.trajectories.push_back(std::move(out.path));
-    }
-    applied.assign(changes.size(), 0.0);
-    applyChanges(ground, changes, applied);
-    ground.changesApplied();
-    for (std::size_t c = 0; c < changes.size(); ++c) {
-      report.notApplied += (changes[c]->deposited - changes[c]->detached) - applied[c];
-    }
+    settleIteration(ground, outcomes, P.depositOnSettle, report, scratch);
   }
   report.volumeAfter = ground.matterVolume();
   reportProgress(job, 1.0);

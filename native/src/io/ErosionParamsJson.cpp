@@ -51,6 +51,8 @@ void readErosionParams(const json& s, const std::string& path, erosion::ErosionP
   ifPresent(s, "particles", [&](const json& v) { P.particlesPerIteration = integer(v, path + ".particles"); });
   ifPresent(s, "iterations", [&](const json& v) { P.iterations = integer(v, path + ".iterations"); });
   ifPresent(s, "time_step", [&](const json& v) { P.timeStep = number(v, path + ".time_step"); });
+  ifPresent(s, "contact_time", [&](const json& v) { P.contactTime = number(v, path + ".contact_time"); });
+  ifPresent(s, "lifetime", [&](const json& v) { P.lifetime = number(v, path + ".lifetime"); });
   ifPresent(s, "max_steps", [&](const json& v) { P.maxSteps = integer(v, path + ".max_steps"); });
   ifPresent(s, "max_bounces", [&](const json& v) { P.maxBounces = integer(v, path + ".max_bounces"); });
   ifPresent(s, "rest_speed", [&](const json& v) { P.restSpeed = number(v, path + ".rest_speed"); });
@@ -85,6 +87,8 @@ json erosionParamsToJson(const erosion::ErosionParams& P) {
           {"particles", P.particlesPerIteration},
           {"iterations", P.iterations},
           {"time_step", P.timeStep},
+          {"contact_time", P.contactTime},
+          {"lifetime", P.lifetime},
           {"max_steps", P.maxSteps},
           {"max_bounces", P.maxBounces},
           {"rest_speed", P.restSpeed},

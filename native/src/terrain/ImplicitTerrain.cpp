@@ -244,7 +244,28 @@ ImplicitTerrain::ImplicitTerrain(Sdf base, const Box3& bounds, ImplicitTerrainOp
 }
 
 double ImplicitTerrain::metaballAmplitude(double radius, double volume) {
-  return 3.0 * volume / (std::numbers::pi * radius * radius * radius);
+  // A plane of a signed distance through the centre moves by amplitude (1 - r/R) at distance r:
+  // int_0^R 2 pi r amplitude (1 - r/R) dr = amplitude pi R^2 / 3 = volume.
+  return 3.0 * volume / (std::numbers::pi * radius * radius);
+}
+
+double ImplicitTerrain::zeroSetChange(const PackedBall& ball) const {
+  // Smooth occupancy clamp(0.5 - f/h, 0, 1) of the cells of a lattice of kSamples^3 across the
+  // ball (exact for a plane of a signed distance, close for gently curved ground).
+  constexpr int kSamples = 8;
+  const double h = 2.0 * ball.radius / kSamples;
+  auto occupancy = [h](double f) { return std::clamp(0.5 - f / h, 0.0, 1.0); };
+  double sum = 0.0;
+  for (int k = 0; k < kSamples; ++k)
+    for (int j = 0; j < kSamples; ++j)
+      for (int i = 0; i < kSamples; ++i) {
+        const Vec3 offset = Vec3(i + 0.5, j + 0.5, k + 0.5) * h - Vec3(ball.radius);
+        const double d = glm::length(offset);
+        if (!(d < ball.radius)) continue;
+        const double f = value(ball.center + offset);
+        sum += occupancy(f - ball.amplitude * (1.0 - d / ball.radius)) - occupancy(f);
+      }
+  return sum * h * h * h;
 }
 
 double ImplicitTerrain::metaballKernel(const Metaball& ball, const Vec3& p) {
@@ -298,16 +319,17 @@ double ImplicitTerrain::applyChange(const Vec3& center, double radius, double vo
   if (volume == 0.0) return 0.0;
 
   const Metaball ball{center, radius, volume};
+  const double change = zeroSetChange(pack(ball));  // before the ball is in the hash
   metaballs_.push_back(ball);
-  metaballVolume_ += volume;
+  metaballVolume_ += change;
   if (cellSize_ == 0.0) {
     cellSize_ = options_.metaballCellSize > 0.0 ? options_.metaballCellSize : 2.0 * radius;
   } else if (2.0 * radius > cellSize_) {
     rebuildHash(std::max(2.0 * radius, 1.5 * cellSize_));  // includes the new ball; geometric growth
-    return volume;
+    return change;
   }
   registerBall(pack(ball));
-  return volume;
+  return change;
 }
 
 double ImplicitTerrain::value(const Vec3& p) const {

@@ -19,24 +19,28 @@ using flow::FlowField;  // the flow layer (flow/) owns velocity fields; erosion 
 
 /// @brief The mass balance and statistics of a run. Volumes in m^3.
 struct ErosionReport {
-  double detached = 0.0;               ///< total volume picked up by particles
-  double deposited = 0.0;              ///< total volume laid down by particles
-  double suspended = 0.0;              ///< still carried by retired particles (max steps, or dissolved: depositOnSettle false)
-  double lost = 0.0;                   ///< carried out of the terrain's bounds
-  double notApplied = 0.0;             ///< requested changes the terrain could not make (no matter / no room)
-  double volumeBefore = 0.0;           ///< terrain matter volume before the run
-  double volumeAfter = 0.0;            ///< terrain matter volume after the run
-  std::uint64_t particles = 0;         ///< particles emitted
-  std::uint64_t steps = 0;             ///< integration steps of all particles
-  std::uint64_t contacts = 0;          ///< ground contacts
-  std::uint64_t skippedEmissions = 0;  ///< emissions the emitter could not place
+  double detached = 0.0;                        ///< total volume the terrain gave to particles
+  double deposited = 0.0;                       ///< total volume particles laid down on the terrain
+  double emitted = 0.0;                         ///< sediment the particles carried at emission (initial_load)
+  double suspended = 0.0;                       ///< still carried at the end: by particles past their lifetime, adrift, dissolved
+                                                ///< (depositOnSettle false), or that found no room to deposit
+  double lost = 0.0;                            ///< carried out of the terrain's bounds
+  double notApplied = 0.0;                      ///< asked of the terrain and not given: detachments that found less matter
+                                                ///< (other particles took it first) plus deposits that found no room
+  double volumeBefore = 0.0;                    ///< terrain matter volume before the run
+  double volumeAfter = 0.0;                     ///< terrain matter volume after the run
+  std::uint64_t particles = 0;                  ///< particles emitted
+  std::uint64_t steps = 0;                      ///< integration steps of all particles
+  std::uint64_t contacts = 0;                   ///< ground contacts
+  std::uint64_t skippedEmissions = 0;           ///< emissions the emitter could not place
   std::vector<std::vector<Vec3>> trajectories;  ///< recorded particle paths (ErosionParams::recordTrajectories)
 
-  /// @brief Sediment bookkeeping of the particles: detached - deposited - suspended - lost (0 up to rounding).
-  double particleBalance() const { return detached - deposited - suspended - lost; }
-  /// @brief Terrain bookkeeping: (after - before) - (deposited - detached - notApplied) (0 when the
-  /// representation conserves matter).
-  double terrainBalance() const { return (volumeAfter - volumeBefore) - (deposited - detached - notApplied); }
+  /// @brief Sediment bookkeeping of the particles: detached + emitted - deposited - suspended - lost
+  /// (0 up to rounding: particles carry only what the terrain gave them).
+  double particleBalance() const { return detached + emitted - deposited - suspended - lost; }
+  /// @brief Terrain bookkeeping: (after - before) - (deposited - detached) (0 up to rounding when
+  /// the representation conserves matter).
+  double terrainBalance() const { return (volumeAfter - volumeBefore) - (deposited - detached); }
 };
 
 /// @brief Runs `params.iterations` iterations of `params.particlesPerIteration` particles.

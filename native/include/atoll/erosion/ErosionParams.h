@@ -2,6 +2,8 @@
 /// @file ErosionParams.h
 /// @brief Parameters of particle erosion (thesis §5.4), with units. Presets are data
 /// (presets/erosion/*.json) that fill these.
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 
 namespace Atoll::erosion {
@@ -44,12 +46,25 @@ struct ErosionParams {
   int particlesPerIteration = 100;  ///< #P (Table 5.1)
   int iterations = 10;              ///< #N (Table 5.1)
   double timeStep = 0.05;           ///< Verlet step [s]
-  int maxSteps = 2000;              ///< steps before a particle is retired (its load stays in suspension)
-  int maxBounces = 200;             ///< ground contacts before a particle settles
-  double restSpeed = 1e-3;          ///< a particle slower than this on the ground settles [m/s]
+  double contactTime = 0.05;        ///< the longest a ground contact lasts: an impact after a flight erodes and deposits
+                                    ///< for this long, a particle sliding or skimming along the ground for as long as it
+                                    ///< does (since its previous contact) [s]; what makes results converge as time_step -> 0
+  double lifetime = 100.0;          ///< a particle still moving after this long is retired (its load stays in suspension) [s]
+  int maxSteps = 100000;            ///< and after this many steps at most (a cap on work; lifetime / time_step normally decides)
+  int maxBounces = 100000;          ///< ground contacts before a particle settles (a cap; the rest test normally decides)
+  double restSpeed = 1e-2;          ///< a particle on the ground whose speed along it is below this settles [m/s]
   bool depositOnSettle = true;      ///< a settling particle lays down its load; false: it keeps it (dissolved matter, corrosion)
   std::uint64_t seed = 0;           ///< seed of every random draw (counter-based, per particle)
   int recordTrajectories = 0;       ///< record the paths of this many particles of each iteration
 };
+
+/// @brief Steps a particle of this run may take: lifetime / time_step, capped by max_steps.
+inline int stepLimit(const ErosionParams& P) {
+  const double steps = std::ceil(P.lifetime / P.timeStep - 1e-9);
+  return static_cast<int>(std::min<double>(P.maxSteps, std::max(1.0, steps)));
+}
+
+/// @brief Ground contacts a particle of this run may make: max_bounces, and at most one per step.
+inline int contactLimit(const ErosionParams& P) { return std::min(P.maxBounces, stepLimit(P)); }
 
 }  // namespace Atoll::erosion

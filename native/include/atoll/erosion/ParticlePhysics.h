@@ -25,6 +25,7 @@ inline double buoyantAcceleration(double gravity, double particleDensity, double
 inline double hinderedSettling(double load, double capacity, double exponent = 5.0) {
   if (capacity <= 0.0) return 0.0;
   const double c = std::clamp(load / capacity, 0.0, 1.0);
+  if (exponent == 5.0) return 1.0 - c * c * c * c * c;  // the thesis' n, without pow on every step
   return 1.0 - std::pow(c, exponent);
 }
 
@@ -38,6 +39,7 @@ inline double settlingVelocity(double gravity, double grainRadius, double partic
 /// @brief Shear stress of eq. 5.3: tau = K theta^n with theta = v_rel / l, K = 1.
 inline double shearStress(double relativeSpeed, double length, double exponent) {
   if (relativeSpeed <= 0.0 || length <= 0.0) return 0.0;
+  if (exponent == 0.5) return std::sqrt(relativeSpeed / length);  // the thesis' shear-thinning n = 1/2
   return std::pow(relativeSpeed / length, exponent);
 }
 

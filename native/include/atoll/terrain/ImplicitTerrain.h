@@ -118,15 +118,18 @@ class ImplicitTerrain final : public ErodibleTerrain {
   Vec3 normal(const Vec3& p) const override;
   /// @brief The hardness field of the options, 1 without one.
   double hardness(const Vec3& p) const override;
-  /// @brief Appends the metaball (center [m], radius [m] > 0, volume Q [m^3]) and returns
-  /// `volume`, which its kernel integrates to by construction. A zero volume adds nothing.
+  /// @brief Appends the metaball (center [m], radius [m] > 0, volume Q [m^3]) and returns the
+  /// change of the terrain's volume it made, measured on the zero set (a lattice of 8^3 samples
+  /// across the ball, smooth occupancy): Q where the ground is a plane of a signed distance
+  /// through the centre, different where it is curved, steep or nearly filled. A zero volume
+  /// adds nothing.
   /// @throws InputError for a non-finite center or volume or a non-positive radius.
   double applyChange(const Vec3& center, double radius, double volume) override;
-  /// @brief Base volume estimate + sum of the metaballs' Q [m^3]. The base part counts the
-  /// cell-centred samples of a grid over the bounds (volumeResolution along the longest side,
-  /// cubic cells) with f < 0, computed once at construction. The metaball part is the integral
-  /// of their kernels, not the exact change of the zero set (which depends on the slope of f and
-  /// on overlaps); it is what the particles carried, so the mass balance of a run closes on it.
+  /// @brief Base volume estimate + the sum of the metaballs' changes (what applyChange
+  /// returned) [m^3]. The base part counts the cell-centred samples of a grid over the bounds
+  /// (volumeResolution along the longest side, cubic cells) with f < 0, computed once at
+  /// construction. The metaball part is each ball's change of the zero set, sampled when it was
+  /// added: what the particles carried, so the mass balance of a run closes on the geometry.
   double matterVolume() const override { return baseVolume_ + metaballVolume_; }
   std::string name() const override { return "implicit terrain"; }
   TerrainState state(const Grid3Geometry& voxels) const override;
@@ -152,7 +155,10 @@ class ImplicitTerrain final : public ErodibleTerrain {
   /// @brief Occupancy [0, 1] of the samples of `geometry`: densityFromDistance(f~, voxelSize).
   Grid3<float> sampleDensity(const Grid3Geometry& geometry) const;
 
-  /// @brief Amplitude 3 Q / (pi R^3) of a metaball's kernel [m^3 / m^3] (R [m], Q [m^3]).
+  /// @brief Amplitude 3 Q / (pi R^2) of a metaball's kernel [m] (R [m], Q [m^3]): the one that
+  /// moves a plane of a signed distance through the ball's centre by the volume Q. (Eq. 5.13
+  /// reads 3 Q / pi (1 - d) / R, the ball's integral; on a distance field it moves the surface
+  /// by Q / R, not Q.)
   static double metaballAmplitude(double radius, double volume);
   /// @brief Delta f(p) of one metaball [m-like units of f]: amplitude (1 - d / R) for d < R, else 0.
   static double metaballKernel(const Metaball& ball, const Vec3& p);
@@ -182,6 +188,7 @@ class ImplicitTerrain final : public ErodibleTerrain {
   std::int64_t cellCoordinate(double x, double origin) const;
   std::uint64_t cellKey(std::int64_t i, std::int64_t j, std::int64_t k) const;
   void registerBall(const PackedBall& ball);
+  double zeroSetChange(const PackedBall& ball) const;
   void rebuildHash(double cellSize);
 
   Sdf base_;

@@ -31,10 +31,10 @@ json resolve(const json& s, std::optional<std::uint64_t> documentSeed) {
     for (const char* medium : {"air", "water"})
       if (s["flow"].contains(medium) && !s["flow"][medium].is_object() && !s["flow"][medium].is_null())
         throw InputError(p + ".flow." + medium, "must be an object or null, got " + shown(s["flow"][medium]));
-  allowKeys(
-      s, p,
-      {"preset", "terrain", "emitter", "flow", "particle", "air", "water", "water_level", "gravity", "particles", "iterations",
-       "time_step", "max_steps", "max_bounces", "rest_speed", "deposit_on_settle", "seed", "record_trajectories"});
+  allowKeys(s, p, {"preset",      "terrain",    "emitter",           "flow",     "particle",
+                   "air",         "water",      "water_level",       "gravity",  "particles",
+                   "iterations",  "time_step",  "contact_time",      "lifetime", "max_steps",
+                   "max_bounces", "rest_speed", "deposit_on_settle", "seed",     "record_trajectories"});
   const std::string name = s.contains("preset") ? text(s["preset"], p + ".preset") : "rain";
   json merged = json::parse(erosionPresetJson(name));
   json params = json::object();

@@ -147,8 +147,17 @@ bool initialHeights(Built& b, const Grid<float>* given, const std::string& initi
   return nativeVoxels;
 }
 
-void buildHeightField(Built& b) {
-  auto hf = std::make_unique<terrain::HeightFieldTerrain>(*b.heights);
+// "headroom" [m]: how high above the highest ground particles may fly before they count as lost
+// (the top of the terrain's bounds); absent: the grid's diagonal.
+std::optional<double> headroom(const json& t, const std::string& p) {
+  if (!t.contains("headroom") || t["headroom"].is_null()) return std::nullopt;
+  const double h = number(t["headroom"], p + ".headroom");
+  limits::requireLength(h, p + ".headroom", true);
+  return h;
+}
+
+void buildHeightField(Built& b, const json& t, const std::string& p) {
+  auto hf = std::make_unique<terrain::HeightFieldTerrain>(*b.heights, std::nullopt, headroom(t, p));
   b.heightField = hf.get();
   b.ground = std::move(hf);
 }
@@ -169,7 +178,7 @@ void buildLayered(Built& b, const json& t, const std::string& p) {
   }
   auto lt = std::make_unique<terrain::LayeredTerrain>(
       std::move(base), std::vector<terrain::Material>{{"rock", 2.0}, {"sand", 0.5}, {"sediment", 0.3}},
-      std::vector<terrain::LayerGrid>{rock, sandLayer}, 2);
+      std::vector<terrain::LayerGrid>{rock, sandLayer}, 2, headroom(t, p));
   b.layered = lt.get();
   b.ground = std::move(lt);
 }
@@ -260,8 +269,12 @@ Built buildTerrain(const json& t, const Grid<float>* given, const TriangleMesh* 
   const std::string& r = b.representation;
   const bool volumetric = r == "density_voxels" || r == "binary_voxels";
   const bool nativeVoxels = initialHeights(b, given, initial, cells, cell, seed, volumetric);
+  if (t.contains("headroom") && !t["headroom"].is_null() && r != "height_field" && r != "layered") {
+    throw InputError(p + ".headroom", "only height_field and layered terrains have a headroom; the bounds of '" + r +
+                                          "' are its grid or its mesh");
+  }
   if (r == "height_field") {
-    buildHeightField(b);
+    buildHeightField(b, t, p);
   } else if (r == "layered") {
     buildLayered(b, t, p);
   } else if (r == "density_voxels") {
@@ -298,12 +311,12 @@ void checkContactWork(const ErosionParams& P, const Built& b) {
   if (dims == 0 || !(cell > 0.0)) return;  // meshes and implicit terrains change a bounded set per contact
   const double radius = std::max(P.particle.radius, P.particle.radiusMax);
   const double ball = std::min(std::pow(2.0 * radius / cell + 1.0, dims), cells);
-  const double contacts = double(P.particlesPerIteration) * P.iterations * P.maxBounces;
+  const double contacts = double(P.particlesPerIteration) * P.iterations * erosion::contactLimit(P);
   if (contacts * ball > limits::kMaxContactWork) {
     const bool radiusIsTheCause = ball > 1000.0;
     throw InputError(radiusIsTheCause ? "erosion.particle.radius" : "erosion.particles",
                      valueText(contacts) +
-                         " ground contacts at most (particles x iterations x max_bounces), each changing up to " +
+                         " ground contacts at most (particles x iterations x contacts per particle), each changing up to " +
                          valueText(ball) + " cells (a radius of " + valueText(radius) + " m on " + valueText(cell) +
                          " m cells), are " + valueText(contacts * ball) + " cell updates, more than " +
                          valueText(limits::kMaxContactWork) + "; use fewer particles or contacts, or a smaller radius");
