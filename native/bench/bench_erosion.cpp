@@ -20,14 +20,16 @@ const char* kPresets[] = {"rain",  "coastal", "meanders", "river",      "landsli
 void ErosionPreset(benchmark::State& state) {
   const std::string name = kPresets[state.range(0)];
   const std::string scene = nlohmann::json{{"erosion", {{"preset", name}}}}.dump();
-  std::uint64_t steps = 0;
+  std::uint64_t steps = 0, contacts = 0;
   for (auto _ : state) {
     const auto outcome = Atoll::pipeline::runErosionScene(scene);
     steps += outcome.report.steps;
+    contacts += outcome.report.contacts;
     benchmark::DoNotOptimize(outcome.report.volumeAfter);
   }
   state.SetLabel(name);
   state.counters["steps/s"] = benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsRate);
+  state.counters["contacts/s"] = benchmark::Counter(static_cast<double>(contacts), benchmark::Counter::kIsRate);
 }
 
 // Rain on a 1024^2 height field: particle steps per second, by thread count.
@@ -39,12 +41,14 @@ void ErosionHeightFieldSteps(benchmark::State& state) {
                                   {"iterations", 1},
                                   {"terrain", {{"cells", {1024, 1024}}, {"cell_size", 2.0}}}}}};
   const std::string text = scene.dump();
-  std::uint64_t steps = 0;
+  std::uint64_t steps = 0, contacts = 0;
   for (auto _ : state) {
     const auto outcome = Atoll::pipeline::runErosionScene(text);
     steps += outcome.report.steps;
+    contacts += outcome.report.contacts;
   }
   state.counters["steps/s"] = benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsRate);
+  state.counters["contacts/s"] = benchmark::Counter(static_cast<double>(contacts), benchmark::Counter::kIsRate);
   state.counters["threads"] = static_cast<double>(state.range(1));
 }
 
@@ -97,7 +101,7 @@ BENCHMARK(ErosionParticleLoop)
     ->Iterations(3);
 BENCHMARK(ErosionPreset)->DenseRange(0, 10)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 BENCHMARK(ErosionHeightFieldSteps)
-    ->ArgsProduct({{1000, 4000, 16000}, {1, 2}})
+    ->ArgsProduct({{1000, 4000}, {1, 2}})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(2);

@@ -252,7 +252,7 @@ double ImplicitTerrain::metaballAmplitude(double radius, double volume) {
 double ImplicitTerrain::zeroSetChange(const PackedBall& ball) const {
   // Smooth occupancy clamp(0.5 - f/h, 0, 1) of the cells of a lattice of kSamples^3 across the
   // ball (exact for a plane of a signed distance, close for gently curved ground).
-  constexpr int kSamples = 8;
+  constexpr int kSamples = 6;
   const double h = 2.0 * ball.radius / kSamples;
   auto occupancy = [h](double f) { return std::clamp(0.5 - f / h, 0.0, 1.0); };
   double sum = 0.0;

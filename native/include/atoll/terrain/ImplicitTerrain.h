@@ -119,7 +119,7 @@ class ImplicitTerrain final : public ErodibleTerrain {
   /// @brief The hardness field of the options, 1 without one.
   double hardness(const Vec3& p) const override;
   /// @brief Appends the metaball (center [m], radius [m] > 0, volume Q [m^3]) and returns the
-  /// change of the terrain's volume it made, measured on the zero set (a lattice of 8^3 samples
+  /// change of the terrain's volume it made, measured on the zero set (a lattice of 6^3 samples
   /// across the ball, smooth occupancy): Q where the ground is a plane of a signed distance
   /// through the centre, different where it is curved, steep or nearly filled. A zero volume
   /// adds nothing.
