@@ -1,6 +1,6 @@
 """Measures particle erosion from the data it returns, not from its report.
 
-  PYTHONPATH=build/python .venv/bin/python scripts/erosion_audit.py [matter] [dt] [rest] [rills] [river]
+  PYTHONPATH=build/python .venv/bin/python scripts/erosion_audit.py [matter] [dt] [rest] [rills] [river] [tunnel]
 
 matter: for each representation, the volume of matter in the returned terrain (sums of heights or
         densities, the divergence theorem on meshes) after a run minus after the same run with
@@ -12,6 +12,8 @@ rills:  rain (4 000 x 6) on the default island: the share of the erosion that fa
         land cells with the highest D8 flow accumulation (uniform: 10 %), and the correlation of
         erosion with log accumulation, on the initial land.
 river:  the river preset: how far along its slope the eroded channel reaches, and how wide it is.
+tunnel: the tunnel preset: along how much of the crack matter was dug out (net), and the volume
+        removed against the volume laid near the crack.
 Each figure is printed as a line "name: value" so that before/after runs can be compared.
 """
 
@@ -138,7 +140,38 @@ def audit_river() -> None:
     print(f"river: channel length {length:.0f} m of a {cut.shape[1] * cell:.0f} m slope, median width {width:.1f} m")
 
 
+def tunnel_profile(result: atoll.ErosionResult) -> tuple[np.ndarray, float, float]:
+    """Net voxels dug out per 1 m slab along the crack of the "tunnel" block (within 6 voxels of
+    it), and the volumes removed and laid there [m^3]."""
+    net = (result.voxel_erosion - result.voxel_deposition).astype(np.float64)  # (nz, ny, nx), > 0 dug
+    nz, ny, nx = net.shape
+    vs = result.voxel_size
+    z = result.voxel_origin[2] + vs * (np.arange(nz) + 0.5)
+    y = result.voxel_origin[1] + vs * (np.arange(ny) + 0.5)
+    x = result.voxel_origin[0] + vs * (np.arange(nx) + 0.5)
+    height, width, length = nz * vs, ny * vs, nx * vs
+    crack_z = 0.7 * height - 0.6 * height * x / length  # native/src/erosion/InitialTerrains.cpp
+    near = (np.abs(z[:, None, None] - crack_z[None, None, :]) < 6 * vs) & (np.abs(y - 0.5 * width) < 6 * vs)[None, :, None]
+    dug = np.where(near, net, 0.0).sum(axis=(0, 1))
+    removed = float(np.where(near, np.clip(net, 0, None), 0.0).sum() * vs**3)
+    laid = float(np.where(near, np.clip(-net, 0, None), 0.0).sum() * vs**3)
+    return dug, removed, laid
+
+
+def audit_tunnel() -> None:
+    dug, removed, laid = tunnel_profile(run("tunnel"))
+    print(f"tunnel: slabs along the crack with more than a voxel dug out: {100 * np.mean(dug > 1.0):.0f} %")
+    print(f"tunnel: removed {removed:.0f} m3, laid {laid:.0f} m3 near the crack")
+
+
 if __name__ == "__main__":
-    parts = sys.argv[1:] or ["matter", "dt", "rest", "rills", "river"]
+    parts = sys.argv[1:] or ["matter", "dt", "rest", "rills", "river", "tunnel"]
     for part in parts:
-        {"matter": audit_matter, "dt": audit_dt, "rest": audit_rest, "rills": audit_rills, "river": audit_river}[part]()
+        {
+            "matter": audit_matter,
+            "dt": audit_dt,
+            "rest": audit_rest,
+            "rills": audit_rills,
+            "river": audit_river,
+            "tunnel": audit_tunnel,
+        }[part]()

@@ -224,7 +224,7 @@ PRESET_DEFAULTS = {
     "particle_radius": 20.0,
     "particle_density": 1000.0,
     "restitution": 1.0,
-    "erosion_factor": 2.5,
+    "erosion_factor": 0.25,
     "deposition_factor": 0.3,
     "capacity": 10.0,
 }

@@ -254,20 +254,83 @@ def test_underwater_currents_scour_the_seabed():
     assert (r.height < level).all()  # all of it under water
 
 
-def test_tunnel_digs_inside_the_block():
-    r = run("tunnel", particles=60, iterations=4)
-    nz = r.density.shape[0]
-    inner = r.voxel_erosion[: int(0.7 * nz)]  # below the block's top surface
-    assert inner.sum() > 0
+def _tunnel_profile(result):
+    """Net voxels dug out per 1 m slab along the crack of the "tunnel" block (within 6 voxels of
+    it, the crack as native/src/erosion/InitialTerrains.cpp makes it), and the volumes removed and
+    laid there [m^3]."""
+    net = (result.voxel_erosion - result.voxel_deposition).astype(np.float64)  # (nz, ny, nx), > 0 dug
+    nz, ny, nx = net.shape
+    vs = result.voxel_size
+    z = result.voxel_origin[2] + vs * (np.arange(nz) + 0.5)
+    y = result.voxel_origin[1] + vs * (np.arange(ny) + 0.5)
+    x = result.voxel_origin[0] + vs * (np.arange(nx) + 0.5)
+    crack_z = 0.7 * nz * vs - 0.6 * nz * vs * x / (nx * vs)
+    near = (np.abs(z[:, None, None] - crack_z[None, None, :]) < 6 * vs) & (np.abs(y - 0.5 * ny * vs) < 6 * vs)[None, :, None]
+    dug = np.where(near, net, 0.0).sum(axis=(0, 1))
+    removed = np.where(near, np.clip(net, 0, None), 0.0).sum() * vs**3
+    laid = np.where(near, np.clip(-net, 0, None), 0.0).sum() * vs**3
+    return dug, removed, laid
 
 
-def test_river_erodes_a_channel_from_its_source():
-    r = run("river", particles=100, iterations=5, terrain={"cells": [60, 60], "cell_size": 5.0})
-    rows = r.erosion.sum(axis=1)  # per y row
-    y = r.origin[1] + r.cell_size[1] * np.arange(len(rows))
-    source_y = r.scene["emitter"]["position"][1]
-    near = rows[np.abs(y - source_y) < 60].sum()
-    assert near > 0.8 * rows.sum()
+def test_tunnel_is_dug_along_the_crack():
+    # Table 5.1 "Tunnel": run-off entering the crack digs a tunnel along it, more removed than laid.
+    # (It used to creep and stop: the first 5 of 100 slabs changed, the rest of the crack did not.)
+    dug, removed, laid = _tunnel_profile(run("tunnel"))
+    assert np.mean(dug > 1.0) > 0.6  # more than a voxel dug out of most 1 m slabs of the crack
+    assert removed > 2 * laid
+
+
+def _river_channel(result, control):
+    cut = (control.height - result.height).astype(np.float64)  # (ny, nx), > 0 where eroded
+    cell = result.cell_size[0]
+    reach = np.where(cut.max(axis=0) > max(0.5, 0.1 * cut.max()))[0]  # slabs across the slope
+    length = (reach.max() - reach.min() + 1) * cell if len(reach) else 0.0
+    width = np.median([(cut[:, i] > 0.5 * cut[:, i].max()).sum() * cell for i in reach]) if len(reach) else 0.0
+    return cut, length, width
+
+
+def test_river_erodes_a_narrow_channel_along_its_slope():
+    # Table 5.1 "River" against the same slope without particles: a channel from the source along
+    # most of the 500 m slope, narrow for its length, no mound. (It used to dig an 85 m pit beside
+    # the source and pile a 142 m mound below it; 11 % of the slope was eroded.)
+    control, r = run("river", particles=0), run("river")
+    cut, length, width = _river_channel(r, control)
+    slope = cut.shape[1] * r.cell_size[0]
+    assert length > 0.6 * slope
+    assert width < 0.15 * length
+    assert -cut.min() < 0.5 * cut.max()  # what is laid down stays far below what is dug
+    source = r.scene["emitter"]["position"]
+    rows = np.abs(r.origin[1] + r.cell_size[1] * np.arange(cut.shape[0]) - source[1]) < 3 * width
+    assert cut[rows].clip(0).sum() > 0.8 * cut.clip(0).sum()  # along the source's line, not spread
+
+
+@pytest.mark.parametrize(("preset", "dt", "tolerance"), [("rain", 0.05, 0.05), ("river", 0.05, 0.05), ("landslide", 0.025, 0.1)])
+def test_totals_converge_as_the_time_step_shrinks(preset, dt, tolerance):
+    # The same run with dt and dt/2 detaches the same volume within a few per cent: detachment
+    # lasts as long as a contact does, not one step (it used to halve with the step: 1.61e7 ->
+    # 8.07e6 m^3). The landslide's slow, hopping particles converge more slowly (+11 % from 0.05 s
+    # to 0.025 s, +6 % from there to 0.0125 s).
+    extra = {"iterations": 10} if preset == "river" else {}
+    totals = [run(preset, time_step=step, **extra).report["detached"] for step in (dt, dt / 2)]
+    assert totals[1] == pytest.approx(totals[0], rel=tolerance)
+
+
+def test_a_drop_on_a_plain_comes_to_rest_and_lays_its_load_there():
+    # The rest test leaves out the settling speed (which always pushes into the ground): a drop
+    # stops well before its lifetime, with few contacts, and its load settles.
+    r = run(
+        "rain",
+        particles=1,
+        iterations=1,
+        emitter={"kind": "source", "position": [500.0, 500.0, 0.0], "above_ground": 5.0, "velocity": [2.0, 0.0, 0.0]},
+        particle={"restitution": 0.5},
+        terrain={"cells": [50, 50], "cell_size": 20.0, "initial": "plain"},
+    )
+    report = r.report
+    # (It used to bounce until max_bounces, 200 contacts: |v + w_s| never fell below rest_speed.)
+    assert 0 < report["contacts"] < 120 and report["steps"] < 200
+    assert abs(report["suspended"]) < 1e-6 * report["detached"] and report["lost"] == 0.0  # (float rounding)
+    assert report["deposited"] == pytest.approx(report["detached"], rel=1e-6)
 
 
 def test_errors_name_the_field():

@@ -178,7 +178,12 @@ ParticleOutcome trace(const terrain::ErodibleTerrain& ground, const ErosionParam
       return out;
     }
   }
-  out.end = End::Suspended;
+  // Its lifetime is over. On the ground (it touched it within the last contact_time) it settles
+  // there, as water that soaks in or evaporates leaves its sediment; in the air or adrift in
+  // the water its load stays in suspension.
+  const bool onGround = (static_cast<long long>(out.steps) - 1 - lastContact) * dt <= P.contactTime;
+  out.end = onGround ? End::Settled : End::Suspended;
+  out.restPoint = p;
   return out;
 }
 
