@@ -10,9 +10,10 @@ Two halves, so that the Erode operator can fail or be cancelled without touching
   bpy.data: for height-based representations the eroded mesh (the input's data replaced, or
   a new object "<name> Eroded") with POINT attributes ``erosion`` and ``deposition`` [m]; for
   the "mesh" representation (Terrain: Mesh Surface) the same mesh with its vertices moved,
-  its faces, UVs and materials kept, and the same attributes; for volumetric ones a Volume
-  object "<name> Volume" (the engine's VDB, a Principled Volume material reading ``density``)
-  and the iso-surface mesh; optionally the particle trajectories as a curve "<name>
+  its faces, UVs and materials kept, and the same attributes (and ``net_change``, deposition -
+  erosion [m]); for volumetric ones the iso-surface mesh (with the terrain's materials) and a
+  Volume object "<name> Volume" (the engine's VDB, hidden from render: a Principled Volume
+  material with the ``density`` thresholded at the surface); optionally the particle trajectories as a curve "<name>
   Trajectories". New data-blocks are made first and removed again if anything fails, so an
   error leaves the file as it was.
 
@@ -35,6 +36,7 @@ EROSION_PROPERTY = "atoll_erosion"  # the scene dict of the run that made an obj
 REPORT_PROPERTY = "atoll_erosion_report"  # its mass balance (JSON)
 WATER_LEVEL_PROPERTY = "atoll_water_level"  # water level carried over to eroded objects [m]
 SOURCE_PROPERTY = "atoll_eroded_from"  # name of the object an eroded object came from
+WARNINGS_PROPERTY = "atoll_erosion_warnings"  # the run's warnings (JSON list of sentences)
 VOLUME_MATERIAL_NAME = "Atoll Eroded Volume"
 _SUFFIX = {"NEW": " Eroded", "VOLUME": " Volume", "TRAJECTORIES": " Trajectories"}
 
@@ -192,6 +194,8 @@ class ErosionPlan:
     show_trajectories: bool = False
     flow_note: str = ""
     resolved: dict = field(default_factory=dict)
+    scale_note: str = ""  # how the preset was scaled to the terrain ('' when it was not)
+    warnings: list = field(default_factory=list)  # found before the run (the particle radius)
 
 
 def output_folder(context, preferred):
@@ -203,11 +207,16 @@ def output_folder(context, preferred):
     return os.path.join(bpy.path.abspath(preferred), "erosion")
 
 
+# VDB files a Volume has loaded in this session: Blender keeps their grids cached by file path even
+# after the Volume data-block is removed, so a later run must not write to one of them again.
+_LOADED_VDB_PATHS = set()
+
+
 def _file_stem(folder, name):
-    """A file stem no Volume data-block uses yet (Blender caches VDB grids by file path, so a
-    new volume must not read a file that an existing one has loaded)."""
+    """A file stem no Volume data-block uses yet, nor used earlier in this session (Blender caches
+    VDB grids by file path, so a new volume must not read a file that a volume has loaded)."""
     base = bpy.path.clean_name(name) + "_eroded"
-    used = {os.path.normpath(bpy.path.abspath(v.filepath)) for v in bpy.data.volumes}
+    used = {os.path.normpath(bpy.path.abspath(v.filepath)) for v in bpy.data.volumes} | _LOADED_VDB_PATHS
     stem, n = base, 1
     while os.path.normpath(os.path.join(folder, stem + ".vdb")) in used:
         n += 1
@@ -215,35 +224,66 @@ def _file_stem(folder, name):
     return stem
 
 
+def _grid_bounds(grid):
+    """World bounds ``(low, high)`` of a HeightGrid's samples [m]."""
+    ny, nx = grid.shape
+    low = (float(grid.origin[0]), float(grid.origin[1]), float(np.min(grid.height)))
+    high = (
+        low[0] + (nx - 1) * float(grid.cell_size[0]),
+        low[1] + (ny - 1) * float(grid.cell_size[1]),
+        float(np.max(grid.height)),
+    )
+    return low, high
+
+
+def _radius_of(resolved):
+    particle = (resolved.get("erosion") or {}).get("particle") or {}
+    return max(float(particle.get("radius", 1.0)), float(particle.get("radius_max", 0.0)))
+
+
 def plan_erosion(context, obj, values, export_folder="//atoll_export"):
     """Read *obj*, the flow and *values* (the operator's flat parameters) into an ErosionPlan.
-    Raises ValueError naming the problem; bpy.data is not changed."""
+    With ``scale_to_terrain`` (default on) the preset's lengths and places are scaled to the
+    terrain's bounds (``atoll.erosion_scale``). Raises ValueError naming the problem (a particle
+    radius over half the terrain's smaller side among them); bpy.data is not changed."""
     atoll = engine.load()
     spec = atoll.erosion_spec
+    scaling = atoll.erosion_scale
     spec.check_counts(int(values["particles"]), int(values["iterations"]))
     preset_name = values["preset"]
     if preset_name not in atoll.EROSION_PRESETS:
         raise ErosionInputError(f"Unknown erosion preset '{preset_name}' (one of {', '.join(atoll.EROSION_PRESETS)})")
     preset = atoll.erosion_preset(preset_name)
+    on_mesh = values.get("terrain") == "MESH"
+    if on_mesh:
+        vertices, faces = read_mesh_surface(obj)
+        grid = atoll.mesh_grid.mesh_placeholder_grid(vertices)
+        low, high = scaling.terrain_bounds(vertices)
+    else:
+        grid = read_terrain(context, obj, values.get("resolution", 0))
+        low, high = _grid_bounds(grid)
+    scaled = scaling.scale_preset(preset, low, high, grid_terrain=not on_mesh) if values.get("scale_to_terrain", True) else None
     if values.get("use_island_water_level", True):
         level = water_level_of(obj)
-        water_level = 0.0 if level is None else level
+        water_level = level if level is not None else (scaled.water_level if scaled is not None else 0.0)
     else:
         water_level = float(values["water_level"])
     if not np.isfinite(water_level):
         raise ErosionInputError(f"Water level {water_level}: must be a finite height (m)")
     flow, note = flow_overrides(context, values)
     scene = spec.erosion_scene(
-        values, preset, water_level, flow=flow, overrides=spec.parse_overrides(values.get("overrides", ""))
+        values,
+        preset,
+        water_level,
+        flow=flow,
+        overrides=spec.parse_overrides(values.get("overrides", "")),
+        scaled=scaled.section if scaled is not None else None,
     )
     folder = output_folder(context, export_folder)
     output = (folder, _file_stem(folder, obj.name))
-    if values.get("terrain") == "MESH":
-        vertices, faces = read_mesh_surface(obj)
-        grid = atoll.mesh_grid.mesh_placeholder_grid(vertices)
+    if on_mesh:
         inputs = spec.ErosionInputs(scene=scene, output=output, mesh_vertices=vertices, mesh_faces=faces)
     else:
-        grid = read_terrain(context, obj, values.get("resolution", 0))
         inputs = spec.ErosionInputs(
             scene=scene, height=grid.height, origin=tuple(grid.origin), cell_size=tuple(grid.cell_size), output=output
         )
@@ -251,6 +291,10 @@ def plan_erosion(context, obj, values, export_folder="//atoll_export"):
         resolved = atoll.resolve_erosion(scene)  # the engine's own validation of the parameters
     except ValueError as err:
         raise ErosionInputError(spec.explain_flow_error(err)) from err
+    radius = _radius_of(resolved)
+    warnings = scaling.radius_warnings(radius, low, high)  # raises above half the terrain
+    if on_mesh:
+        warnings += scaling.edge_warnings(radius, vertices, faces)
     representation = (resolved.get("terrain") or {}).get("representation", "height_field")
     return ErosionPlan(
         inputs=inputs,
@@ -262,6 +306,8 @@ def plan_erosion(context, obj, values, export_folder="//atoll_export"):
         show_trajectories=bool(values.get("show_trajectories")),
         flow_note=note,
         resolved=resolved,
+        scale_note=scaled.describe() if scaled is not None else "",
+        warnings=warnings,
     )
 
 
@@ -302,7 +348,7 @@ def set_point_attribute(mesh, name, values, kind="FLOAT"):
 def _point_attributes(mesh):
     """Scalar POINT attributes a new mesh can inherit by nearest grid sample: name -> values."""
     out = {}
-    erosion_attributes = engine.get().erosion_mesh.EROSION_ATTRIBUTES
+    erosion_attributes = engine.get().erosion_mesh.RESULT_ATTRIBUTES
     for attribute in mesh.attributes:
         if (
             attribute.domain != "POINT"
@@ -320,19 +366,35 @@ def _point_attributes(mesh):
 
 def prepare_result(plan, outcome, source_mesh=None):
     """The finished run as one mesh with attributes (``atoll.erosion_mesh.eroded_surface``), the
-    source mesh's attributes carried over; no bpy.data writes. Raises ValueError."""
+    source mesh's attributes carried over, and the warnings of the plan and of the run; no bpy.data
+    writes. Raises ValueError (``atoll.erosion_mesh.InsideOutError`` for a mesh the run would turn
+    inside out)."""
+    atoll = engine.get()
     inherited = _point_attributes(source_mesh) if (source_mesh is not None and plan.grid.kind == "GRID") else {}
-    return engine.get().erosion_mesh.eroded_surface(
+    prepared = atoll.erosion_mesh.eroded_surface(
         outcome.result,
         plan.grid,
         outcome.paths,
         inherited,
         len(source_mesh.vertices) if source_mesh is not None else None,
         plan.show_trajectories,
+        source_vertices=plan.inputs.mesh_vertices,
     )
+    prepared.warnings = list(plan.warnings) + atoll.erosion_scale.run_warnings(prepared.report)
+    return prepared
+
+
+#: The density of the engine's VDB is 0 (empty) ... 1 (full), its surface 0.5; the volume material
+#: turns it into a solid with a thin soft shell: density THRESHOLD_LOW ... THRESHOLD_HIGH maps to
+#: 0 ... VOLUME_DENSITY [1/m].
+THRESHOLD_LOW, THRESHOLD_HIGH, VOLUME_DENSITY = 0.45, 0.55, 50.0
 
 
 def _volume_material():
+    """ "Atoll Eroded Volume": a Principled Volume whose density is the VDB's ``density`` grid
+    thresholded at the terrain's surface (0.5) with a thin shell, sand-coloured. The Volume object is
+    hidden from render by default (the surface mesh, with the terrain's material, is what renders);
+    this is what shows when an artist turns it on."""
     material = bpy.data.materials.get(VOLUME_MATERIAL_NAME)
     if material is not None:
         return material
@@ -341,17 +403,25 @@ def _volume_material():
         material.use_nodes = True  # Blender 4.x; 5.0 materials always have a node tree
     tree = material.node_tree
     tree.nodes.clear()
+    density = tree.nodes.new("ShaderNodeAttribute")
+    density.attribute_type = "GEOMETRY"
+    density.attribute_name = "density"
+    density.location = (-600, 0)
+    shell = tree.nodes.new("ShaderNodeMapRange")
+    shell.location = (-350, 0)
+    shell.clamp = True
+    for name, value in (("From Min", THRESHOLD_LOW), ("From Max", THRESHOLD_HIGH), ("To Min", 0.0), ("To Max", VOLUME_DENSITY)):
+        shell.inputs[name].default_value = value
+    tree.links.new(density.outputs["Fac"], shell.inputs["Value"])
     volume = tree.nodes.new("ShaderNodeVolumePrincipled")
     volume.location = (0, 0)
-    if hasattr(volume, "density_attribute"):
-        volume.density_attribute = "density"
-    for name, value in (("Color", (0.55, 0.45, 0.33, 1.0)), ("Density", 8.0)):
-        socket = volume.inputs.get(name)
-        if socket is not None:
-            socket.default_value = value
+    socket = volume.inputs.get("Color")
+    if socket is not None:
+        socket.default_value = (0.55, 0.45, 0.33, 1.0)
     density_input = volume.inputs.get("Density Attribute")
     if density_input is not None and hasattr(density_input, "default_value"):
-        density_input.default_value = "density"
+        density_input.default_value = ""  # the density comes from the shell above, not multiplied again
+    tree.links.new(shell.outputs["Result"], volume.inputs["Density"])
     output = tree.nodes.new("ShaderNodeOutputMaterial")
     output.location = (300, 0)
     tree.links.new(volume.outputs["Volume"], output.inputs["Volume"])
@@ -435,6 +505,7 @@ def apply_erosion(context, plan, prepared):
             volume = bpy.data.volumes.new(plan.source_name + _SUFFIX["VOLUME"])
             made.append(volume)
             volume.filepath = prepared.vdb_path
+            _LOADED_VDB_PATHS.add(os.path.normpath(bpy.path.abspath(prepared.vdb_path)))
             if not volume.grids.load():
                 raise ValueError(f"Blender cannot read '{prepared.vdb_path}': {volume.grids.error_message}")
             names = [g.name for g in volume.grids]
@@ -472,11 +543,15 @@ def apply_erosion(context, plan, prepared):
         _swap_data(source, mesh)
     target[EROSION_PROPERTY] = scene_json
     target[REPORT_PROPERTY] = report_json
+    target[WARNINGS_PROPERTY] = json.dumps(list(prepared.warnings))
     target[WATER_LEVEL_PROPERTY] = float(plan.water_level)
     created = {"mesh": target, "volume": None, "trajectories": None}
     if volume is not None:
         volume_object = _put(scene, collection, plan.source_name + _SUFFIX["VOLUME"], volume, "VOLUME", plan.source_name)
         volume_object.matrix_world = Matrix.Identity(4)  # the VDB is in world coordinates
+        if volume_object.get(EROSION_PROPERTY) is None:  # new: the surface mesh renders, the volume is data
+            volume_object.hide_render = True
+            volume_object.display_type = "BOUNDS"
         volume_object[EROSION_PROPERTY] = scene_json
         created["volume"] = volume_object
     if curve is not None:

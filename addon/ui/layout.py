@@ -28,7 +28,7 @@ def draw_erosion_parameters(layout, owner, sections=("main", "particle", "water"
     """Lay out the erosion parameters of *owner* (scene settings or the Erode operator)."""
     if "main" in sections:
         column = layout.column(align=True)
-        for name in ("preset", "particles", "iterations", "seed"):
+        for name in ("preset", "scale_to_terrain", "particles", "iterations", "seed"):
             column.prop(owner, name)
     if "particle" in sections:
         column = layout.column(align=True, heading="Particle")

@@ -416,6 +416,14 @@ class ATOLL_OT_erode(bpy.types.Operator):
         source = bpy.data.objects.get(plan.source_name)
         try:
             prepared = erosion_build.prepare_result(plan, outcome, source.data if source is not None else None)
+        except ValueError as err:  # a result that cannot be used (a mesh turned inside out): nothing changes
+            self.report({"ERROR"}, f"Erosion refused: {err}")
+            return {"CANCELLED"}
+        except Exception as err:
+            traceback.print_exc()
+            self.report({"ERROR"}, f"Atoll could not read the erosion: {type(err).__name__}: {err}")
+            return {"CANCELLED"}
+        try:
             erosion_build.apply_erosion(context, plan, prepared)
         except Exception as err:
             traceback.print_exc()
@@ -425,7 +433,9 @@ class ATOLL_OT_erode(bpy.types.Operator):
         settings = getattr(context.scene, "atoll_erosion", None)
         if settings is not None:
             settings.last_balance = balance
-        self.report({"INFO"}, balance)
+        for warning in prepared.warnings:
+            self.report({"WARNING"}, warning)
+        self.report({"INFO"}, f"{balance} ({plan.scale_note})" if plan.scale_note else balance)
         return {"FINISHED"}
 
     def draw(self, context):

@@ -410,6 +410,14 @@ def erosion_parameters(for_operator=False):
             soft_max=100.0,
             options=options,
         ),
+        "scale_to_terrain": BoolProperty(
+            name="Scale to Terrain",
+            description="Scale the preset to the terrain: its particle radius, source positions, altitudes, water level "
+            "(where the object has none) and voxel size follow the ratio of the terrain's extent to the preset's own "
+            "terrain (cells × cell size); values you change are used as given",
+            default=True,
+            options=options,
+        ),
         "use_island_water_level": BoolProperty(
             name="Island Water Level",
             description="Use the water level of the Atoll island (0 for other meshes) instead of the value below",

@@ -51,6 +51,7 @@ _NAMES = {
 _MODULES = (
     "erosion",
     "erosion_mesh",
+    "erosion_scale",
     "erosion_spec",
     "files",
     "island",

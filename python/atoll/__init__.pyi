@@ -3,6 +3,7 @@ lazily (PEP 562, see __init__.py), so they are re-exported here from the modules
 
 from . import erosion as erosion
 from . import erosion_mesh as erosion_mesh
+from . import erosion_scale as erosion_scale
 from . import erosion_spec as erosion_spec
 from . import files as files
 from . import island as island

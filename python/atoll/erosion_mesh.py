@@ -10,8 +10,54 @@ import numpy as np
 
 from .mesh_grid import grid_mesh, nearest_sample, voxel_maximum
 
-#: Per-vertex attributes every eroded mesh has: how much was removed and added there [m].
+#: Per-vertex attributes every eroded mesh has: how much was removed and added there [m] (gross sums
+#: over the run's changes).
 EROSION_ATTRIBUTES = ("erosion", "deposition")
+#: ... and their difference, deposition - erosion: the net change there [m], signed (+ built up, - worn).
+NET_CHANGE_ATTRIBUTE = "net_change"
+#: Every attribute an eroded mesh gets from the run.
+RESULT_ATTRIBUTES = EROSION_ATTRIBUTES + (NET_CHANGE_ATTRIBUTE,)
+
+
+class InsideOutError(ValueError):
+    """A run would leave a mesh inside out (its enclosed volume not positive, or its sign flipped)."""
+
+
+def enclosed_volume(vertices, faces, base=None):
+    """The matter a triangle mesh holds [m³] by the divergence theorem with the field (0, 0, z - base):
+    the sum over triangles of their mean height above *base* times their signed XY area. For a closed
+    mesh with outward normals it is the enclosed volume, whatever *base*; for an open sheet facing
+    up, the matter between it and the plane z = *base* (default: its lowest vertex). Negative: inside
+    out."""
+    v = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
+    f = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+    if len(f) == 0:
+        return 0.0
+    base = float(v[:, 2].min()) if base is None else float(base)
+    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
+    area_xy = 0.5 * ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+    return float((((a[:, 2] + b[:, 2] + c[:, 2]) / 3.0 - base) * area_xy).sum())
+
+
+def check_not_inside_out(before_vertices, faces, after_vertices):
+    """Refuse a moved mesh (same faces) that is inside out: its volume (``enclosed_volume`` above the
+    lowest vertex before the run) not positive, or of the other sign than before. Returns
+    ``(volume_before, volume_after)`` [m³]; raises InsideOutError."""
+    before = np.asarray(before_vertices, dtype=np.float64).reshape(-1, 3)
+    base = float(before[:, 2].min()) if len(before) else 0.0
+    v0 = enclosed_volume(before, faces, base)
+    v1 = enclosed_volume(after_vertices, faces, base)
+    if not np.isfinite(v1) or v1 <= 0.0 or (v0 > 0.0) != (v1 > 0.0):
+        raise InsideOutError(
+            f"the erosion would turn the mesh inside out (its volume {v0:.4g} m³ would become {v1:.4g} m³): "
+            "nothing was changed; use a smaller particle radius, fewer particles or Scale to Terrain"
+        )
+    return v0, v1
+
+
+def _with_net_change(attributes):
+    attributes[NET_CHANGE_ATTRIBUTE] = (attributes["deposition"] - attributes["erosion"]).astype(np.float32)
+    return attributes
 
 
 @dataclass
@@ -27,20 +73,23 @@ class ErodedSurface:
     trajectories: list = field(default_factory=list)  #: (n, 3) float64 particle paths [m]
     report: dict = field(default_factory=dict)
     representation: str = ""
+    warnings: list = field(default_factory=list)  #: sentences about the run an artist should read
 
 
 def _per_vertex(values, count):
     return np.asarray(values, dtype=np.float32) if values is not None else np.zeros(count, dtype=np.float32)
 
 
-def eroded_surface(result, grid, paths=None, inherited=None, source_vertex_count=None, trajectories=False):
+def eroded_surface(result, grid, paths=None, inherited=None, source_vertex_count=None, trajectories=False, source_vertices=None):
     """Check an ``atoll.ErosionResult`` and convert it into an ErodedSurface. Raises ValueError.
 
     *grid*: the ``mesh_grid.HeightGrid`` the run started from; *paths*: the files written for the
     result (``write_erosion_outputs``: a volumetric result needs its "vdb"); *inherited*: per-vertex
     attributes of the source mesh, ``{name: values}`` (one value per grid sample), carried over by
     nearest sample; *source_vertex_count*: the source mesh's vertex count (a result on its own grid
-    keeps its topology); *trajectories*: keep the recorded particle paths.
+    keeps its topology); *trajectories*: keep the recorded particle paths; *source_vertices*: the
+    world vertices (n, 3) a run of the "mesh" representation started from: a moved mesh that would
+    be inside out is refused (InsideOutError).
     """
     paths = paths or {}
     inherited = inherited or {}
@@ -52,7 +101,10 @@ def eroded_surface(result, grid, paths=None, inherited=None, source_vertex_count
             raise ValueError("erosion result: non-finite mesh vertices")
         if source_vertex_count is not None and source_vertex_count != len(vertices):
             raise ValueError("erosion result: the mesh's vertex count changed while the erosion ran")
+        if source_vertices is not None:
+            check_not_inside_out(source_vertices, result.mesh_faces, vertices)
         attributes = {name: np.asarray(getattr(result, "vertex_" + name), dtype=np.float32) for name in EROSION_ATTRIBUTES}
+        _with_net_change(attributes)
         return ErodedSurface(
             False,
             vertices,
@@ -74,6 +126,7 @@ def eroded_surface(result, grid, paths=None, inherited=None, source_vertex_count
             if values.shape != (ny, nx):
                 raise ValueError(f"erosion result: {name} has shape {values.shape}, expected {(ny, nx)}")
             attributes[name] = values.ravel()
+        _with_net_change(attributes)
         world, quads = grid_mesh(height, tuple(result.origin), tuple(result.cell_size))
         same = grid.kind == "GRID" and grid.shape == (ny, nx) and source_vertex_count == nx * ny
         if not same and inherited:
@@ -103,6 +156,7 @@ def eroded_surface(result, grid, paths=None, inherited=None, source_vertex_count
             attributes[name] = voxel_maximum(np.asarray(grid3, dtype=np.float32), result.voxel_origin, voxel, vertices) * voxel
         else:
             attributes[name] = _per_vertex(None, len(vertices))
+    _with_net_change(attributes)
     if inherited and len(vertices):
         nearest = nearest_sample(grid, vertices[:, :2])
         for name, values in inherited.items():

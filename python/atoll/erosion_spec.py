@@ -157,7 +157,26 @@ def vdb_flow(path, grid="vel", medium="water"):
     return {medium: {"kind": "vdb", "path": path, "grid": grid or "vel"}}
 
 
-def erosion_scene(values, preset, water_level, flow=None, overrides=None):
+def _without_other_kinds(base, patch):
+    """*base* without the emitter or flows that *patch* replaces by another kind (their keys belong
+    to the old kind), so that a merge of *patch* does not mix them."""
+    base = copy.deepcopy(base)
+    pairs = [(base, patch, "emitter")]
+    if isinstance(base.get("flow"), dict) and isinstance(patch.get("flow"), dict):
+        pairs += [(base["flow"], patch["flow"], medium) for medium in ("air", "water")]
+    for owner, other, key in pairs:
+        old, new = owner.get(key), other.get(key)
+        if isinstance(old, dict) and isinstance(new, dict) and "kind" in new and new["kind"] != old.get("kind"):
+            owner.pop(key)
+    # the voxels asked for replace the scaled ones as a whole (cells or a cell size alone says it)
+    terrain, asked = base.get("terrain"), patch.get("terrain")
+    if isinstance(terrain, dict) and isinstance(asked, dict) and {"cells", "cell_size"} & set(asked):
+        terrain.pop("cells", None)
+        terrain.pop("cell_size", None)
+    return base
+
+
+def erosion_scene(values, preset, water_level, flow=None, overrides=None, scaled=None):
     """The scene dict of a run: ``{"erosion": {"preset": name, ...}}``.
 
     *values* are the flat parameters (particles, iterations, seed, particle_radius ...; also
@@ -166,7 +185,9 @@ def erosion_scene(values, preset, water_level, flow=None, overrides=None):
     (in float32) to the preset's are left out, so that the scene says only what changed; counts,
     seed and water level are always written. *flow*: ``{"air": ..., "water": ...}`` overrides (a
     medium left out keeps the preset's flow), or None. *overrides*: extra keys of the erosion
-    section (a dict, merged last).
+    section (a dict, merged last). *scaled*: the preset scaled to the terrain
+    (``atoll.erosion_scale.scale_preset(...).section``), under everything the parameters change:
+    a particle parameter that differs from the preset's, a flow or an override is used as given.
     """
     ours = preset_values(preset)
     section = {
@@ -176,7 +197,9 @@ def erosion_scene(values, preset, water_level, flow=None, overrides=None):
         "seed": int(values.get("seed", 0)),
         "water_level": _tidy(water_level),
     }
-    particle = {}
+    if scaled:
+        section.update(copy.deepcopy({key: value for key, value in scaled.items() if key not in section}))
+    particle = dict(section.get("particle", {}))
     for name, key in PARTICLE_KEYS:
         if name not in values:
             continue
@@ -186,7 +209,7 @@ def erosion_scene(values, preset, water_level, flow=None, overrides=None):
     if particle:
         section["particle"] = particle
     if flow:
-        section["flow"] = copy.deepcopy(flow)
+        section.setdefault("flow", {}).update(copy.deepcopy(flow))  # a medium's flow replaces the scaled one
     trajectories = int(values.get("trajectory_count", 0)) if values.get("show_trajectories") else 0
     if trajectories > 0:
         section["record_trajectories"] = trajectories
@@ -194,7 +217,7 @@ def erosion_scene(values, preset, water_level, flow=None, overrides=None):
         section["terrain"] = {"representation": "mesh"}
     scene = {"erosion": section}
     if overrides:
-        scene["erosion"] = merge_patch(section, overrides)
+        scene["erosion"] = merge_patch(_without_other_kinds(section, overrides), overrides)
     return scene
 
 
@@ -221,7 +244,10 @@ def _volume(v):
 
 
 def balance_text(report):
-    """'Eroded 12.3 m³, deposited 11.9 m³, 0.4 m³ still in suspension' (+ what left the terrain)."""
+    """'Eroded 12.3 m³, deposited 11.9 m³, 0.4 m³ still in suspension' (+ what left the terrain), then,
+    where the report has them, what the terrain could not take (``not_applied``: a removal that
+    found less matter than asked, a deposit with no room; signed) and the sediment the particles
+    carried at emission (``emitted``)."""
     text = (
         f"Eroded {_volume(report.get('detached', 0.0))}, deposited {_volume(report.get('deposited', 0.0))}, "
         f"{_volume(report.get('suspended', 0.0))} still in suspension"
@@ -229,4 +255,8 @@ def balance_text(report):
     lost = float(report.get("lost", 0.0))
     if lost > 0.0:
         text += f", {_volume(lost)} carried off the terrain"
+    if report.get("not_applied") is not None:
+        text += f", {_volume(report['not_applied'])} not applied"
+    if report.get("emitted") is not None:
+        text += f", {_volume(report['emitted'])} carried in at emission"
     return text

@@ -214,3 +214,42 @@ def voxel_maximum(grid3, origin, voxel, points):
                 k = np.clip(base[:, 2] + dz, 0, nz - 1)
                 best = np.maximum(best, grid3[k, j, i])
     return best
+
+
+def resample_grid(height, origin, cell_size, new_cell):
+    """A height grid resampled (bilinear) on square cells of *new_cell* [m] over the same XY extent:
+    ``(heights (ny', nx') float32, cell_size (c, c))``, sample [0, 0] staying at *origin*. The last
+    row and column may stop short of the old extent's far side by less than a cell."""
+    from ._atoll import LIMITS
+
+    height = np.asarray(height, dtype=np.float64)
+    ny, nx = height.shape
+    new_cell = float(new_cell)
+    if not (new_cell > 0.0) or not np.isfinite(new_cell):
+        raise MeshGridError(f"cell size {new_cell} m: must be a positive length")
+    width, depth = (nx - 1) * float(cell_size[0]), (ny - 1) * float(cell_size[1])
+    mx, my = int(np.floor(width / new_cell + 1e-9)) + 1, int(np.floor(depth / new_cell + 1e-9)) + 1
+    mx, my = max(2, mx), max(2, my)
+    if max(mx, my) > LIMITS["grid_side"] or mx * my > LIMITS["grid_samples"]:
+        raise MeshGridError(
+            f"cell size {new_cell:.3g} m makes a grid of {mx} x {my} samples over the {width:.4g} x {depth:.4g} m terrain, "
+            f"at most {LIMITS['grid_side']} along a side and {LIMITS['grid_samples']:,} in all"
+        )
+    fx = np.clip(np.arange(mx) * new_cell / float(cell_size[0]), 0.0, nx - 1)
+    fy = np.clip(np.arange(my) * new_cell / float(cell_size[1]), 0.0, ny - 1)
+    ix = np.minimum(np.floor(fx).astype(np.int64), nx - 2)
+    iy = np.minimum(np.floor(fy).astype(np.int64), ny - 2)
+    tx, ty = (fx - ix)[None, :], (fy - iy)[:, None]
+    h00, h10 = height[np.ix_(iy, ix)], height[np.ix_(iy, ix + 1)]
+    h01, h11 = height[np.ix_(iy + 1, ix)], height[np.ix_(iy + 1, ix + 1)]
+    out = (h00 * (1 - tx) + h10 * tx) * (1 - ty) + (h01 * (1 - tx) + h11 * tx) * ty
+    return np.ascontiguousarray(out, dtype=np.float32), (new_cell, new_cell)
+
+
+def grid_cell_for(cells, extent):
+    """The square cell [m] that puts ``cells[0]`` x ``cells[1]`` samples over an (x, y) *extent* [m]
+    (the larger of the two spacings, so that neither count is exceeded)."""
+    cx, cy = int(cells[0]), int(cells[1])
+    if cx < 2 or cy < 2:
+        raise MeshGridError(f"cells {list(cells)}: at least 2 samples along each side")
+    return max(float(extent[0]) / (cx - 1), float(extent[1]) / (cy - 1))

@@ -67,12 +67,19 @@ def test_operator_and_api_give_the_same_arrays(island, atoll):
     before = world_vertices(island)[:, 2].copy()
     assert bpy.ops.atoll.erode(**RAIN) == {"FINISHED"}
 
-    # The operator ran exactly this spec ...
+    # The operator ran exactly this spec (the preset scaled to the island's extent) ...
     water_level = scene_build.stored_scene(island)["island"]["water_level"]
-    scene = {"erosion": {"preset": "rain", "particles": 200, "iterations": 2, "seed": 0, "water_level": water_level}}
-    assert json.loads(island[erosion_build.EROSION_PROPERTY]) == scene
-    # ... on the island's own grid: through the API it gives what the mesh now holds.
     grid = _api_inputs(island, atoll)
+    ny, nx = grid.height.shape
+    low = (grid.origin[0], grid.origin[1], float(grid.height.min()))
+    high = (low[0] + (nx - 1) * grid.cell_size[0], low[1] + (ny - 1) * grid.cell_size[1], float(grid.height.max()))
+    scaled = atoll.erosion_scale.scale_preset(atoll.erosion_preset("rain"), low, high, grid_terrain=True)
+    scene = json.loads(island[erosion_build.EROSION_PROPERTY])
+    particle = scene["erosion"].pop("particle")
+    assert scene == {"erosion": {"preset": "rain", "particles": 200, "iterations": 2, "seed": 0, "water_level": water_level}}
+    assert particle["radius"] == pytest.approx(20.0 * scaled.scale)
+    scene["erosion"]["particle"] = particle
+    # ... on the island's own grid: through the API it gives what the mesh now holds.
     result = atoll.erode(scene, height=grid.height, origin=grid.origin, cell_size=grid.cell_size)
     assert result.representation == "height_field"
     mesh = island.data
@@ -423,9 +430,14 @@ def test_water_level_comes_from_the_island(sketch_object):
     assert json.loads(island_obj[erosion_build.EROSION_PROPERTY])["erosion"]["water_level"] == 1.5
     assert bpy.ops.atoll.erode(particles=10, iterations=1, use_island_water_level=False, water_level=-3.0) == {"FINISHED"}
     assert json.loads(island_obj[erosion_build.EROSION_PROPERTY])["erosion"]["water_level"] == -3.0
-    plane = _plane("Plain")
-    assert bpy.ops.atoll.erode(particles=10, iterations=1, particle_radius=1.0) == {"FINISHED"}
+    plane = _plane("Plain")  # 20 m wide, from z = -2 to 2 m
+    assert bpy.ops.atoll.erode(particles=10, iterations=1, particle_radius=1.0, scale_to_terrain=False) == {"FINISHED"}
     assert json.loads(plane[erosion_build.EROSION_PROPERTY])["erosion"]["water_level"] == 0.0
+    # scaled to the terrain, a mesh without a water level of its own takes the preset's, mapped:
+    # rain's is at the bottom of its mountains, so at the bottom of the plane
+    other = _plane("Other Plain")
+    assert bpy.ops.atoll.erode(particles=10, iterations=1) == {"FINISHED"}
+    assert json.loads(other[erosion_build.EROSION_PROPERTY])["erosion"]["water_level"] == pytest.approx(-2.0)
 
 
 def test_flow_from_the_sketch_layers(small_island, sketch_object, atoll):
@@ -508,7 +520,9 @@ def test_exec_takes_the_sidebar_values_and_preset_values(small_island, atoll):
     # naming another preset takes that preset's values for what the call leaves out
     assert bpy.ops.atoll.erode(preset="landslide", particles=10, iterations=1) == {"FINISHED"}
     stored = json.loads(small_island[erosion_build.EROSION_PROPERTY])["erosion"]
-    assert stored["preset"] == "landslide" and "particle" not in stored
+    assert stored["preset"] == "landslide" and set(stored["particle"]) == {"radius"}, "only the radius, scaled"
+    side = max(small_island.dimensions[0], small_island.dimensions[1])
+    assert stored["particle"]["radius"] == pytest.approx(50.0 * side / 2000.0, rel=1e-3)
 
 
 def test_the_panel_draws_the_erosion(small_island):
