@@ -130,10 +130,9 @@ ParticleOutcome trace(const terrain::ErodibleTerrain& ground, const ErosionParam
     ++out.contactCount;
     const Vec3 impact = vNext + drift;  // velocity relative to the (still) ground
     const double speed = glm::length(impact);
-    // Detachment (eq. 5.3-5.5): the rate epsilon acts on the (half-)sphere for the time the
-    // particle is in contact, one step; limited by what the particle can still carry and by
-    // the matter in its (half-)sphere.
-    // How long this contact lasts: since the previous one for a particle that slides or skims
+    // Detachment (eq. 5.3-5.5): the rate epsilon acts on the (half-)sphere for as long as the
+    // contact lasts, limited by what the particle can still carry and by the matter in its
+    // (half-)sphere. A contact lasts since the previous one for a particle that slides or skims
     // along the ground, at most contact_time (an impact after a flight).
     const double duration = std::min(P.contactTime, (step - lastContact) * dt);
     lastContact = step;
