@@ -24,16 +24,10 @@ import numpy as np
 import atoll
 
 
-def mesh_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
-    v = vertices.astype(np.float64)
-    a, b, c = v[faces[:, 0]], v[faces[:, 1]], v[faces[:, 2]]
-    return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
-
-
 def matter(result: atoll.ErosionResult) -> float:
     """The terrain's matter [m^3], measured from the returned arrays."""
     if result.mesh_based:
-        return mesh_volume(result.mesh_vertices, result.mesh_faces)
+        return atoll.erosion_mesh.enclosed_volume(result.mesh_vertices, result.mesh_faces)
     if result.height is not None:
         cx, cy = result.cell_size
         return float(result.height.astype(np.float64).sum() * cx * cy)

@@ -93,3 +93,12 @@ class LayoutRecorder:
     def prop(self, owner, name, text=None):
         assert name in owner.bl_rna.properties, name
         self.log.append(("prop", name))
+
+
+def activate(obj):
+    """Makes *obj* the only selected object and the active one; returns it."""
+    for other in bpy.context.selected_objects:
+        other.select_set(False)
+    bpy.context.view_layer.objects.active = obj
+    obj.select_set(True)
+    return obj

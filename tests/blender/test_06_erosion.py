@@ -8,6 +8,7 @@ import bpy
 import numpy as np
 import pytest
 from gp_tools import LayoutRecorder, mesh_attribute, world_vertices
+from gp_tools import activate as _activate
 
 from addon import erosion_build, scene_build, sketch
 from addon.ui import ops, panel, props
@@ -29,14 +30,6 @@ def island(sketch_object):
 def small_island(sketch_object):
     assert bpy.ops.atoll.island_from_sketch(resolution=24) == {"FINISHED"}
     return _activate(bpy.data.objects[scene_build.ISLAND_NAME])
-
-
-def _activate(obj):
-    for other in bpy.context.selected_objects:
-        other.select_set(False)
-    bpy.context.view_layer.objects.active = obj
-    obj.select_set(True)
-    return obj
 
 
 def _snapshot():

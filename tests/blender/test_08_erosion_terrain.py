@@ -6,17 +6,10 @@ import json
 import bpy
 import numpy as np
 import pytest
+from gp_tools import activate as _activate
 from gp_tools import mesh_attribute, world_vertices
 
 from addon import erosion_build, scene_build
-
-
-def _activate(obj):
-    for other in bpy.context.selected_objects:
-        other.select_set(False)
-    bpy.context.view_layer.objects.active = obj
-    obj.select_set(True)
-    return obj
 
 
 def _icosphere(radius, subdivisions=2):

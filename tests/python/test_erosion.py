@@ -8,6 +8,7 @@ import subprocess
 
 import numpy as np
 import pytest
+from meshes import icosphere, mesh_volume
 
 import atoll
 
@@ -28,12 +29,6 @@ def balanced(report):
     return abs(particle) <= 1e-9 * scale, abs(terrain) <= 1e-6 * scale + 1e-9 * report["volume_before"]
 
 
-def mesh_volume(vertices, faces):
-    v = vertices.astype(np.float64)
-    a, b, c = v[faces[:, 0]], v[faces[:, 1]], v[faces[:, 2]]
-    return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
-
-
 def measured_matter(result):
     """The terrain's matter [m^3] from the returned arrays, not from the report: heights times
     the cell area, densities times the voxel volume, or the divergence theorem on the mesh."""
@@ -43,32 +38,6 @@ def measured_matter(result):
         cx, cy = result.cell_size
         return float(result.height.astype(np.float64).sum() * cx * cy)
     return float(result.density.astype(np.float64).sum() * result.voxel_size**3)
-
-
-def icosphere(radius, subdivisions=3):
-    t = (1.0 + 5**0.5) / 2.0
-    v = [(-1, t, 0), (1, t, 0), (-1, -t, 0), (1, -t, 0), (0, -1, t), (0, 1, t), (0, -1, -t), (0, 1, -t)]
-    v += [(t, 0, -1), (t, 0, 1), (-t, 0, -1), (-t, 0, 1)]
-    f = [(0, 11, 5), (0, 5, 1), (0, 1, 7), (0, 7, 10), (0, 10, 11), (1, 5, 9), (5, 11, 4), (11, 10, 2), (10, 7, 6)]
-    f += [(7, 1, 8), (3, 9, 4), (3, 4, 2), (3, 2, 6), (3, 6, 8), (3, 8, 9), (4, 9, 5), (2, 4, 11), (6, 2, 10)]
-    f += [(8, 6, 7), (9, 8, 1)]
-    verts = [np.array(p, float) / np.linalg.norm(p) for p in v]
-    for _ in range(subdivisions):
-        cache, faces = {}, []
-
-        def middle(i, j, cache=cache):
-            key = (min(i, j), max(i, j))
-            if key not in cache:
-                m = verts[i] + verts[j]
-                verts.append(m / np.linalg.norm(m))
-                cache[key] = len(verts) - 1
-            return cache[key]
-
-        for a, b, c in f:
-            ab, bc, ca = middle(a, b), middle(b, c), middle(c, a)
-            faces += [(a, ab, ca), (b, bc, ab), (c, ca, bc), (ab, bc, ca)]
-        f = faces
-    return np.array(verts) * radius, np.array(f, dtype=np.int64)
 
 
 CONSERVING = [
