@@ -12,6 +12,9 @@ swallows the rock. ``scale_preset`` maps a preset onto a terrain's world bounds:
   their place as fractions of the preset's terrain, mapped into the target's bounds: x and y by
   each side's ratio, z by the ratio of the vertical extents for volumetric presets (whose terrain
   has a height, ``cells[2]`` × ``cell_size``) and by s for height-field presets;
+* the critical shear stress τ_c follows the radius: τ = (v/R)^n (eq. 5.3) falls by s^n for the
+  same speeds on a radius s times larger, so τ_c is multiplied by s^-n (the karst's threshold,
+  which lets only fast impacts dissolve the hard limestone, keeps that meaning);
 * speeds, densities, time steps and dimensionless factors stay (they are not lengths).
 
 ``radius_warnings`` checks a particle radius against the terrain (a warning above
@@ -182,6 +185,11 @@ def scale_preset(preset, low, high, grid_terrain=False):
     scaled_particle = {"radius": m.length(particle.get("radius", 1.0))}  # the engine's default R is 1 m
     if "radius_max" in particle:
         scaled_particle["radius_max"] = m.length(particle["radius_max"])
+    if particle.get("critical_shear"):
+        # tau = (v / R)^n (eq. 5.3): the same impacts on a radius s times larger shear s^-n as much,
+        # so the threshold follows, and what eroded on the preset's terrain erodes on this one.
+        exponent = particle.get("shear_exponent", 0.5)
+        scaled_particle["critical_shear"] = float(particle["critical_shear"]) * m.scale**-exponent
     section["particle"] = scaled_particle
     emitter = preset.get("emitter")
     if emitter:

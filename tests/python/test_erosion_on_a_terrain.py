@@ -82,6 +82,26 @@ def test_meander_wavelength_and_stroke_widths_scale():
     assert air["strokes"][0]["points"][1][0] == pytest.approx(20.0)
 
 
+@pytest.mark.parametrize("name", ["karst", "tunnel", "meanders"])
+def test_the_voxel_presets_erode_an_island_once_scaled(name):
+    # Presets with sources at fixed places and, for the karst, a critical shear that only fast
+    # impacts on a 10 m particle exceed: scaled onto the default island they erode it (karst,
+    # tunnel and meanders detached 0 m^3 on an island).
+    island = atoll.generate_island(atoll.default_scene())
+    height, cell = island.height[::8, ::8].copy(), (island.cell_size[0] * 8, island.cell_size[1] * 8)
+    ny, nx = height.shape
+    low = (island.origin[0], island.origin[1], float(height.min()))
+    high = (low[0] + (nx - 1) * cell[0], low[1] + (ny - 1) * cell[1], float(height.max()))
+    preset = atoll.erosion_preset(name)
+    scaled = erosion_scale.scale_preset(preset, low, high, grid_terrain=True)
+    if name == "karst":
+        tau = preset["erosion"]["particle"]["critical_shear"]
+        assert scaled.section["particle"]["critical_shear"] == pytest.approx(tau * scaled.scale**-0.5)
+    section = {"preset": name, **scaled.section, "water_level": scaled.water_level}
+    r = atoll.erode({"erosion": section}, height=height, origin=island.origin, cell_size=cell)
+    assert r.report["detached"] > 0.0
+
+
 def test_a_large_radius_is_warned_about_and_a_huge_one_refused():
     low, high = (0.0, 0.0, 0.0), (10.0, 20.0, 5.0)
     assert erosion_scale.radius_warnings(0.5, low, high) == []
