@@ -248,7 +248,8 @@ void applyChanges(terrain::ErodibleTerrain& ground, const std::vector<Change>& c
 
 // Buffers reused from one iteration to the next.
 struct Scratch {
-  std::vector<Change> changes;
+  std::vector<Change> detachments;
+  std::vector<Change> deposits;
   std::vector<double> applied;
 };
 
@@ -259,17 +260,17 @@ struct Scratch {
 // stays in suspension. Everything in particle order: the same whatever the thread count.
 void settleIteration(terrain::ErodibleTerrain& ground, std::vector<ParticleOutcome>& outcomes, bool depositOnSettle,
                      ErosionReport& report, Scratch& s) {
-  s.changes.clear();
+  s.detachments.clear();
   for (const ParticleOutcome& out : outcomes) {
     if (out.skipped) continue;
     for (const Contact& c : out.contacts) {
-      if (c.detach > 0.0) s.changes.push_back({c.point, out.radius, -c.detach});
+      if (c.detach > 0.0) s.detachments.push_back({c.point, out.radius, -c.detach});
     }
   }
-  applyChanges(ground, s.changes, s.applied);
-  ground.changesApplied();
-  std::size_t d = 0;  // next detachment of s.applied
-  std::vector<Change> deposits;
+  applyChanges(ground, s.detachments, s.applied);  // no queries until the deposits are in: one changesApplied()
+  std::size_t d = 0;                               // next detachment of s.applied
+  std::vector<Change>& deposits = s.deposits;
+  deposits.clear();
   for (ParticleOutcome& out : outcomes) {
     if (out.skipped) {
       ++report.skippedEmissions;
@@ -310,7 +311,6 @@ void settleIteration(terrain::ErodibleTerrain& ground, std::vector<ParticleOutco
     report.suspended += deposits[k].volume - laid;  // no room for it: it stays in the water
     report.notApplied += deposits[k].volume - laid;
   }
-  s.changes.swap(deposits);  // keeps both buffers' capacity
 }
 
 }  // namespace
