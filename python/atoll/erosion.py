@@ -1,14 +1,13 @@
 """Particle erosion (thesis ch. 5) on height fields, layered stacks, density and binary voxels
 and implicit terrains, in air and under water, guided by flow fields (docs/erosion.md)."""
 
-import copy
 import json
 import os
 
 import numpy as np
 
 from . import _atoll
-from .scene import _to_json, scene_error
+from .scene import _to_json
 
 #: Names of the built-in erosion presets (Table 5.1 of the thesis and §5.6.8's "multi").
 EROSION_PRESETS = tuple(_atoll.erosion_preset_names())
@@ -56,8 +55,6 @@ def erode(
         height = np.ascontiguousarray(height, dtype=np.float32)
         if not np.isfinite(height).all():
             raise _atoll.InputError("height: contains NaN or infinite values")
-        if height.ndim == 2 and min(height.shape) >= 2 and cell_size is not None:
-            scene, height, cell_size = given_grid_resampled(scene, height, cell_size)
     vertices = faces = None
     if mesh is not None:
         vertices, faces = mesh
@@ -75,54 +72,6 @@ def erode(
         vertices,
         faces,
     )
-
-
-def _section_of(scene):
-    document = json.loads(scene) if isinstance(scene, (str, bytes)) else scene
-    section = document.get("erosion") if isinstance(document, dict) else None
-    return document, section if isinstance(section, dict) else None
-
-
-def given_grid_resampled(scene, height, cell_size):
-    """``(scene, height, cell_size)`` of a run on given heights (a mesh sampled, an island) whose
-    erosion section sets ``terrain.cell_size`` [m] or ``terrain.cells``: the heights resampled
-    (bilinear, same origin and extent) on that spacing, and the section's ``terrain.cells`` made the
-    resampled grid's ``[nx, ny]`` (and its own layer count ``nz`` when it gave three), so that the
-    resolved section says what ran. Without those keys everything is returned as it is: the given
-    grid is the terrain's (and the voxel size of a volumetric representation)."""
-    from .mesh_grid import grid_cell_for, resample_grid
-
-    document, section = _section_of(scene)
-    terrain = section.get("terrain") if section is not None else None
-    if not isinstance(terrain, dict) or not ({"cells", "cell_size"} & set(terrain)):
-        return scene, height, cell_size
-    ny, nx = height.shape
-    dx, dy = float(cell_size[0]), float(cell_size[1])
-    cells = terrain.get("cells")
-    if "cell_size" in terrain:
-        new_cell = terrain["cell_size"]
-        if isinstance(new_cell, bool) or not isinstance(new_cell, (int, float)):
-            raise scene_error("erosion.terrain.cell_size", f"must be a length in metres, got {new_cell!r}")
-    elif isinstance(cells, list) and len(cells) in (2, 3) and all(isinstance(c, int) for c in cells):
-        new_cell = grid_cell_for(cells, ((nx - 1) * dx, (ny - 1) * dy))
-    else:
-        return scene, height, cell_size  # the engine names what is wrong with it
-    new_cell = float(new_cell)
-    if not (new_cell > 0.0):
-        raise scene_error("erosion.terrain.cell_size", f"must be a positive length, got {new_cell} m")
-    if dx == dy and abs(new_cell - dx) <= 1e-9 * dx:
-        resampled, new_cells = height, (dx, dy)
-    else:
-        try:
-            resampled, new_cells = resample_grid(height, (0.0, 0.0), (dx, dy), new_cell)
-        except ValueError as err:
-            raise scene_error("erosion.terrain.cell_size", str(err)) from None
-    document = copy.deepcopy(document)
-    own = document["erosion"]["terrain"]
-    own["cell_size"] = float(new_cells[0])
-    layers = [int(cells[2])] if isinstance(cells, list) and len(cells) == 3 else []
-    own["cells"] = [int(resampled.shape[1]), int(resampled.shape[0])] + layers
-    return document, np.ascontiguousarray(resampled, dtype=np.float32), new_cells
 
 
 def write_erosion_outputs(result: _atoll.ErosionResult, folder: str | os.PathLike, stem: str = "eroded") -> dict[str, str]:

@@ -122,3 +122,18 @@ def test_run_runs_every_section_of_a_scene_in_order(tmp_path):
     (tmp_path / "bad.json").write_text(json.dumps(scene))
     run = subprocess.run([CLI, "run", str(tmp_path / "bad.json"), "-o", str(tmp_path / "bad")], capture_output=True, text=True)
     assert run.returncode == 2 and "eroison: unknown section" in run.stderr and not (tmp_path / "bad").exists()
+
+
+def test_run_erodes_an_island_on_the_cell_size_its_erosion_section_asks_for(tmp_path):
+    # The erosion section's own terrain.cell_size resamples the island's heights (the preset's
+    # cells and cell_size are for its own terrain): a coarser grid runs and the written section says so.
+    scene = json.loads(subprocess.run([CLI, "scene", "--default"], check=True, capture_output=True, text=True).stdout)
+    scene["island"]["grid"]["resolution"] = [48, 48]
+    scene["erosion"] = {"preset": "rain", "terrain": {"initial": "island", "cell_size": 200.0}, "particles": 20, "iterations": 1}
+    (tmp_path / "s.json").write_text(json.dumps(scene))
+    run = subprocess.run([CLI, "run", str(tmp_path / "s.json"), "-o", str(tmp_path / "out")], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    written = json.loads(next((tmp_path / "out").glob("*eroded*.json")).read_text())
+    assert written["terrain"]["cell_size"] == 200.0
+    nx, ny = written["terrain"]["cells"]
+    assert 2 <= nx < 48 and 2 <= ny < 48

@@ -1,8 +1,11 @@
 #include "atoll/pipeline/SceneRun.h"
 
+#include <cmath>
 #include <cstdio>
 
 #include "atoll/core/Error.h"
+#include "atoll/core/GridResample.h"
+#include "atoll/io/JsonFields.h"
 #include "atoll/io/scene/ErosionSection.h"
 #include "atoll/io/scene/IslandSection.h"
 
@@ -23,11 +26,46 @@ struct ErosionInputs {
   std::optional<Grid<float>> heights;
 };
 
+// Heights that another section or the caller gives, on the spacing that the erosion section's
+// own `terrain.cell_size` or `terrain.cells` asks for (the preset's values are for the preset's
+// terrain, not this one), and the resolved section made to say what runs: its cells the grid's
+// [nx, ny] (and nz where the section gave three), its cell_size the new spacing. Nothing when the
+// section sets neither.
+std::optional<Grid<float>> resampledAsAsked(const json& own, const Grid<float>& heights, json& resolved) {
+  if (!own.is_object() || !own.contains("terrain") || !own["terrain"].is_object()) return std::nullopt;
+  const json& t = own["terrain"];
+  const bool cellsGiven = t.contains("cells") && t["cells"].is_array() && (t["cells"].size() == 2 || t["cells"].size() == 3);
+  if (!t.contains("cell_size") && !cellsGiven) return std::nullopt;
+  const GridGeometry& g = heights.geometry();
+  const std::string field = "erosion.terrain.cell_size";
+  double cell = 0.0;
+  if (t.contains("cell_size")) {
+    cell = io::json_fields::number(t["cell_size"], field);
+  } else {
+    const int nx = io::json_fields::integer(t["cells"][0], "erosion.terrain.cells[0]");
+    const int ny = io::json_fields::integer(t["cells"][1], "erosion.terrain.cells[1]");
+    cell = cellForSamples(nx, ny, {(g.nx - 1) * g.cellSize.x, (g.ny - 1) * g.cellSize.y}, "erosion.terrain.cells");
+  }
+  const bool same = g.cellSize.x == g.cellSize.y && std::abs(cell - g.cellSize.x) <= 1e-9 * g.cellSize.x;
+  Grid<float> out = same ? heights : resampleGrid(heights, cell, field);
+  json& terrain = resolved["terrain"];
+  terrain["cell_size"] = out.geometry().cellSize.x;
+  json cells = json::array({out.nx(), out.ny()});
+  if (cellsGiven && t["cells"].size() == 3) cells.push_back(t["cells"][2]);
+  terrain["cells"] = cells;
+  return out;
+}
+
 ErosionInputs erosionInputs(const io::SceneDocument& doc, const Grid<float>* given, const island::IslandFields* island) {
   ErosionInputs in;
-  in.resolved = io::resolveErosionSection(doc.section("erosion"), doc.seed);
+  const json& own = doc.section("erosion");
+  in.resolved = io::resolveErosionSection(own, doc.seed);
   if (!given && io::erosionInput(in.resolved) == "island" && doc.has("island"))
     in.heights = island ? island->height : islandOf(doc, nullptr).height;
+  const Grid<float>* source = given ? given : in.heights ? &*in.heights : nullptr;
+  if (source) {
+    if (auto resampled = resampledAsAsked(own, *source, in.resolved)) in.heights = std::move(resampled);
+  }
   return in;
 }
 
@@ -35,7 +73,7 @@ erosion::ErosionOutcome runErosion(const io::SceneDocument& doc, const Grid<floa
                                    const island::IslandFields* island, JobControl* job, bool runParticles) {
   ErosionInputs in = erosionInputs(doc, given, island);
   erosion::ErosionOutcome out;
-  io::ErosionLinks links{given ? given : (in.heights ? &*in.heights : nullptr), mesh};
+  io::ErosionLinks links{in.heights ? &*in.heights : given, mesh};
   erosion::ErosionSetup setup = io::buildErosionSetup(in.resolved, links, out);
   reportProgress(job, 0.02);
   if (runParticles) io::guardedErosion([&] { erosion::runErosion(setup, out, job); });
