@@ -59,7 +59,8 @@ atoll_layer(flow USES core)
 atoll_layer(mesh USES core PRIVATE_LIBS OpenVDB::openvdb)  # mesh/IsoSurface.cpp: volumeToMesh
 atoll_layer(island USES core)
 atoll_layer(erosion USES core terrain flow mesh)
-atoll_layer(io USES core terrain flow mesh island erosion
+atoll_layer(ecosystem USES core flow)
+atoll_layer(io USES core terrain flow mesh island erosion ecosystem
   PUBLIC_LIBS nlohmann_json::nlohmann_json
   PRIVATE_LIBS OpenVDB::openvdb OpenEXR::OpenEXR PNG::PNG ZLIB::ZLIB  # ZLIB: Vdb.cpp inflates ZIP chunks to check them
   EXTRA_SOURCES ${CMAKE_CURRENT_BINARY_DIR}/generated/PresetData.cpp)
