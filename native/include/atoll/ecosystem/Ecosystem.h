@@ -1,0 +1,125 @@
+#pragma once
+/// @file Ecosystem.h
+/// @brief The loop of semantic terrain generation (thesis §3.3.1): environmental objects appear
+/// where they fit best, shape their skeleton to the environment, change it (heights, materials,
+/// currents), and die when it no longer suits them.
+///
+/// One iteration:
+///  1. the environment's variables (Variables.h) are sampled on the grid;
+///  2. each object already there is re-evaluated: its fitness ω at its skeleton (the mean over
+///     the skeleton's points) with its age; below its type's survival threshold it dies (an
+///     object the artist forced never dies); the others refit their skeleton to Γ, with fewer
+///     fitting steps the longer they have been stable (§3.4.2);
+///  3. each type spawns up to `spawnsPerType` objects: the seed is the grid sample of highest
+///     ω × mask (ties: the first sample in row order) away from the type's own objects, the
+///     skeleton is fitted from it (points: gradient ascent on Γ; curves: a snake seeded along
+///     Γ's contour; regions: a circle of the target area), and the object is kept when ω at its
+///     fitted skeleton reaches the survival threshold;
+///  4. the environment is updated from the objects: heights (eq. 3.9), currents (W_user +
+///     W_simulation + W_objects, §3.5.3), and every material run to its steady state (eq. 3.7)
+///     with the objects' deposition and absorption around their skeletons (§3.5.1), weighted by
+///     their growth γ(age);
+///  5. time and ages advance by `iterationTime`.
+/// Deterministic: the same definitions, terrain, settings and seed give the same objects and
+/// fields bit for bit, whatever the thread count.
+#include <cstdint>
+#include <vector>
+
+#include "atoll/core/Grid.h"
+#include "atoll/core/Progress.h"
+#include "atoll/ecosystem/Definitions.h"
+#include "atoll/ecosystem/MaterialTransport.h"
+#include "atoll/ecosystem/Skeleton.h"
+#include "atoll/ecosystem/SkeletonFitting.h"
+#include "atoll/flow/TerrainWind.h"
+
+namespace Atoll::ecosystem {
+
+/// @brief The environment E = (H, W, L, M) of §3.3.1, on one 2D grid in world units.
+struct Environment {
+  Grid<float> baseHeights;              ///< H0: the terrain given [m]
+  Grid<float> heights;                  ///< H: H0 with the objects' height modifiers (eq. 3.9) [m]
+  double waterLevel = 0.0;              ///< L [m]
+  Grid<Vec2> userCurrents;              ///< W_user [m/s] (current strokes); empty: none
+  Grid<Vec2> currents;                  ///< W = W_user + W_simulation + W_objects [m/s]
+  std::vector<Grid<double>> materials;  ///< M, one field per material of the definitions [amount/m^2]
+  double time = 0.0;                    ///< simulated time [s]
+};
+
+/// @brief One environmental object of the scene.
+struct EnvironmentalObject {
+  std::uint64_t id = 0;  ///< unique in its ecosystem, in order of appearance
+  int type = 0;          ///< index into the definitions' types
+  Skeleton skeleton;     ///< in world XY [m]
+  double age = 0.0;      ///< time since it appeared [s]
+  double fitness = 0.0;  ///< ω at its skeleton at its last evaluation
+  int iterations = 0;    ///< iterations it has lived through
+  bool forced = false;   ///< placed by the artist: kept whatever its fitness
+};
+
+/// @brief How the loop runs.
+struct EcosystemSettings {
+  double iterationTime = 1.0;    ///< time one iteration stands for [s]: ages, γ(t), `time`
+  int spawnsPerType = 1;         ///< most new objects of each type per iteration
+  FitSettings fitting;           ///< skeleton fitting of a new object (SkeletonFitting.h)
+  int stableFittingSteps = 10;   ///< fewest fitting steps of an old object (its steps shrink as 1/(1 + iterations))
+  TransportSettings transport;   ///< the materials' steady state (MaterialTransport.h)
+  bool simulateCurrents = true;  ///< W_simulation from the terrain (TerrainWind.h); false: none
+  flow::TerrainWindParams currentSimulation{{0.5, 0.0}, 0.0};  ///< its prevailing current a [m/s] and Venturi k_w [1/m]
+  Grid<double> mask;       ///< λ(p) in [0, 1] multiplying every fitness for spawning; empty: 1
+  std::uint64_t seed = 0;  ///< of the expressions' noise and random
+};
+
+/// @brief What one iteration did.
+struct IterationReport {
+  int spawned = 0;                         ///< objects that appeared
+  int died = 0;                            ///< objects removed
+  int alive = 0;                           ///< objects after the iteration
+  std::vector<TransportReport> materials;  ///< each material's steady-state run
+};
+
+/// @brief An ecosystem: definitions, environment, objects; iterated by the artist.
+class Ecosystem {
+ public:
+  /// @param definitions compiled definitions (compileDefinitions()).
+  /// @param heights the terrain H0 [m] (at least 2 x 2 finite samples); the environment's grid.
+  /// @param waterLevel L [m].
+  /// @throws InputError naming the field for a bad grid, water level, settings or mask.
+  Ecosystem(CompiledDefinitions definitions, Grid<float> heights, double waterLevel, EcosystemSettings settings = {});
+
+  /// @brief Runs one iteration (see the file comment). Progress and cancellation through `job`;
+  /// a cancelled iteration leaves the ecosystem as it was.
+  IterationReport iterate(JobControl* job = nullptr);
+
+  /// @brief Places an object of `type` with `skeleton` (the artist forcing it), kept whatever its
+  /// fitness; the environment is updated at the next iteration. Returns its id.
+  /// @throws InputError for an unknown type or a skeleton of the wrong kind or shape.
+  std::uint64_t addObject(int type, Skeleton skeleton, bool forced = true);
+  /// @brief Removes object `id`; false when there is none.
+  bool removeObject(std::uint64_t id);
+  /// @brief Replaces the skeleton of object `id` (moved or reshaped by the artist); false when
+  /// there is none. @throws InputError for a skeleton of the wrong kind or shape.
+  bool reshapeObject(std::uint64_t id, Skeleton skeleton);
+  /// @brief Sets the water level L [m] (an event, §3.6.2); the objects feel it at the next iteration.
+  void setWaterLevel(double waterLevel);
+  /// @brief Sets the user's currents W_user [m/s] on the environment's grid (empty: none).
+  void setUserCurrents(Grid<Vec2> currents);
+
+  /// @brief ω of type `type` at every sample of the environment as it is now, for an age of 0.
+  Grid<double> fitnessMap(int type) const;
+
+  const Environment& environment() const { return env_; }
+  const std::vector<EnvironmentalObject>& objects() const { return objects_; }
+  const CompiledDefinitions& definitions() const { return defs_; }
+  const EcosystemSettings& settings() const { return settings_; }
+
+ private:
+  void updateEnvironment(IterationReport& report);
+  CompiledDefinitions defs_;
+  EcosystemSettings settings_;
+  Environment env_;
+  std::vector<EnvironmentalObject> objects_;
+  std::uint64_t nextId_ = 1;
+};
+
+}  // namespace Atoll::ecosystem

@@ -1,0 +1,450 @@
+#include "atoll/ecosystem/Ecosystem.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <optional>
+#include <string>
+
+#include "EnvironmentSampling.h"
+#include "atoll/core/Error.h"
+#include "atoll/ecosystem/HeightModifiers.h"
+#include "atoll/ecosystem/Variables.h"
+#include "atoll/flow/Kelvinlets.h"
+
+namespace Atoll::ecosystem {
+namespace {
+
+using detail::SampledVariables;
+
+void checkHeights(const Grid<float>& h) {
+  const GridGeometry& g = h.geometry();
+  if (g.nx < 2 || g.ny < 2 || h.size() != g.count())
+    throw InputError("heights", "needs at least 2 x 2 samples, got " + std::to_string(g.nx) + " x " + std::to_string(g.ny));
+  if (!(std::isfinite(g.cellSize.x) && std::isfinite(g.cellSize.y) && g.cellSize.x > 0.0 && g.cellSize.y > 0.0))
+    throw InputError("heights.cell_size",
+                     "must be positive and finite, got (" + valueText(g.cellSize.x) + ", " + valueText(g.cellSize.y) + ")");
+  if (!isFinite(g.origin)) throw InputError("heights.origin", "must be finite");
+  for (std::size_t k = 0; k < h.size(); ++k) {
+    if (!std::isfinite(h.values()[k]))
+      throw InputError("heights", "sample " + std::to_string(k) + " is " + valueText(h.values()[k]) + ", not finite");
+  }
+}
+
+void checkSettings(const EcosystemSettings& s, const GridGeometry& g) {
+  if (!(std::isfinite(s.iterationTime) && s.iterationTime > 0.0))
+    throw InputError("iteration_time", "must be a positive number of seconds, got " + valueText(s.iterationTime));
+  if (s.spawnsPerType < 0 || s.spawnsPerType > 1000)
+    throw InputError("spawns_per_type", "must be in [0, 1000], got " + std::to_string(s.spawnsPerType));
+  if (s.stableFittingSteps < 1) throw InputError("stable_fitting_steps", "must be at least 1");
+  if (s.mask.size() != 0) {
+    if (s.mask.nx() != g.nx || s.mask.ny() != g.ny)
+      throw InputError("mask", "must have the environment's " + std::to_string(g.nx) + " x " + std::to_string(g.ny) +
+                                   " samples, got " + std::to_string(s.mask.nx()) + " x " + std::to_string(s.mask.ny()));
+    for (double v : s.mask.values()) {
+      if (!(v >= 0.0 && v <= 1.0)) throw InputError("mask", "values must be in [0, 1], got " + valueText(v));
+    }
+  }
+}
+
+void checkSkeleton(const CompiledDefinitions& defs, int type, const Skeleton& s) {
+  if (type < 0 || type >= static_cast<int>(defs.definitions.types.size()))
+    throw InputError("type", "no object type " + std::to_string(type));
+  const ObjectTypeDefinition& t = defs.definitions.types[static_cast<std::size_t>(type)];
+  if (s.kind != t.skeleton)
+    throw InputError("skeleton",
+                     "'" + t.name + "' has a " + skeletonName(t.skeleton) + " skeleton, got a " + skeletonName(s.kind));
+  if (!isWellFormed(s)) throw InputError("skeleton", "needs finite, distinct points, as many as its kind needs");
+  if (s.kind == SkeletonKind::Region && selfIntersects(s)) throw InputError("skeleton", "the region's outline crosses itself");
+}
+
+// Where an object's fitness is measured: its skeleton's points, and a region's centre.
+std::vector<Vec2> evaluationPoints(const Skeleton& s) {
+  std::vector<Vec2> points = s.points;
+  if (s.kind == SkeletonKind::Region) points.push_back(centre(s));
+  return points;
+}
+
+double mean(const std::vector<double>& v) {
+  double sum = 0.0;
+  for (double x : v) sum += x;
+  return v.empty() ? 0.0 : sum / double(v.size());
+}
+
+// The expression over every sample of the grid.
+Grid<double> evaluateOnGrid(const Expression& e, const SampledVariables& vars, const GridGeometry& g, double waterLevel,
+                            double time) {
+  Grid<double> out(g);
+  e.evaluate(vars.bind(waterLevel, time, 0.0), out.size(), out.data());
+  return out;
+}
+
+// distance_T, direction_T, inside_T of the object's own type at `points`, without the object
+// itself (an object is not its own neighbour).
+void ownTypeWithout(SampledVariables& at, const std::vector<Vec2>& points, const std::vector<EnvironmentalObject>& objects,
+                    std::size_t self, std::size_t typeIndex, double far) {
+  const int type = objects[self].type;
+  for (std::size_t k = 0; k < points.size(); ++k) {
+    double best = far;
+    Vec2 towards{};
+    bool inside = false;
+    for (std::size_t o = 0; o < objects.size(); ++o) {
+      if (o == self || objects[o].type != type) continue;
+      const Skeleton& s = objects[o].skeleton;
+      if (contains(s, points[k])) {
+        inside = true;
+        best = 0.0;
+        towards = {};
+        continue;
+      }
+      const ClosestPoint c = closestPoint(s, points[k]);
+      if (c.distance < best) {
+        best = c.distance;
+        towards = c.distance > 0.0 ? (c.point - points[k]) * (1.0 / c.distance) : Vec2{};
+      }
+    }
+    at.typeDistance[typeIndex][k] = best;
+    at.typeDirection[typeIndex][k] = {towards.x, towards.y, 0.0};
+    at.typeInside[typeIndex][k] = inside ? 1.0 : 0.0;
+  }
+}
+
+// Fits a new skeleton of type t from `seed` on Γ.
+Skeleton fitNew(const ObjectTypeDefinition& t, Vec2 seed, const FieldSampler& gamma, const FitSettings& fit) {
+  if (t.skeleton == SkeletonKind::Point) {
+    Vec2 p = seed;
+    fitPoint(p, gamma, fit);
+    return {SkeletonKind::Point, {p}};
+  }
+  if (t.skeleton == SkeletonKind::Curve) {
+    Skeleton c = initialCurve(seed, contourDirection(gamma, seed), t.targetSize, std::max(2, fit.samples));
+    for (Vec2& p : c.points) p = gamma.clamp(p);
+    fitCurve(c, gamma, t.targetSize, fit);
+    return c;
+  }
+  Skeleton r = initialRegion(seed, t.targetSize, std::max(3, fit.samples));
+  for (Vec2& p : r.points) p = gamma.clamp(p);
+  if (!isWellFormed(r) || selfIntersects(r)) r = initialRegion(seed, t.targetSize, std::max(3, fit.samples));
+  fitRegion(r, gamma, t.targetSize, fit);
+  return r;
+}
+
+// Refits an existing object's skeleton on Γ with `steps` fitting steps.
+void refit(const ObjectTypeDefinition& t, Skeleton& s, const FieldSampler& gamma, FitSettings fit, int steps) {
+  fit.iterations = steps;
+  if (s.kind == SkeletonKind::Point) {
+    fitPoint(s.points.front(), gamma, fit);
+  } else if (s.kind == SkeletonKind::Curve) {
+    fitCurve(s, gamma, t.targetSize, fit);
+  } else {
+    fitRegion(s, gamma, t.targetSize, fit);
+  }
+}
+
+// How far a new object of type t must seed from the skeletons of its own type [m].
+double spacing(const ObjectTypeDefinition& t, double cell) {
+  if (t.skeleton == SkeletonKind::Point) return std::max(2.0 * t.targetSize, cell);
+  return std::max(t.exchangeRadius, cell);
+}
+
+// γ(age): the object's growth, from 0 when it appears to 1 at full size.
+double growth(const ObjectTypeDefinition& t, double age) { return t.growthTime > 0.0 ? std::min(1.0, age / t.growthTime) : 1.0; }
+
+}  // namespace
+
+Ecosystem::Ecosystem(CompiledDefinitions definitions, Grid<float> heights, double waterLevel, EcosystemSettings settings)
+    : defs_(std::move(definitions)), settings_(std::move(settings)) {
+  checkHeights(heights);
+  if (!std::isfinite(waterLevel)) throw InputError("water_level", "must be finite, got " + valueText(waterLevel));
+  checkSettings(settings_, heights.geometry());
+  env_.baseHeights = heights;
+  env_.heights = std::move(heights);
+  env_.waterLevel = waterLevel;
+  for (std::size_t m = 0; m < defs_.definitions.materials.size(); ++m) env_.materials.emplace_back(env_.heights.geometry(), 0.0);
+  IterationReport unused;
+  updateEnvironment(unused);
+}
+
+void Ecosystem::setWaterLevel(double waterLevel) {
+  if (!std::isfinite(waterLevel)) throw InputError("water_level", "must be finite, got " + valueText(waterLevel));
+  env_.waterLevel = waterLevel;
+}
+
+void Ecosystem::setUserCurrents(Grid<Vec2> currents) {
+  const GridGeometry& g = env_.heights.geometry();
+  if (currents.size() != 0 && (currents.nx() != g.nx || currents.ny() != g.ny))
+    throw InputError("currents",
+                     "must have the environment's " + std::to_string(g.nx) + " x " + std::to_string(g.ny) + " samples");
+  for (const Vec2& v : currents.values()) {
+    if (!isFinite(v)) throw InputError("currents", "must be finite");
+  }
+  env_.userCurrents = std::move(currents);
+}
+
+std::uint64_t Ecosystem::addObject(int type, Skeleton skeleton, bool forced) {
+  checkSkeleton(defs_, type, skeleton);
+  EnvironmentalObject o;
+  o.id = nextId_++;
+  o.type = type;
+  o.skeleton = std::move(skeleton);
+  o.forced = forced;
+  objects_.push_back(std::move(o));
+  return objects_.back().id;
+}
+
+bool Ecosystem::removeObject(std::uint64_t id) {
+  const auto it = std::find_if(objects_.begin(), objects_.end(), [&](const EnvironmentalObject& o) { return o.id == id; });
+  if (it == objects_.end()) return false;
+  objects_.erase(it);
+  return true;
+}
+
+bool Ecosystem::reshapeObject(std::uint64_t id, Skeleton skeleton) {
+  const auto it = std::find_if(objects_.begin(), objects_.end(), [&](const EnvironmentalObject& o) { return o.id == id; });
+  if (it == objects_.end()) return false;
+  checkSkeleton(defs_, it->type, skeleton);
+  it->skeleton = std::move(skeleton);
+  return true;
+}
+
+Grid<double> Ecosystem::fitnessMap(int type) const {
+  if (type < 0 || type >= static_cast<int>(defs_.types.size()))
+    throw InputError("type", "no object type " + std::to_string(type));
+  const GridGeometry& g = env_.heights.geometry();
+  const SampledVariables vars = detail::sampleGrid(env_, detail::typeFields(g, defs_.types.size(), objects_));
+  return evaluateOnGrid(defs_.types[static_cast<std::size_t>(type)].fitness, vars, g, env_.waterLevel, env_.time);
+}
+
+IterationReport Ecosystem::iterate(JobControl* job) {
+  // The iteration works on copies: cancelled, it leaves the ecosystem as it was.
+  std::vector<EnvironmentalObject> objects = objects_;
+  const std::vector<ObjectTypeDefinition>& types = defs_.definitions.types;
+  const std::size_t typeCount = types.size(), materialCount = defs_.definitions.materials.size();
+  const GridGeometry& g = env_.heights.geometry();
+  const double cell = std::min(g.cellSize.x, g.cellSize.y);
+  const double far = noObjectDistance(g);
+  IterationReport report;
+  auto checkpoint = [&](double progress) {
+    if (job && job->cancelled()) throw Cancelled();
+    reportProgress(job, progress);
+  };
+  checkpoint(0.0);
+
+  std::vector<SkeletonField> fields = detail::typeFields(g, typeCount, objects);
+  SampledVariables grid = detail::sampleGrid(env_, fields);
+  std::vector<std::optional<FieldSampler>> gamma(typeCount);
+  auto gammaOf = [&](std::size_t t) -> const FieldSampler& {
+    if (!gamma[t])
+      gamma[t].emplace(detail::finiteField(evaluateOnGrid(defs_.types[t].fitting, grid, g, env_.waterLevel, env_.time)));
+    return *gamma[t];
+  };
+
+  // 2. Every object already there: does it still fit? Its fitness at its skeleton, its age.
+  std::vector<char> dies(objects.size(), 0);
+  for (std::size_t o = 0; o < objects.size(); ++o) {
+    EnvironmentalObject& obj = objects[o];
+    const std::size_t t = static_cast<std::size_t>(obj.type);
+    const std::vector<Vec2> points = evaluationPoints(obj.skeleton);
+    SampledVariables at = detail::sampleAt(grid, g, points);
+    ownTypeWithout(at, points, objects, o, t, far);
+    std::vector<double> values(points.size());
+    defs_.types[t].fitness.evaluate(at.bind(env_.waterLevel, env_.time, obj.age), values.size(), values.data());
+    obj.fitness = mean(values);
+    dies[o] = !obj.forced && !(obj.fitness >= types[t].survivalThreshold);
+  }
+  checkpoint(0.2);
+  std::vector<EnvironmentalObject> kept;
+  for (std::size_t o = 0; o < objects.size(); ++o) {
+    if (dies[o]) {
+      ++report.died;
+    } else {
+      kept.push_back(std::move(objects[o]));
+    }
+  }
+  objects = std::move(kept);
+  for (EnvironmentalObject& obj : objects) {
+    if (!obj.forced) gammaOf(static_cast<std::size_t>(obj.type));
+  }
+  // Refit the survivors (the artist's forced objects keep their shape), fewer steps the older.
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, objects.size(), 1), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t o = r.begin(); o != r.end(); ++o) {
+      EnvironmentalObject& obj = objects[o];
+      if (obj.forced) continue;
+      const std::size_t t = static_cast<std::size_t>(obj.type);
+      const int steps = std::max(settings_.stableFittingSteps, settings_.fitting.iterations / (1 + obj.iterations));
+      refit(types[t], obj.skeleton, *gamma[t], settings_.fitting, steps);
+    }
+  });
+  fields = detail::typeFields(g, typeCount, objects);
+  grid = detail::sampleGrid(env_, fields);
+  gamma.assign(typeCount, std::nullopt);
+  checkpoint(0.4);
+
+  // 3. Spawning: each type at its best place, away from its own objects.
+  for (std::size_t t = 0; t < typeCount; ++t) {
+    const ObjectTypeDefinition& type = types[t];
+    for (int s = 0; s < settings_.spawnsPerType; ++s) {
+      Grid<double> omega = evaluateOnGrid(defs_.types[t].fitness, grid, g, env_.waterLevel, env_.time);
+      const double apart = spacing(type, cell);
+      std::size_t best = omega.size();
+      double bestValue = -std::numeric_limits<double>::infinity();
+      for (std::size_t k = 0; k < omega.size(); ++k) {
+        const double w = omega.values()[k] * (settings_.mask.size() ? settings_.mask.values()[k] : 1.0);
+        if (!(w > bestValue) || !std::isfinite(w)) continue;
+        if (fields[t].distance.values()[k] < apart || fields[t].inside.values()[k] > 0.0) continue;
+        best = k;
+        bestValue = w;
+      }
+      if (best == omega.size() || !(bestValue >= type.survivalThreshold)) break;
+      const Vec2 seed = g.position(static_cast<int>(best % g.nx), static_cast<int>(best / g.nx));
+      Skeleton skeleton = fitNew(type, seed, gammaOf(t), settings_.fitting);
+      if (!isWellFormed(skeleton) || (skeleton.kind == SkeletonKind::Region && selfIntersects(skeleton))) break;
+      EnvironmentalObject obj;
+      obj.id = 0;  // numbered when the iteration is kept
+      obj.type = static_cast<int>(t);
+      obj.skeleton = std::move(skeleton);
+      objects.push_back(std::move(obj));
+      const std::vector<Vec2> points = evaluationPoints(objects.back().skeleton);
+      SampledVariables at = detail::sampleAt(grid, g, points);
+      ownTypeWithout(at, points, objects, objects.size() - 1, t, far);
+      std::vector<double> values(points.size());
+      defs_.types[t].fitness.evaluate(at.bind(env_.waterLevel, env_.time, 0.0), values.size(), values.data());
+      objects.back().fitness = mean(values);
+      if (!(objects.back().fitness >= type.survivalThreshold)) {
+        objects.pop_back();  // the fitted shape does not fit: no more of this type this time
+        break;
+      }
+      ++report.spawned;
+      // The type's own field changes for its next spawn and for the types after it.
+      std::vector<const Skeleton*> own;
+      for (const EnvironmentalObject& o : objects) {
+        if (o.type == static_cast<int>(t)) own.push_back(&o.skeleton);
+      }
+      fields[t] = skeletonField(g, own);
+      grid.typeDistance[t] = fields[t].distance.values();
+      grid.typeInside[t] = fields[t].inside.values();
+      for (std::size_t k = 0; k < grid.count; ++k) {
+        const Vec2 d = fields[t].direction.values()[k];
+        grid.typeDirection[t][k] = {d.x, d.y, 0.0};
+      }
+      gamma[t].reset();
+    }
+    checkpoint(0.4 + 0.3 * double(t + 1) / double(std::max<std::size_t>(1, typeCount)));
+  }
+  (void)materialCount;
+
+  // 4-5. The environment follows the objects; time passes.
+  std::swap(objects, objects_);
+  const Environment before = env_;
+  try {
+    updateEnvironment(report);
+    checkpoint(1.0);
+  } catch (...) {
+    std::swap(objects, objects_);
+    env_ = before;
+    throw;
+  }
+  for (EnvironmentalObject& o : objects_) {
+    if (o.id == 0) {
+      o.id = nextId_++;
+    } else {
+      o.age += settings_.iterationTime;
+      ++o.iterations;
+    }
+  }
+  env_.time += settings_.iterationTime;
+  report.alive = static_cast<int>(objects_.size());
+  return report;
+}
+
+void Ecosystem::updateEnvironment(IterationReport& report) {
+  const std::vector<ObjectTypeDefinition>& types = defs_.definitions.types;
+  const GridGeometry& g = env_.baseHeights.geometry();
+  // Heights (eq. 3.9).
+  std::vector<std::pair<const Skeleton*, CoarseHeight>> shaped;
+  for (const EnvironmentalObject& o : objects_) {
+    const CoarseHeight& h = types[static_cast<std::size_t>(o.type)].heightFunction;
+    if (h.shape != CoarseShape::None) shaped.emplace_back(&o.skeleton, h);
+  }
+  env_.heights = modifiedHeights(env_.baseHeights, env_.waterLevel, shaped);
+
+  // Currents: W_user + W_simulation + W_objects (§3.5.3).
+  Grid<Vec2> w(g, Vec2{});
+  if (env_.userCurrents.size() == g.count()) w = env_.userCurrents;
+  if (settings_.simulateCurrents) {
+    flow::TerrainWindParams params = settings_.currentSimulation;
+    params.referenceHeight = env_.waterLevel;
+    const flow::TerrainWindFlow simulated(env_.heights, params);
+    for (int j = 0; j < g.ny; ++j) {
+      for (int i = 0; i < g.nx; ++i) w(i, j) += simulated.windAt(i, j);
+    }
+  }
+  std::vector<flow::PointKelvinlet> points;
+  std::vector<flow::CurveKelvinlet> curves;
+  for (const EnvironmentalObject& o : objects_) {
+    const CurrentModifier& c = types[static_cast<std::size_t>(o.type)].currents;
+    if (c.effect == CurrentEffect::None) continue;
+    const flow::KelvinletKind kind = c.effect == CurrentEffect::Scale ? flow::KelvinletKind::Scale : flow::KelvinletKind::Grab;
+    const double strength = c.strength * growth(types[static_cast<std::size_t>(o.type)], o.age);
+    if (o.skeleton.kind == SkeletonKind::Point) {
+      const Vec2 p = o.skeleton.points.front();
+      flow::PointKelvinlet k;
+      k.centre = {p.x, p.y, 0.0};
+      k.kind = kind;
+      k.radius = c.radius;
+      k.strength = strength;
+      const Vec2 a = settings_.currentSimulation.prevailingWind;  // a point diverts the current along its way
+      k.direction = Atoll::length(a) > 0.0 ? Vec3(a.x, a.y, 0.0) : Vec3(1.0, 0.0, 0.0);
+      points.push_back(k);
+    } else {
+      flow::CurveKelvinlet k;
+      for (const Vec2& p : o.skeleton.points) k.polyline.emplace_back(p.x, p.y, 0.0);
+      if (o.skeleton.kind == SkeletonKind::Region) k.polyline.push_back(k.polyline.front());
+      k.kind = kind;
+      k.radius = c.radius;
+      k.strength = strength;
+      curves.push_back(std::move(k));
+    }
+  }
+  if (!points.empty() || !curves.empty()) {
+    const flow::KelvinletFlow objectsFlow(points, curves);
+    tbb::parallel_for(tbb::blocked_range<int>(0, g.ny), [&](const tbb::blocked_range<int>& r) {
+      for (int j = r.begin(); j != r.end(); ++j) {
+        for (int i = 0; i < g.nx; ++i) {
+          const Vec2 p = g.position(i, j);
+          const Vec3 v = objectsFlow.velocity(Vec3(p.x, p.y, 0.0));
+          w(i, j) += Vec2{v.x, v.y};
+        }
+      }
+    });
+  }
+  env_.currents = std::move(w);
+
+  // Materials (§3.5.1): deposition and absorption around the skeletons, then eq. 3.7 to its
+  // steady state, from the previous state.
+  report.materials.clear();
+  for (std::size_t m = 0; m < defs_.definitions.materials.size(); ++m) {
+    const MaterialDefinition& material = defs_.definitions.materials[m];
+    Grid<double> source(g, 0.0);
+    for (const EnvironmentalObject& o : objects_) {
+      const ObjectTypeDefinition& t = types[static_cast<std::size_t>(o.type)];
+      const double gamma = growth(t, o.age);
+      double rate = 0.0;
+      for (const MaterialRate& d : t.deposition) {
+        if (d.material == material.name) rate += d.rate;
+      }
+      for (const MaterialRate& a : t.absorption) {
+        if (a.material == material.name) rate -= a.rate;
+      }
+      if (rate != 0.0 && gamma > 0.0) addDepositionWeights(source, o.skeleton, t.exchangeRadius, gamma * rate);
+    }
+    const MaterialProperties props = transportProperties(material);
+    const Grid<Vec2> warp = materialWarp(env_.heights, &env_.currents, props);
+    report.materials.push_back(transportToSteadyState(env_.materials[m], source, warp, props, settings_.transport));
+  }
+}
+
+}  // namespace Atoll::ecosystem

@@ -1,0 +1,43 @@
+#pragma once
+/// @file EnvironmentSampling.h
+/// @brief The environment's variables (Variables.h) as arrays, sampled at every grid sample or at
+/// any points, ready to bind to the compiled expressions. Private to the ecosystem engine.
+#include <vector>
+
+#include "atoll/ecosystem/Ecosystem.h"
+#include "atoll/ecosystem/Expression.h"
+#include "atoll/ecosystem/SkeletonFields.h"
+
+namespace Atoll::ecosystem::detail {
+
+/// @brief Every variable of the catalogue at `count` points (the constants water_level, time and
+/// age are bound as constants).
+struct SampledVariables {
+  std::size_t count = 0;
+  std::vector<Vec3> position, normal, gradient, current;
+  std::vector<double> x, y, height, depth, slope, speed;
+  std::vector<std::vector<double>> materials;
+  std::vector<std::vector<Vec3>> materialGradients;
+  std::vector<std::vector<double>> typeDistance, typeInside;
+  std::vector<std::vector<Vec3>> typeDirection;
+
+  /// @brief Bindings of these arrays for an expression compiled against the catalogue.
+  Bindings bind(double waterLevel, double time, double age) const;
+};
+
+/// @brief The variables at every sample of the environment's grid (row-major, the grid's order),
+/// with the objects' skeleton fields per type.
+SampledVariables sampleGrid(const Environment& env, const std::vector<SkeletonField>& typeFields);
+
+/// @brief The variables at `points` [m], interpolated bilinearly from `grid` (sampled on `geometry`).
+SampledVariables sampleAt(const SampledVariables& grid, const GridGeometry& geometry, const std::vector<Vec2>& points);
+
+/// @brief The skeleton fields of every type for `objects` (skipping the object `except`, if any).
+std::vector<SkeletonField> typeFields(const GridGeometry& geometry, std::size_t typeCount,
+                                      const std::vector<EnvironmentalObject>& objects);
+
+/// @brief A grid of expression values safe to fit on: NaN and -inf become the lowest finite value
+/// less one, +inf the highest plus one (all 0 when none is finite).
+Grid<double> finiteField(Grid<double> field);
+
+}  // namespace Atoll::ecosystem::detail
