@@ -15,10 +15,11 @@ FRONT_ENDS = {"bindings (_atoll)": "pipeline", "CLI (atoll)": "pipeline"}
 WHAT = {
     "core": "grids, vectors, splines, RNG,\nerrors, progress, TriangleMesh,\nGroundQuery",
     "terrain": "six representations:\nground query + erodible part",
-    "flow": "strokes, grids, terrain wind,\nStable Fluids",
+    "flow": "strokes, grids, terrain wind,\nStable Fluids, Kelvinlets",
     "mesh": "height fields and volumes\n-> triangles",
     "island": "coral reef islands (ch. 2)",
     "erosion": "particle erosion (ch. 5)",
+    "ecosystem": "environmental objects (ch. 3)",
     "io": "files (EXR PNG PLY VDB)\nscene/: document + one reader\nper section",
     "pipeline": "runs a scene's sections,\nresolves their links",
 }
