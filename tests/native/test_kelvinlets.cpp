@@ -376,3 +376,34 @@ TEST(Kelvinlets, ErrorsNameTheField) {
   EXPECT_EQ(errorField([] { KelvinletFlow({}, {}, -1e-3); }), "cutoffFraction");
   EXPECT_EQ(errorField([&] { KelvinletFlow({}, {}, nan); }), "cutoffFraction");
 }
+
+namespace {
+
+TEST(KelvinletFlow, ManyPointsSumToTheSameBitsAsEachOnItsOwn) {
+  // With many point Kelvinlets the flow looks them up by where they reach; the sum must be the
+  // one of every Kelvinlet on its own, in order, to the bit.
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> at(0.0, 1000.0), radius(2.0, 20.0), speed(-0.3, 0.3);
+  std::vector<Atoll::flow::PointKelvinlet> points;
+  for (int k = 0; k < 300; ++k) {
+    Atoll::flow::PointKelvinlet p;
+    p.centre = {at(rng), at(rng), 0.0};
+    p.kind = k % 3 == 0 ? Atoll::flow::KelvinletKind::Grab : Atoll::flow::KelvinletKind::Scale;
+    p.radius = radius(rng);
+    p.strength = speed(rng);
+    p.direction = {1.0, 0.5, 0.0};
+    points.push_back(p);
+  }
+  const Atoll::flow::KelvinletFlow all(points, {});
+  std::vector<Atoll::flow::KelvinletFlow> each;
+  for (const auto& p : points)
+    each.emplace_back(std::vector<Atoll::flow::PointKelvinlet>{p}, std::vector<Atoll::flow::CurveKelvinlet>{});
+  for (int s = 0; s < 400; ++s) {
+    const Atoll::Vec3 p(at(rng) * 1.2 - 100.0, at(rng) * 1.2 - 100.0, 0.0);
+    Atoll::Vec3 sum(0.0);
+    for (const auto& f : each) sum += f.velocity(p);
+    EXPECT_EQ(all.velocity(p), sum) << s;
+  }
+}
+
+}  // namespace

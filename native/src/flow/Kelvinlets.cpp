@@ -187,11 +187,68 @@ KelvinletFlow::KelvinletFlow(const std::vector<PointKelvinlet>& points, const st
     c.reach.max += Vec3(c.brush.cutoff);
     curves_.push_back(std::move(c));
   }
+  bucketPoints();
+}
+
+void KelvinletFlow::bucketPoints() {
+  double lo[2] = {kInf, kInf}, hi[2] = {-kInf, -kInf}, reach = 0.0;
+  std::size_t bounded = 0;
+  for (const Point& pt : points_) {
+    if (!std::isfinite(pt.cutoff)) continue;
+    ++bounded;
+    reach += pt.cutoff;
+    for (int a = 0; a < 2; ++a) {
+      lo[a] = std::min(lo[a], pt.centre[a] - pt.cutoff);
+      hi[a] = std::max(hi[a], pt.centre[a] + pt.cutoff);
+    }
+  }
+  for (std::uint32_t i = 0; i < points_.size(); ++i) {
+    if (!std::isfinite(points_[i].cutoff)) everywhere_.push_back(i);
+  }
+  if (bounded < 16) {  // a plain scan is as fast: every point everywhere
+    everywhere_.clear();
+    for (std::uint32_t i = 0; i < points_.size(); ++i) everywhere_.push_back(i);
+    return;
+  }
+  constexpr int kMaxBucketsPerSide = 128;
+  const double extent = std::max(hi[0] - lo[0], hi[1] - lo[1]);
+  bucketSize_ = std::max(0.5 * reach / double(bounded), extent / kMaxBucketsPerSide);  // half the mean reach
+  if (!(bucketSize_ > 0.0) || !std::isfinite(bucketSize_)) {
+    everywhere_.clear();
+    for (std::uint32_t i = 0; i < points_.size(); ++i) everywhere_.push_back(i);
+    return;
+  }
+  bucketOrigin_ = {lo[0], lo[1]};
+  bucketsX_ = std::max(1, static_cast<int>(std::ceil((hi[0] - lo[0]) / bucketSize_)));
+  bucketsY_ = std::max(1, static_cast<int>(std::ceil((hi[1] - lo[1]) / bucketSize_)));
+  buckets_.assign(static_cast<std::size_t>(bucketsX_) * bucketsY_, {});
+  for (std::uint32_t i = 0; i < points_.size(); ++i) {  // in index order: every list stays sorted
+    const Point& pt = points_[i];
+    if (!std::isfinite(pt.cutoff)) {
+      for (auto& b : buckets_) b.push_back(i);
+      continue;
+    }
+    const int x0 = std::clamp(static_cast<int>(std::floor((pt.centre.x - pt.cutoff - lo[0]) / bucketSize_)), 0, bucketsX_ - 1);
+    const int x1 = std::clamp(static_cast<int>(std::floor((pt.centre.x + pt.cutoff - lo[0]) / bucketSize_)), 0, bucketsX_ - 1);
+    const int y0 = std::clamp(static_cast<int>(std::floor((pt.centre.y - pt.cutoff - lo[1]) / bucketSize_)), 0, bucketsY_ - 1);
+    const int y1 = std::clamp(static_cast<int>(std::floor((pt.centre.y + pt.cutoff - lo[1]) / bucketSize_)), 0, bucketsY_ - 1);
+    for (int y = y0; y <= y1; ++y) {
+      for (int x = x0; x <= x1; ++x) buckets_[static_cast<std::size_t>(y) * bucketsX_ + x].push_back(i);
+    }
+  }
+}
+
+const std::vector<std::uint32_t>& KelvinletFlow::pointsNear(const Vec3& p) const {
+  if (buckets_.empty()) return everywhere_;
+  const double fx = (p.x - bucketOrigin_.x) / bucketSize_, fy = (p.y - bucketOrigin_.y) / bucketSize_;
+  if (!(fx >= 0.0 && fy >= 0.0 && fx < bucketsX_ && fy < bucketsY_)) return everywhere_;  // beyond every cut-off
+  return buckets_[static_cast<std::size_t>(fy) * bucketsX_ + static_cast<std::size_t>(fx)];
 }
 
 Vec3 KelvinletFlow::velocity(const Vec3& p) const {
   Vec3 v(0.0);
-  for (const Point& pt : points_) {
+  for (std::uint32_t i : pointsNear(p)) {
+    const Point& pt = points_[i];
     const Vec3 r = p - pt.centre;
     if (glm::dot(r, r) >= pt.cutoff * pt.cutoff) continue;
     v += pt.at(r, pt.force);

@@ -68,17 +68,40 @@ struct GaussianKernel {
 };
 
 // Separable Gaussian smoothing with clamped borders.
+// Both passes add each sample's taps in the order GaussianKernel::apply does (the clamped border
+// first, the taps from -half to half, the far border last), so the result is the same to the
+// bit; they run tap by tap over whole runs of contiguous samples, which vectorises.
 Grid<double> gaussianSmooth(const Grid<double>& in, double sigma) {
   const GridGeometry& g = in.geometry();
   const GaussianKernel kx(sigma, g.cellSize.x), ky(sigma, g.cellSize.y);
-  Grid<double> tmp(g), out(g);
-  tbb::parallel_for(tbb::blocked_range<int>(0, g.ny), [&](const tbb::blocked_range<int>& rows) {
-    for (int j = rows.begin(); j != rows.end(); ++j)
-      for (int i = 0; i < g.nx; ++i) tmp(i, j) = kx.apply(i, g.nx, [&](int k) { return in(k, j); });
+  Grid<double> tmp(g, 0.0), out(g, 0.0);
+  const int nx = g.nx, ny = g.ny;
+  tbb::parallel_for(tbb::blocked_range<int>(0, ny), [&](const tbb::blocked_range<int>& rows) {
+    for (int j = rows.begin(); j != rows.end(); ++j) {
+      const double* line = &in(0, j);
+      double* o = &tmp(0, j);
+      // Samples whose kernel stays inside the line: every tap, no border term.
+      const int lo = std::min(kx.half, nx), hi = std::max(lo, nx - kx.half);
+      for (int t = -kx.half; t <= kx.half; ++t) {
+        const double w = kx.w[static_cast<std::size_t>(t + kx.half)];
+        for (int i = lo; i < hi; ++i) o[i] += w * line[i + t];
+      }
+      for (int i = 0; i < nx; ++i) {
+        if (i < lo || i >= hi) o[i] = kx.apply(i, nx, [&](int k) { return line[k]; });
+      }
+    }
   });
-  tbb::parallel_for(tbb::blocked_range<int>(0, g.ny), [&](const tbb::blocked_range<int>& rows) {
-    for (int j = rows.begin(); j != rows.end(); ++j)
-      for (int i = 0; i < g.nx; ++i) out(i, j) = ky.apply(j, g.ny, [&](int k) { return tmp(i, k); });
+  tbb::parallel_for(tbb::blocked_range<int>(0, ny), [&](const tbb::blocked_range<int>& rows) {
+    for (int j = rows.begin(); j != rows.end(); ++j) {
+      double* o = &out(0, j);
+      const int t0 = std::max(-ky.half, -j), t1 = std::min(ky.half, ny - 1 - j);
+      auto add = [&](double w, const double* line) {
+        for (int i = 0; i < nx; ++i) o[i] += w * line[i];
+      };
+      if (t0 > -ky.half) add(ky.sums[static_cast<std::size_t>(t0 + ky.half)], &tmp(0, 0));
+      for (int t = t0; t <= t1; ++t) add(ky.w[static_cast<std::size_t>(t + ky.half)], &tmp(0, j + t));
+      if (t1 < ky.half) add(ky.sums.back() - ky.sums[static_cast<std::size_t>(t1 + ky.half + 1)], &tmp(0, ny - 1));
+    }
   });
   return out;
 }

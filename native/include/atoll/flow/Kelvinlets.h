@@ -42,9 +42,11 @@
 ///
 /// The formulas are 3D; the ecosystem's horizontal currents use z = 0 (points and curves in the
 /// plane of the evaluation points).
+#include <cstdint>
 #include <memory>
 #include <vector>
 
+#include "atoll/core/Vec2.h"
 #include "atoll/core/Vec3.h"
 #include "atoll/flow/FlowField.h"
 
@@ -140,6 +142,17 @@ class KelvinletFlow final : public FlowField {
   };
   std::vector<Point> points_;
   std::vector<Curve> curves_;
+  // Point Kelvinlets by where they reach: a grid of buckets over XY, each listing (in index
+  // order) the points whose cut-off disc overlaps it and those without a cut-off; beyond the
+  // grid only the latter (`everywhere`). velocity() sums the same points in the same order as a
+  // scan of all of them would, so the result is the same to the bit.
+  std::vector<std::vector<std::uint32_t>> buckets_;
+  std::vector<std::uint32_t> everywhere_;
+  Vec2 bucketOrigin_{0.0, 0.0};
+  double bucketSize_ = 0.0;
+  int bucketsX_ = 0, bucketsY_ = 0;
+  void bucketPoints();
+  const std::vector<std::uint32_t>& pointsNear(const Vec3& p) const;
 };
 
 }  // namespace Atoll::flow
