@@ -120,6 +120,7 @@ TEST(EcosystemDefinitions, CatalogueOrderAndKinds) {
       {"speed", ValueKind::Scalar},
       {"time", ValueKind::Scalar},
       {"age", ValueKind::Scalar},
+      {"temperature", ValueKind::Scalar},
       {"sand", ValueKind::Scalar},
       {"grad_sand", ValueKind::Vector},
       {"coral", ValueKind::Scalar},
@@ -138,6 +139,8 @@ TEST(EcosystemDefinitions, CatalogueOrderAndKinds) {
   }
   EXPECT_EQ(builtinVariables().size(), kBuiltinVariableCount);
   EXPECT_EQ(vars[variableIndex(Builtin::Age)].name, "age");
+  EXPECT_EQ(vars[variableIndex(Builtin::Temperature)].name, "temperature");
+  EXPECT_EQ(kBuiltinVariableCount, 14u);
   EXPECT_EQ(vars[variableIndex(Builtin::Current)].name, "current");
   EXPECT_EQ(vars[materialVariable(1)].name, "coral");
   EXPECT_EQ(vars[materialGradientVariable(0)].name, "grad_sand");

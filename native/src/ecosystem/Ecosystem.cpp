@@ -48,6 +48,12 @@ void checkSettings(const EcosystemSettings& s, const GridGeometry& g) {
       if (!(v >= 0.0 && v <= 1.0)) throw InputError("mask", "values must be in [0, 1], got " + valueText(v));
     }
   }
+  if (!std::isfinite(s.surfaceTemperature))
+    throw InputError("surface_temperature", "must be finite [°C], got " + valueText(s.surfaceTemperature));
+  if (!(std::isfinite(s.temperatureLapse) && s.temperatureLapse >= 0.0))
+    throw InputError("temperature_lapse", "must be a finite number >= 0 [°C/m], got " + valueText(s.temperatureLapse));
+  for (std::size_t k = 0; k < s.events.size(); ++k)
+    within("events[" + std::to_string(k) + "]", [&] { validateEvent(s.events[k]); });
 }
 
 void checkSkeleton(const CompiledDefinitions& defs, int type, const Skeleton& s) {
@@ -160,17 +166,38 @@ Ecosystem::Ecosystem(CompiledDefinitions definitions, Grid<float> heights, doubl
   checkHeights(heights);
   if (!std::isfinite(waterLevel)) throw InputError("water_level", "must be finite, got " + valueText(waterLevel));
   checkSettings(settings_, heights.geometry());
-  env_.baseHeights = heights;
-  env_.heights = std::move(heights);
-  env_.waterLevel = waterLevel;
-  for (std::size_t m = 0; m < defs_.definitions.materials.size(); ++m) env_.materials.emplace_back(env_.heights.geometry(), 0.0);
+  initialWaterLevel_ = waterLevel;
+  initialHeights_ = std::move(heights);
+  applyEventsNow();
+  for (std::size_t m = 0; m < defs_.definitions.materials.size(); ++m)
+    env_.materials.emplace_back(initialHeights_.geometry(), 0.0);
   IterationReport unused;
   updateEnvironment(unused);
 }
 
 void Ecosystem::setWaterLevel(double waterLevel) {
   if (!std::isfinite(waterLevel)) throw InputError("water_level", "must be finite, got " + valueText(waterLevel));
-  env_.waterLevel = waterLevel;
+  initialWaterLevel_ = waterLevel;
+}
+
+void Ecosystem::addEvent(GeomorphicEvent event) {
+  within("events[" + std::to_string(settings_.events.size()) + "]", [&] { validateEvent(event); });
+  settings_.events.push_back(event);
+}
+
+// The events at env_.time on L0, H0, W*_user and T0; true when the water level, base heights or
+// user currents changed (the heights and currents computed from them are then out of date).
+bool Ecosystem::applyEventsNow() {
+  EventEffects e = applyEvents(settings_.events, env_.time, initialWaterLevel_, settings_.surfaceTemperature, initialHeights_,
+                               initialUserCurrents_);
+  const bool changed = e.waterLevel != env_.waterLevel || e.baseHeights.size() != env_.baseHeights.size() ||
+                       e.baseHeights.values() != env_.baseHeights.values() || e.userCurrents.size() != env_.userCurrents.size() ||
+                       e.userCurrents.values() != env_.userCurrents.values();
+  env_.waterLevel = e.waterLevel;
+  env_.temperature = e.temperature;
+  env_.baseHeights = std::move(e.baseHeights);
+  env_.userCurrents = std::move(e.userCurrents);
+  return changed;
 }
 
 void Ecosystem::setUserCurrents(Grid<Vec2> currents) {
@@ -181,7 +208,7 @@ void Ecosystem::setUserCurrents(Grid<Vec2> currents) {
   for (const Vec2& v : currents.values()) {
     if (!isFinite(v)) throw InputError("currents", "must be finite");
   }
-  env_.userCurrents = std::move(currents);
+  initialUserCurrents_ = std::move(currents);
 }
 
 std::uint64_t Ecosystem::addObject(int type, Skeleton skeleton, bool forced) {
@@ -214,12 +241,26 @@ Grid<double> Ecosystem::fitnessMap(int type) const {
   if (type < 0 || type >= static_cast<int>(defs_.types.size()))
     throw InputError("type", "no object type " + std::to_string(type));
   const GridGeometry& g = env_.heights.geometry();
-  const SampledVariables vars = detail::sampleGrid(env_, detail::typeFields(g, defs_.types.size(), objects_));
+  const SampledVariables vars =
+      detail::sampleGrid(env_, detail::typeFields(g, defs_.types.size(), objects_), settings_.temperatureLapse);
   return evaluateOnGrid(defs_.types[static_cast<std::size_t>(type)].fitness, vars, g, env_.waterLevel, env_.time);
 }
 
 IterationReport Ecosystem::iterate(JobControl* job) {
-  // The iteration works on copies: cancelled, it leaves the ecosystem as it was.
+  // The iteration works on copies of the objects and restores the environment when it fails:
+  // cancelled, it leaves the ecosystem as it was.
+  const Environment before = env_;
+  try {
+    return iterateOn(job);
+  } catch (...) {
+    env_ = before;
+    throw;
+  }
+}
+
+IterationReport Ecosystem::iterateOn(JobControl* job) {
+  // 0. The events at this time: the environment they make, before anything is sampled.
+  if (applyEventsNow()) updateHeightsAndCurrents();
   std::vector<EnvironmentalObject> objects = objects_;
   const std::vector<ObjectTypeDefinition>& types = defs_.definitions.types;
   const std::size_t typeCount = types.size(), materialCount = defs_.definitions.materials.size();
@@ -234,7 +275,7 @@ IterationReport Ecosystem::iterate(JobControl* job) {
   checkpoint(0.0);
 
   std::vector<SkeletonField> fields = detail::typeFields(g, typeCount, objects);
-  SampledVariables grid = detail::sampleGrid(env_, fields);
+  SampledVariables grid = detail::sampleGrid(env_, fields, settings_.temperatureLapse);
   std::vector<std::optional<FieldSampler>> gamma(typeCount);
   auto gammaOf = [&](std::size_t t) -> const FieldSampler& {
     if (!gamma[t])
@@ -279,7 +320,7 @@ IterationReport Ecosystem::iterate(JobControl* job) {
     }
   });
   fields = detail::typeFields(g, typeCount, objects);
-  grid = detail::sampleGrid(env_, fields);
+  grid = detail::sampleGrid(env_, fields, settings_.temperatureLapse);
   gamma.assign(typeCount, std::nullopt);
   checkpoint(0.4);
 
@@ -338,13 +379,11 @@ IterationReport Ecosystem::iterate(JobControl* job) {
 
   // 4-5. The environment follows the objects; time passes.
   std::swap(objects, objects_);
-  const Environment before = env_;
   try {
     updateEnvironment(report);
     checkpoint(1.0);
   } catch (...) {
-    std::swap(objects, objects_);
-    env_ = before;
+    std::swap(objects, objects_);  // iterate() restores the environment
     throw;
   }
   for (EnvironmentalObject& o : objects_) {
@@ -361,6 +400,12 @@ IterationReport Ecosystem::iterate(JobControl* job) {
 }
 
 void Ecosystem::updateEnvironment(IterationReport& report) {
+  updateHeightsAndCurrents();
+  updateMaterials(report);
+}
+
+// H and W from H0, L, W_user and the objects.
+void Ecosystem::updateHeightsAndCurrents() {
   const std::vector<ObjectTypeDefinition>& types = defs_.definitions.types;
   const GridGeometry& g = env_.baseHeights.geometry();
   // Heights (eq. 3.9).
@@ -422,6 +467,11 @@ void Ecosystem::updateEnvironment(IterationReport& report) {
     });
   }
   env_.currents = std::move(w);
+}
+
+void Ecosystem::updateMaterials(IterationReport& report) {
+  const std::vector<ObjectTypeDefinition>& types = defs_.definitions.types;
+  const GridGeometry& g = env_.baseHeights.geometry();
 
   // Materials (§3.5.1): deposition and absorption around the skeletons, then eq. 3.7 to its
   // steady state, from the previous state.

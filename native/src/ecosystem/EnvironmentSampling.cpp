@@ -64,6 +64,7 @@ Bindings SampledVariables::bind(double waterLevel, double time, double age) cons
   b.scalars(variableIndex(Builtin::Speed), speed.data());
   b.constant(variableIndex(Builtin::Time), time);
   b.constant(variableIndex(Builtin::Age), age);
+  b.scalars(variableIndex(Builtin::Temperature), temperature.data());
   for (std::size_t m = 0; m < materialCount; ++m) {
     b.scalars(materialVariable(m), materials[m].data());
     b.vectors(materialGradientVariable(m), materialGradients[m].data());
@@ -76,7 +77,7 @@ Bindings SampledVariables::bind(double waterLevel, double time, double age) cons
   return b;
 }
 
-SampledVariables sampleGrid(const Environment& env, const std::vector<SkeletonField>& fields) {
+SampledVariables sampleGrid(const Environment& env, const std::vector<SkeletonField>& fields, double temperatureLapse) {
   const Grid<float>& h = env.heights;
   const GridGeometry& g = h.geometry();
   SampledVariables s;
@@ -92,6 +93,9 @@ SampledVariables sampleGrid(const Environment& env, const std::vector<SkeletonFi
   s.depth.resize(n);
   s.slope.resize(n);
   s.speed.resize(n);
+  s.temperature.resize(n);
+  s.surfaceTemperature = env.temperature;
+  s.temperatureLapse = temperatureLapse;
   const bool currents = env.currents.size() == n;
   for (int j = 0; j < g.ny; ++j) {
     for (int i = 0; i < g.nx; ++i) {
@@ -104,6 +108,7 @@ SampledVariables sampleGrid(const Environment& env, const std::vector<SkeletonFi
       s.y[k] = at.y;
       s.height[k] = height;
       s.depth[k] = env.waterLevel - height;
+      s.temperature[k] = env.temperature - temperatureLapse * std::max(0.0, s.depth[k]);
       s.slope[k] = Atoll::length(grad);
       s.gradient[k] = planar(grad);
       s.normal[k] = glm::normalize(Vec3(-grad.x, -grad.y, 1.0));
@@ -150,7 +155,11 @@ SampledVariables sampleAt(const SampledVariables& grid, const GridGeometry& geom
   s.x.resize(points.size());
   s.y.resize(points.size());
   s.normal.resize(points.size());
+  s.temperature.resize(points.size());
+  s.surfaceTemperature = grid.surfaceTemperature;
+  s.temperatureLapse = grid.temperatureLapse;
   for (std::size_t k = 0; k < points.size(); ++k) {
+    s.temperature[k] = s.surfaceTemperature - s.temperatureLapse * std::max(0.0, s.depth[k]);
     s.x[k] = points[k].x;
     s.y[k] = points[k].y;
     s.position[k].x = points[k].x;

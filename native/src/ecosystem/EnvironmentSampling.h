@@ -16,6 +16,9 @@ struct SampledVariables {
   std::size_t count = 0;
   std::vector<Vec3> position, normal, gradient, current;
   std::vector<double> x, y, height, depth, slope, speed;
+  std::vector<double> temperature;  ///< T = T0 − c · max(0, depth) [°C]
+  double surfaceTemperature = 0.0;  ///< T0 [°C]
+  double temperatureLapse = 0.0;    ///< c [°C/m]
   std::vector<std::vector<double>> materials;
   std::vector<std::vector<Vec3>> materialGradients;
   std::vector<std::vector<double>> typeDistance, typeInside;
@@ -26,10 +29,12 @@ struct SampledVariables {
 };
 
 /// @brief The variables at every sample of the environment's grid (row-major, the grid's order),
-/// with the objects' skeleton fields per type.
-SampledVariables sampleGrid(const Environment& env, const std::vector<SkeletonField>& typeFields);
+/// with the objects' skeleton fields per type; the water `temperatureLapse` c colder per metre of
+/// depth [°C/m] than env.temperature.
+SampledVariables sampleGrid(const Environment& env, const std::vector<SkeletonField>& typeFields, double temperatureLapse);
 
-/// @brief The variables at `points` [m], interpolated bilinearly from `grid` (sampled on `geometry`).
+/// @brief The variables at `points` [m], interpolated bilinearly from `grid` (sampled on `geometry`);
+/// the temperature from the interpolated depth.
 SampledVariables sampleAt(const SampledVariables& grid, const GridGeometry& geometry, const std::vector<Vec2>& points);
 
 /// @brief The skeleton fields of every type for `objects` (skipping the object `except`, if any).

@@ -34,6 +34,9 @@ const std::vector<BuiltinVariable>& builtinVariables() {
       {"speed", K::Scalar, "m/s", "|current|"},
       {"time", K::Scalar, "s", "time of the simulation"},
       {"age", K::Scalar, "s", "age of the object evaluated (0 for one not yet placed)"},
+      {"temperature", K::Scalar, "degC",
+       "water temperature: the surface temperature less temperature_lapse per metre of depth (the surface "
+       "temperature on land)"},
   };
   return kBuiltins;
 }

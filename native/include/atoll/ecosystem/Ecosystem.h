@@ -5,6 +5,10 @@
 /// currents), and die when it no longer suits them.
 ///
 /// One iteration:
+///  0. the geomorphic events (Events.h) are applied at `time` to the initial water level L0,
+///     terrain H0 and user currents W*_user the artist gave: they make the environment's water
+///     level, base heights, user currents and surface temperature (and, when these changed, its
+///     heights and currents are recomputed from them before anything is sampled);
 ///  1. the environment's variables (Variables.h) are sampled on the grid;
 ///  2. each object already there is re-evaluated: its fitness ω at its skeleton (the mean over
 ///     the skeleton's points) with its age; below its type's survival threshold it dies (an
@@ -19,7 +23,8 @@
 ///     W_simulation + W_objects, §3.5.3), and every material run to its steady state (eq. 3.7)
 ///     with the objects' deposition and absorption around their skeletons (§3.5.1), weighted by
 ///     their growth γ(age);
-///  5. time and ages advance by `iterationTime`.
+///  5. time and ages advance by `iterationTime`; the environment keeps the events as they were at
+///     the start of the iteration until the next one applies them at the new time.
 /// Deterministic: the same definitions, terrain, settings and seed give the same objects and
 /// fields bit for bit, whatever the thread count.
 #include <cstdint>
@@ -28,6 +33,7 @@
 #include "atoll/core/Grid.h"
 #include "atoll/core/Progress.h"
 #include "atoll/ecosystem/Definitions.h"
+#include "atoll/ecosystem/Events.h"
 #include "atoll/ecosystem/MaterialTransport.h"
 #include "atoll/ecosystem/Skeleton.h"
 #include "atoll/ecosystem/SkeletonFitting.h"
@@ -36,11 +42,14 @@
 namespace Atoll::ecosystem {
 
 /// @brief The environment E = (H, W, L, M) of §3.3.1, on one 2D grid in world units.
+/// The events (Events.h) are in it: baseHeights, waterLevel, userCurrents and temperature are the
+/// artist's values with the events applied at the start of the last iteration.
 struct Environment {
-  Grid<float> baseHeights;              ///< H0: the terrain given [m]
+  Grid<float> baseHeights;              ///< H0: the terrain given, with subsidence and uplift [m]
   Grid<float> heights;                  ///< H: H0 with the objects' height modifiers (eq. 3.9) [m]
-  double waterLevel = 0.0;              ///< L [m]
-  Grid<Vec2> userCurrents;              ///< W_user [m/s] (current strokes); empty: none
+  double waterLevel = 0.0;              ///< L: L0 with the water-level events [m]
+  double temperature = 0.0;             ///< T0: the water's surface temperature with the temperature events [°C]
+  Grid<Vec2> userCurrents;              ///< W_user [m/s]: current strokes and the storms blowing; empty: none
   Grid<Vec2> currents;                  ///< W = W_user + W_simulation + W_objects [m/s]
   std::vector<Grid<double>> materials;  ///< M, one field per material of the definitions [amount/m^2]
   double time = 0.0;                    ///< simulated time [s]
@@ -66,8 +75,10 @@ struct EcosystemSettings {
   TransportSettings transport;   ///< the materials' steady state (MaterialTransport.h)
   bool simulateCurrents = true;  ///< W_simulation from the terrain (TerrainWind.h); false: none
   flow::TerrainWindParams currentSimulation{{0.5, 0.0}, 0.0};  ///< its prevailing current a [m/s] and Venturi k_w [1/m]
-  Grid<double> mask;       ///< λ(p) in [0, 1] multiplying every fitness for spawning; empty: 1
-  std::uint64_t seed = 0;  ///< of the expressions' noise and random
+  Grid<double> mask;                    ///< λ(p) in [0, 1] multiplying every fitness for spawning; empty: 1
+  std::vector<GeomorphicEvent> events;  ///< scheduled geomorphic events (Events.h), applied at every iteration
+  double surfaceTemperature = 26.0;     ///< T0, the water's temperature at its surface [°C]
+  double temperatureLapse = 0.02;       ///< c: how much colder the water is per metre of depth [°C/m]
 };
 
 /// @brief What one iteration did.
@@ -83,8 +94,9 @@ class Ecosystem {
  public:
   /// @param definitions compiled definitions (compileDefinitions()).
   /// @param heights the terrain H0 [m] (at least 2 x 2 finite samples); the environment's grid.
-  /// @param waterLevel L [m].
-  /// @throws InputError naming the field for a bad grid, water level, settings or mask.
+  /// @param waterLevel L0 [m], the water level before any event.
+  /// @throws InputError naming the field for a bad grid, water level, settings, mask or event
+  /// ("events[k].<field>").
   Ecosystem(CompiledDefinitions definitions, Grid<float> heights, double waterLevel, EcosystemSettings settings = {});
 
   /// @brief Runs one iteration (see the file comment). Progress and cancellation through `job`;
@@ -100,10 +112,22 @@ class Ecosystem {
   /// @brief Replaces the skeleton of object `id` (moved or reshaped by the artist); false when
   /// there is none. @throws InputError for a skeleton of the wrong kind or shape.
   bool reshapeObject(std::uint64_t id, Skeleton skeleton);
-  /// @brief Sets the water level L [m] (an event, §3.6.2); the objects feel it at the next iteration.
+  /// @brief Sets the initial water level L0 [m], the one the water-level events start from (the
+  /// level is L0 + Σ ΔL_e t_e); the objects feel it at the next iteration.
+  /// @throws InputError "water_level" when not finite.
   void setWaterLevel(double waterLevel);
-  /// @brief Sets the user's currents W_user [m/s] on the environment's grid (empty: none).
+  /// @brief Sets the user's currents W*_user [m/s] on the environment's grid (empty: none), to
+  /// which the storms add theirs; the objects feel them at the next iteration.
   void setUserCurrents(Grid<Vec2> currents);
+  /// @brief Schedules a geomorphic event (Events.h), applied from the next iteration on (the
+  /// artist adding one between iterations); settings().events lists it.
+  /// @throws InputError naming "events[k].<field>", k its index, for a bad event.
+  void addEvent(GeomorphicEvent event);
+
+  /// @brief The water level L0 before the events [m] (the one given or set).
+  double initialWaterLevel() const { return initialWaterLevel_; }
+  /// @brief The terrain H0 before subsidence and uplift [m].
+  const Grid<float>& initialHeights() const { return initialHeights_; }
 
   /// @brief ω of type `type` at every sample of the environment as it is now, for an age of 0.
   Grid<double> fitnessMap(int type) const;
@@ -114,9 +138,16 @@ class Ecosystem {
   const EcosystemSettings& settings() const { return settings_; }
 
  private:
+  IterationReport iterateOn(JobControl* job);
+  bool applyEventsNow();
   void updateEnvironment(IterationReport& report);
+  void updateHeightsAndCurrents();
+  void updateMaterials(IterationReport& report);
   CompiledDefinitions defs_;
   EcosystemSettings settings_;
+  double initialWaterLevel_ = 0.0;  // L0 [m]
+  Grid<float> initialHeights_;      // H0 before the events [m]
+  Grid<Vec2> initialUserCurrents_;  // W*_user [m/s]; empty: none
   Environment env_;
   std::vector<EnvironmentalObject> objects_;
   std::uint64_t nextId_ = 1;

@@ -18,6 +18,9 @@
 ///  10 speed        scalar  |W| [m/s]
 ///  11 time         scalar  time of the simulation [s]
 ///  12 age          scalar  age of the object evaluated [s] (0 for one not yet placed)
+///  13 temperature  scalar  the water's temperature [°C]: the surface temperature T0 (with the
+///                          temperature events, Events.h) less temperatureLapse per metre of
+///                          depth; T0 on land
 /// then for each material M, in the order given: M (scalar, its amount) and grad_M (vector ∇M,
 /// z = 0, [amount/m]); then for each object type T, in the order given: distance_T (scalar, to
 /// the nearest skeleton of an object of type T [m]), direction_T (vector, unit, towards it) and
@@ -46,10 +49,11 @@ enum class Builtin : std::size_t {
   Speed,
   Time,
   Age,
+  Temperature,
 };
 
 /// @brief How many built-in variables come before the materials' ones.
-inline constexpr std::size_t kBuiltinVariableCount = 13;
+inline constexpr std::size_t kBuiltinVariableCount = 14;
 
 /// @brief A built-in variable: its name, kind, unit and meaning (for documentation and the UI).
 struct BuiltinVariable {
