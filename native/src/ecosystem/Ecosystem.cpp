@@ -455,7 +455,10 @@ void Ecosystem::updateHeightsAndCurrents() {
     }
   }
   if (!points.empty() || !curves.empty()) {
-    const flow::KelvinletFlow objectsFlow(points, curves);
+    // Each Kelvinlet is cut off where it falls below 1 % of its peak speed (KelvinletFlow):
+    // objects change the currents around them, not across the whole island.
+    constexpr double kCutoff = 0.01;
+    const flow::KelvinletFlow objectsFlow(points, curves, kCutoff);
     tbb::parallel_for(tbb::blocked_range<int>(0, g.ny), [&](const tbb::blocked_range<int>& r) {
       for (int j = r.begin(); j != r.end(); ++j) {
         for (int i = 0; i < g.nx; ++i) {
