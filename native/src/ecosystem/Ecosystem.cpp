@@ -324,25 +324,44 @@ IterationReport Ecosystem::iterateOn(JobControl* job) {
   gamma.assign(typeCount, std::nullopt);
   checkpoint(0.4);
 
-  // 3. Spawning: each type at its best place, away from its own objects.
+  // 3. Spawning: each type at its best place, away from its own objects. A seed whose fitted
+  // skeleton ends up on one of the type's objects (the fitting climbed to the same maximum) or
+  // no longer fits is set aside, and the next best seed is tried, a few times at most.
   for (std::size_t t = 0; t < typeCount; ++t) {
     const ObjectTypeDefinition& type = types[t];
-    for (int s = 0; s < settings_.spawnsPerType; ++s) {
-      Grid<double> omega = evaluateOnGrid(defs_.types[t].fitness, grid, g, env_.waterLevel, env_.time);
-      const double apart = spacing(type, cell);
-      std::size_t best = omega.size();
+    const double apart = spacing(type, cell);
+    std::vector<char> setAside(g.count(), 0);
+    std::optional<Grid<double>> omega;
+    const int attempts = 4 * settings_.spawnsPerType + 4;
+    for (int made = 0, tries = 0; made < settings_.spawnsPerType && tries < attempts; ++tries) {
+      if (!omega) omega = evaluateOnGrid(defs_.types[t].fitness, grid, g, env_.waterLevel, env_.time);
+      std::size_t best = omega->size();
       double bestValue = -std::numeric_limits<double>::infinity();
-      for (std::size_t k = 0; k < omega.size(); ++k) {
-        const double w = omega.values()[k] * (settings_.mask.size() ? settings_.mask.values()[k] : 1.0);
-        if (!(w > bestValue) || !std::isfinite(w)) continue;
+      for (std::size_t k = 0; k < omega->size(); ++k) {
+        const double w = omega->values()[k] * (settings_.mask.size() ? settings_.mask.values()[k] : 1.0);
+        if (!(w > bestValue) || !std::isfinite(w) || setAside[k]) continue;
         if (fields[t].distance.values()[k] < apart || fields[t].inside.values()[k] > 0.0) continue;
         best = k;
         bestValue = w;
       }
-      if (best == omega.size() || !(bestValue >= type.survivalThreshold)) break;
+      if (best == omega->size() || !(bestValue >= type.survivalThreshold)) break;
       const Vec2 seed = g.position(static_cast<int>(best % g.nx), static_cast<int>(best / g.nx));
+      auto putAside = [&] {  // every sample within `apart` of the seed
+        const int reachX = static_cast<int>(std::ceil(apart / g.cellSize.x)),
+                  reachY = static_cast<int>(std::ceil(apart / g.cellSize.y));
+        const int si = static_cast<int>(best % g.nx), sj = static_cast<int>(best / g.nx);
+        for (int j = std::max(0, sj - reachY); j <= std::min(g.ny - 1, sj + reachY); ++j) {
+          for (int i = std::max(0, si - reachX); i <= std::min(g.nx - 1, si + reachX); ++i) {
+            if (Atoll::length(g.position(i, j) - seed) <= apart) setAside[static_cast<std::size_t>(j) * g.nx + i] = 1;
+          }
+        }
+        setAside[best] = 1;
+      };
       Skeleton skeleton = fitNew(type, seed, gammaOf(t), settings_.fitting);
-      if (!isWellFormed(skeleton) || (skeleton.kind == SkeletonKind::Region && selfIntersects(skeleton))) break;
+      if (!isWellFormed(skeleton) || (skeleton.kind == SkeletonKind::Region && selfIntersects(skeleton))) {
+        putAside();
+        continue;
+      }
       EnvironmentalObject obj;
       obj.id = 0;  // numbered when the iteration is kept
       obj.type = static_cast<int>(t);
@@ -351,13 +370,16 @@ IterationReport Ecosystem::iterateOn(JobControl* job) {
       const std::vector<Vec2> points = evaluationPoints(objects.back().skeleton);
       SampledVariables at = detail::sampleAt(grid, g, points);
       ownTypeWithout(at, points, objects, objects.size() - 1, t, far);
+      const double nearest = *std::min_element(at.typeDistance[t].begin(), at.typeDistance[t].end());
       std::vector<double> values(points.size());
       defs_.types[t].fitness.evaluate(at.bind(env_.waterLevel, env_.time, 0.0), values.size(), values.data());
       objects.back().fitness = mean(values);
-      if (!(objects.back().fitness >= type.survivalThreshold)) {
-        objects.pop_back();  // the fitted shape does not fit: no more of this type this time
-        break;
+      if (nearest < apart || !(objects.back().fitness >= type.survivalThreshold)) {
+        objects.pop_back();
+        putAside();
+        continue;
       }
+      ++made;
       ++report.spawned;
       // The type's own field changes for its next spawn and for the types after it.
       std::vector<const Skeleton*> own;
@@ -372,6 +394,7 @@ IterationReport Ecosystem::iterateOn(JobControl* job) {
         grid.typeDirection[t][k] = {d.x, d.y, 0.0};
       }
       gamma[t].reset();
+      omega.reset();
     }
     checkpoint(0.4 + 0.3 * double(t + 1) / double(std::max<std::size_t>(1, typeCount)));
   }

@@ -18,7 +18,9 @@
 ///     ω × mask (ties: the first sample in row order) away from the type's own objects, the
 ///     skeleton is fitted from it (points: gradient ascent on Γ; curves: a snake seeded along
 ///     Γ's contour; regions: a circle of the target area), and the object is kept when ω at its
-///     fitted skeleton reaches the survival threshold;
+///     fitted skeleton reaches the survival threshold and the skeleton keeps away from the type's
+///     objects; otherwise the samples around that seed are set aside and the next best is tried
+///     (at most 4 × spawnsPerType + 4 seeds per type and iteration);
 ///  4. the environment is updated from the objects: heights (eq. 3.9), currents (W_user +
 ///     W_simulation + W_objects, §3.5.3), and every material run to its steady state (eq. 3.7)
 ///     with the objects' deposition and absorption around their skeletons (§3.5.1), weighted by
