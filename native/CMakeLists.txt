@@ -22,6 +22,10 @@ foreach(f ${ATOLL_PRESET_FILES})
   string(APPEND ATOLL_PRESET_ENTRIES "    {\"${n}\", R\"atoll_preset(${body})atoll_preset\"},\n")
   set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${f})
 endforeach()
+# The built-in ecosystem definitions (presets/ecosystem/definitions.json), compiled in the same way.
+set(ATOLL_ECOSYSTEM_DEFINITIONS_FILE ${CMAKE_SOURCE_DIR}/presets/ecosystem/definitions.json)
+file(READ ${ATOLL_ECOSYSTEM_DEFINITIONS_FILE} ATOLL_ECOSYSTEM_DEFINITIONS)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${ATOLL_ECOSYSTEM_DEFINITIONS_FILE})
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/src/io/PresetData.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/PresetData.cpp @ONLY)
 
 # One static library per layer, one folder each (docs/architecture.md), linked in one direction:

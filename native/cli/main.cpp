@@ -4,6 +4,7 @@
 //   atoll validate SCENE.json                             check a scene file and report the first problem
 //   atoll erode [SCENE.json] [--preset NAME] [-o DIR]     erode a terrain (preset's or the scene's) and write it
 //   atoll presets                                          list the erosion presets
+//   atoll ecosystem [SCENE.json] [-o DIR] [--stem NAME]   grow a scene's ecosystem (default scene if none) and write it
 //   atoll run SCENE.json [-o DIR] [--stem NAME]           run every section of a scene in order and write them
 #include <tbb/global_control.h>
 #include <CLI/CLI.hpp>
@@ -20,18 +21,22 @@
 
 #include "atoll/core/Error.h"
 #include "atoll/core/Limits.h"
+#include "atoll/io/EcosystemFiles.h"
 #include "atoll/io/ErosionFiles.h"
 #include "atoll/io/IslandFiles.h"
 #include "atoll/io/JsonFields.h"
 #include "atoll/io/Presets.h"
 #include "atoll/io/SceneFile.h"
+#include "atoll/io/scene/EcosystemSection.h"
 #include "atoll/island/IslandGenerator.h"
+#include "atoll/pipeline/EcosystemRun.h"
 #include "atoll/pipeline/SceneRun.h"
 
 namespace {
 
 std::string readTextFile(const std::string& path);
 void printErosion(const Atoll::erosion::ErosionOutcome& o, double seconds);
+void printEcosystem(const Atoll::io::EcosystemOutcome& o, double seconds);
 
 Atoll::io::Scene sceneFrom(const std::string& path) {
   return path.empty() ? Atoll::io::defaultScene() : Atoll::io::parseScene(readTextFile(path));
@@ -99,6 +104,30 @@ void printErosion(const Atoll::erosion::ErosionOutcome& o, double seconds) {
               o.conservesMatter ? "" : "; this preset does not conserve matter by design (corrosion)");
 }
 
+// What an ecosystem run did: its iterations and the objects alive, by type.
+void printEcosystem(const Atoll::io::EcosystemOutcome& o, double seconds) {
+  const auto& env = o.environment;
+  std::printf("ecosystem: %zu iterations on %dx%d samples in %.2f s (simulated time %.6g s), %zu objects alive\n",
+              o.reports.size(), env.heights.nx(), env.heights.ny(), seconds, env.time, o.objects.size());
+  std::vector<std::size_t> counts(o.definitions.types.size(), 0);
+  for (const auto& obj : o.objects) ++counts.at(static_cast<std::size_t>(obj.type));
+  for (std::size_t t = 0; t < counts.size(); ++t)
+    if (counts[t]) std::printf("  %-16s %zu\n", o.definitions.types[t].name.c_str(), counts[t]);
+}
+
+// Grows the ecosystem of a scene file (the built-in default scene if none) and writes its files.
+int runEcosystem(const std::string& scenePath, const std::string& outDir, const std::string& stem) {
+  const std::string text = scenePath.empty() ? Atoll::io::defaultEcosystemSceneJson() : readTextFile(scenePath);
+  const auto t0 = std::chrono::steady_clock::now();
+  const Atoll::io::EcosystemOutcome o = Atoll::pipeline::runEcosystemScene(text);
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("%s\n", scenePath.empty() ? "the built-in default scene (the default island at 128x128, the built-in definitions)"
+                                        : scenePath.c_str());
+  printEcosystem(o, s);
+  for (const std::string& p : Atoll::io::writeEcosystemFiles(o, outDir, stem)) std::printf("  wrote %s\n", p.c_str());
+  return 0;
+}
+
 // Checks every section of a scene file without running anything.
 int runValidate(const std::string& path) {
   const Atoll::io::SceneDocument doc = Atoll::io::parseDocument(readTextFile(path));
@@ -106,8 +135,9 @@ int runValidate(const std::string& path) {
   return 0;
 }
 
-// Runs every section of a scene file in order (the island, then its erosion) and writes each
-// section's files: <stem>.exr/.png/.ply/.scene.json for the island, <stem>.eroded.* for erosion.
+// Runs every section of a scene file in order (the island, its erosion, its ecosystem) and writes
+// each section's files: <stem>.exr/.png/.ply/.scene.json for the island, <stem>.eroded.* for
+// erosion, <stem>.objects.json and <stem>.ecosystem.* / .currents.exr for the ecosystem.
 int runScene(const std::string& path, const std::string& outDir, const std::string& stem) {
   const std::string text = readTextFile(path);
   const Atoll::io::SceneDocument doc = Atoll::io::parseDocument(text);
@@ -124,6 +154,11 @@ int runScene(const std::string& path, const std::string& outDir, const std::stri
   if (r.erosion) {
     printErosion(*r.erosion, s);
     for (const std::string& p : Atoll::io::writeErosionFiles(*r.erosion, outDir, stem + ".eroded"))
+      std::printf("  wrote %s\n", p.c_str());
+  }
+  if (r.ecosystem) {
+    printEcosystem(*r.ecosystem, s);
+    for (const std::string& p : Atoll::io::writeEcosystemFiles(*r.ecosystem, outDir, stem))
       std::printf("  wrote %s\n", p.c_str());
   }
   return 0;
@@ -170,9 +205,16 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, Atoll::limits::kMaxIterations));
   auto* presets = app.add_subcommand("presets", "List the erosion presets");
 
+  std::string ecoScene, ecoOut = "output", ecoStem = "scene";
+  auto* eco = app.add_subcommand(
+      "ecosystem", "Grow the ecosystem of a scene (thesis ch. 3; the default island with the built-in definitions if none)");
+  eco->add_option("scene", ecoScene, "Scene file with an \"ecosystem\" section (docs/scene-file.md)");
+  eco->add_option("-o,--out", ecoOut, "Output folder")->capture_default_str();
+  eco->add_option("--stem", ecoStem, "Base name of the output files")->capture_default_str();
+
   std::string runPath, runOut = "output", runStem = "scene";
-  auto* run =
-      app.add_subcommand("run", "Run every section of a scene file in order (island, then erosion) and write the results");
+  auto* run = app.add_subcommand(
+      "run", "Run every section of a scene file in order (island, erosion, then ecosystem) and write the results");
   run->add_option("scene", runPath, "Scene file (docs/scene-file.md)")->required();
   run->add_option("-o,--out", runOut, "Output folder")->capture_default_str();
   run->add_option("--stem", runStem, "Base name of the output files")->capture_default_str();
@@ -199,6 +241,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*validate) return runValidate(validatePath);
+    if (*eco) return runEcosystem(ecoScene, ecoOut, ecoStem);
     if (*run) return runScene(runPath, runOut, runStem);
   } catch (const Atoll::InputError& e) {
     std::fprintf(stderr, "atoll: error in scene: %s\n", e.what());

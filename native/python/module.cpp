@@ -14,6 +14,7 @@ void bindIsland(py::module_& m);
 void bindTerrain(py::module_& m);
 void bindErosionResult(py::module_& m);
 void bindErosion(py::module_& m);
+void bindEcosystem(py::module_& m);
 }  // namespace Atoll::python
 
 PYBIND11_MODULE(_atoll, m) {
@@ -67,4 +68,5 @@ PYBIND11_MODULE(_atoll, m) {
   Atoll::python::bindTerrain(m);
   Atoll::python::bindErosionResult(m);
   Atoll::python::bindErosion(m);
+  Atoll::python::bindEcosystem(m);
 }

@@ -19,6 +19,10 @@ _NAMES = {
     "Cancelled": "_atoll",
     "Job": "_atoll",
     "LIMITS": "_atoll",
+    "EcosystemResult": "ecosystem",
+    "default_definitions": "ecosystem",
+    "run_ecosystem": "ecosystem",
+    "write_ecosystem_outputs": "ecosystem",
     "EROSION_PRESETS": "erosion",
     "ErosionResult": "erosion",
     "erode": "erosion",
@@ -49,6 +53,7 @@ _NAMES = {
 }
 # The package's modules, also reachable as attributes (``atoll.jobs``).
 _MODULES = (
+    "ecosystem",
     "erosion",
     "erosion_mesh",
     "erosion_scale",

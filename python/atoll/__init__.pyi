@@ -1,6 +1,7 @@
 """Typed view of the `atoll` package for editors and type checkers: the package loads its names
 lazily (PEP 562, see __init__.py), so they are re-exported here from the modules that define them."""
 
+from . import ecosystem as ecosystem
 from . import erosion as erosion
 from . import erosion_mesh as erosion_mesh
 from . import erosion_scale as erosion_scale
@@ -18,6 +19,10 @@ from . import worker as worker
 from ._atoll import LIMITS as LIMITS
 from ._atoll import Cancelled as Cancelled
 from ._atoll import Job as Job
+from .ecosystem import EcosystemResult as EcosystemResult
+from .ecosystem import default_definitions as default_definitions
+from .ecosystem import run_ecosystem as run_ecosystem
+from .ecosystem import write_ecosystem_outputs as write_ecosystem_outputs
 from .erosion import EROSION_PRESETS as EROSION_PRESETS
 from .erosion import ErosionResult as ErosionResult
 from .erosion import erode as erode

@@ -4,9 +4,86 @@ Atoll native engine (use the `atoll` package)
 from __future__ import annotations
 import numpy
 import typing
-__all__: list[str] = ['Cancelled', 'ErosionResult', 'InputError', 'IoError', 'Island', 'Job', 'LIMITS', 'REGIONS', 'REGION_COLOURS', 'RESISTANCE_BANDS', 'RING_REGIONS', 'SCENE_SECTIONS', 'SCENE_VERSION', 'check_scene', 'default_scene_json', 'erode', 'erosion_preset_json', 'erosion_preset_names', 'generate_island', 'island_grid', 'normalize_scene_json', 'resolve_erosion_scene', 'sample_mesh_heights', 'sky_exposure', 'vdb_summary', 'write_density_vdb', 'write_erosion_files', 'write_height_exr', 'write_height_vdb', 'write_island_files', 'write_mesh_ply']
+__all__: list[str] = ['Cancelled', 'EcosystemResult', 'ErosionResult', 'InputError', 'IoError', 'Island', 'Job', 'LIMITS', 'REGIONS', 'REGION_COLOURS', 'RESISTANCE_BANDS', 'RING_REGIONS', 'SCENE_SECTIONS', 'SCENE_VERSION', 'check_scene', 'default_ecosystem_definitions', 'default_scene_json', 'erode', 'erosion_preset_json', 'erosion_preset_names', 'generate_island', 'island_grid', 'normalize_scene_json', 'resolve_erosion_scene', 'run_ecosystem', 'sample_mesh_heights', 'sky_exposure', 'vdb_summary', 'write_density_vdb', 'write_ecosystem_files', 'write_erosion_files', 'write_height_exr', 'write_height_vdb', 'write_island_files', 'write_mesh_ply']
 class Cancelled(RuntimeError):
     pass
+class EcosystemResult:
+    """
+    What a scene's ecosystem section produced: the environment after its last iteration, the environmental objects alive then, one report per iteration
+    """
+    def objects_json(self) -> str:
+        """
+        The objects and the iterations as the CLI's <stem>.objects.json writes them
+        """
+    def preview(self) -> typing.Annotated[numpy.ndarray, numpy.uint8]:
+        """
+        (ny, nx, 3) uint8: the top view the CLI writes as <stem>.ecosystem.png (row 0 = north)
+        """
+    @property
+    def base_height(self) -> typing.Annotated[numpy.ndarray, numpy.float32]:
+        """
+        (ny, nx) float32: the terrain the objects grew on, with the events' subsidence and uplift [m]
+        """
+    @property
+    def cell_size(self) -> tuple[float, float]:
+        """
+        Spacing of the samples [m]
+        """
+    @property
+    def currents(self) -> typing.Annotated[numpy.ndarray, numpy.float64]:
+        """
+        (ny, nx, 2) float64: the currents W = W_user + W_simulation + W_objects [m/s]
+        """
+    @property
+    def height(self) -> typing.Annotated[numpy.ndarray, numpy.float32]:
+        """
+        (ny, nx) float32: the terrain H with the objects' height modifiers [m]
+        """
+    @property
+    def materials(self) -> dict:
+        """
+        {material: (ny, nx) float64}: each environmental material [amount/m^2]
+        """
+    @property
+    def objects(self) -> list:
+        """
+        The objects alive: [{id, type, skeleton ('point'|'curve'|'region'), points (n, 2) [m], age [s], fitness, iterations, forced}]
+        """
+    @property
+    def origin(self) -> tuple[float, float]:
+        """
+        World position of sample [0, 0] [m]
+        """
+    @property
+    def reports(self) -> list:
+        """
+        One per iteration: {spawned, died, alive, material_steps}
+        """
+    @property
+    def section_json(self) -> str:
+        """
+        The section as it ran, JSON text
+        """
+    @property
+    def temperature(self) -> float:
+        """
+        Surface temperature [°C]
+        """
+    @property
+    def time(self) -> float:
+        """
+        Simulated time [s]
+        """
+    @property
+    def type_colors(self) -> dict:
+        """
+        {type: (r, g, b)}: each object type's display colour, linear RGB in [0, 1]
+        """
+    @property
+    def water_level(self) -> float:
+        """
+        L [m]
+        """
 class ErosionResult:
     """
     What an erosion run produced. Height-based representations fill height/erosion/deposition ((ny, nx) float32 [m]); volumetric ones density/voxel_erosion/voxel_deposition ((nz, ny, nx) float32, fractions of a voxel); the "mesh" representation vertex_erosion/vertex_deposition (per vertex [m]). Every run has a triangle mesh of its surface. The arrays are views of the result (no copies).
@@ -216,6 +293,10 @@ def check_scene(scene_json: str) -> list[str]:
     """
     Checks every section of a scene without running it (as `atoll validate`); returns one line per section
     """
+def default_ecosystem_definitions() -> str:
+    """
+    The built-in ecosystem definitions (materials and object types of thesis ch. 3) as JSON text
+    """
 def default_scene_json() -> str:
     """
     The built-in default scene as JSON text
@@ -248,6 +329,10 @@ def resolve_erosion_scene(scene_json: str) -> str:
     """
     The preset with the scene's overrides applied, validated, as JSON text
     """
+def run_ecosystem(scene_json: str, height: typing.Annotated[numpy.ndarray, numpy.float32] | None = None, origin: tuple[float, float] = (0.0, 0.0), cell_size: tuple[float, float] = (1.0, 1.0), job: Job = None, threads: int = 0) -> EcosystemResult:
+    """
+    Runs a scene's ecosystem section; returns an EcosystemResult
+    """
 def sample_mesh_heights(vertices: typing.Annotated[numpy.ndarray, numpy.float32], triangles: typing.Annotated[numpy.ndarray, numpy.uint32], origin: tuple[float, float], cell_size: tuple[float, float], shape: tuple[int, int], missing: float) -> typing.Annotated[numpy.ndarray, numpy.float32]:
     """
     Height of the highest surface of a triangle mesh over each grid sample (Embree ray queries)
@@ -263,6 +348,10 @@ def vdb_summary(path: str) -> list:
 def write_density_vdb(density: typing.Annotated[numpy.ndarray, numpy.float32], erosion: typing.Annotated[numpy.ndarray, numpy.float32] | None, deposition: typing.Annotated[numpy.ndarray, numpy.float32] | None, origin: tuple[float, float, float], voxel_size: float, path: str, material: typing.Annotated[numpy.ndarray, numpy.float32] | None = None) -> None:
     """
     Writes density (and erosion/deposition/material) voxels as sparse VDB float grids
+    """
+def write_ecosystem_files(result: EcosystemResult, folder: str, stem: str = 'scene') -> list[str]:
+    """
+    Writes an EcosystemResult as the CLI does (all files or none); returns the paths
     """
 def write_erosion_files(result: ErosionResult, folder: str, stem: str) -> list[str]:
     """
@@ -289,5 +378,5 @@ REGIONS: tuple = ('island', 'beach', 'lagoon', 'back_reef', 'reef_crest', 'fore_
 REGION_COLOURS: tuple = ((0.20000000298023224, 0.3199999928474426, 0.10000000149011612), (0.8500000238418579, 0.7599999904632568, 0.5199999809265137), (0.3499999940395355, 0.800000011920929, 0.7799999713897705), (0.6200000047683716, 0.699999988079071, 0.44999998807907104), (0.8500000238418579, 0.550000011920929, 0.44999998807907104), (0.25, 0.44999998807907104, 0.550000011920929), (0.03999999910593033, 0.10000000149011612, 0.25))
 RESISTANCE_BANDS: tuple = ('island', 'beach', 'lagoon', 'reef', 'fore_reef', 'abyss')
 RING_REGIONS: tuple = ('island', 'beach', 'lagoon', 'reef', 'abyss')
-SCENE_SECTIONS: tuple = ('island', 'erosion')
+SCENE_SECTIONS: tuple = ('island', 'erosion', 'ecosystem')
 SCENE_VERSION: int = 2

@@ -47,7 +47,7 @@ bool sameGrid(const Grid<float>& a, const Grid<float>& b) {
 TEST(SceneDocument, RefusesUnknownSectionsAndVersionsNamingThePath) {
   EXPECT_EQ(refusal(R"({"version": 99, "erosion": {}})"), "version: scene version 99 is not supported (this Atoll reads 1 to 2)");
   EXPECT_EQ(refusal(R"({"eroison": {}, "erosion": {}})")
-                .rfind("eroison: unknown section or key (known: schema, version, seed, island, erosion)", 0),
+                .rfind("eroison: unknown section or key (known: schema, version, seed, island, erosion, ecosystem)", 0),
             0u);
   EXPECT_EQ(refusal(R"({"erosion": 5})"), "erosion: must be an object, got number 5");
   EXPECT_EQ(refusal(R"({"schema": "other"})"), "schema: must be \"atoll.scene\", got string \"other\"");
@@ -58,7 +58,7 @@ TEST(SceneDocument, RefusesUnknownSectionsAndVersionsNamingThePath) {
 TEST(SceneDocument, EverySectionOfTheRegistryIsKnownAndOrdered) {
   std::vector<std::string> names;
   for (const io::SectionKind& k : io::sceneSections()) names.emplace_back(k.name);
-  EXPECT_EQ(names, (std::vector<std::string>{"island", "erosion"}));
+  EXPECT_EQ(names, (std::vector<std::string>{"island", "erosion", "ecosystem"}));
   const io::SceneDocument d = io::parseDocument(R"({"erosion": {}, "island": {"rings": []}})");
   EXPECT_EQ(d.present(), (std::vector<std::string>{"island", "erosion"}));  // registry order, not file order
   EXPECT_EQ(d.fileVersion, io::kSceneVersion);                              // a document without a version is a current one

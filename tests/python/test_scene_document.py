@@ -25,7 +25,7 @@ def test_every_section_is_checked_and_kept(tmp_path):
     atoll.save_scene(scene, tmp_path / "s.json")
     loaded = atoll.load_scene(tmp_path / "s.json")
     assert loaded["erosion"] == scene["erosion"] and loaded["version"] == atoll.SCENE_VERSION == 2
-    assert atoll.SCENE_SECTIONS == ("island", "erosion")
+    assert atoll.SCENE_SECTIONS == ("island", "erosion", "ecosystem")
 
 
 @pytest.mark.parametrize(

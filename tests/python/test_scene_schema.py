@@ -40,7 +40,7 @@ CORPUS = sorted(
     p for d in ("scene", "erosion", "island") for p in glob.glob(os.path.join(ROOT, "tests", "fuzz", "corpus", d, "*.json"))
 )
 ENVELOPE = {"schema", "version", "seed"}
-SECTIONS = {"island", "erosion"}
+SECTIONS = {"island", "erosion", "ecosystem"}
 UNKNOWN = "zz_not_a_key"
 
 with open(SCHEMA_PATH, encoding="utf-8") as f:

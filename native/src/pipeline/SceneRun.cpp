@@ -8,6 +8,7 @@
 #include "atoll/io/JsonFields.h"
 #include "atoll/io/scene/ErosionSection.h"
 #include "atoll/io/scene/IslandSection.h"
+#include "atoll/pipeline/EcosystemRun.h"
 
 namespace Atoll::pipeline {
 namespace {
@@ -85,11 +86,13 @@ erosion::ErosionOutcome runErosion(const io::SceneDocument& doc, const Grid<floa
 SceneResults runScene(const io::SceneDocument& doc, JobControl* job) {
   SceneResults r;
   const std::vector<std::string> sections = doc.present();
-  if (sections.empty()) throw InputError("scene", "has no section to run (island or erosion)");
+  if (sections.empty()) throw InputError("scene", "has no section to run (island, erosion or ecosystem)");
   for (const std::string& name : sections) {
     if (job && job->cancelled()) throw Cancelled();
     if (name == "island") r.island = islandOf(doc, job);
     if (name == "erosion") r.erosion = runErosion(doc, nullptr, nullptr, r.island ? &*r.island : nullptr, job, true);
+    if (name == "ecosystem")
+      r.ecosystem = runEcosystem(doc, {nullptr, r.island ? &*r.island : nullptr, r.erosion ? &*r.erosion : nullptr}, job);
     r.ran.push_back(name);
   }
   return r;
@@ -98,7 +101,7 @@ SceneResults runScene(const io::SceneDocument& doc, JobControl* job) {
 std::vector<std::string> checkScene(const io::SceneDocument& doc) {
   std::vector<std::string> lines;
   const std::vector<std::string> sections = doc.present();
-  if (sections.empty()) throw InputError("scene", "has no section to check (island or erosion)");
+  if (sections.empty()) throw InputError("scene", "has no section to check (island, erosion or ecosystem)");
   char line[256];
   for (const std::string& name : sections) {
     if (name == "island") {
@@ -110,6 +113,7 @@ std::vector<std::string> checkScene(const io::SceneDocument& doc) {
       std::snprintf(line, sizeof line, "erosion section (preset '%s' on a %s terrain)", o.preset.c_str(),
                     o.representation.c_str());
     }
+    if (name == "ecosystem") std::snprintf(line, sizeof line, "%s", checkEcosystem(doc).c_str());
     lines.emplace_back(line);
   }
   return lines;

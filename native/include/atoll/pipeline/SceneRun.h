@@ -2,7 +2,8 @@
 /// @file SceneRun.h
 /// @brief The only place where engines meet: a scene document's sections run in order
 /// (io::sceneSections()), and what one section takes from another is resolved here, never
-/// inside an engine (the erosion of an island erodes the heights the island section gave).
+/// inside an engine (the erosion of an island erodes the heights the island section gave, the
+/// ecosystem grows on the island's or the eroded heights).
 #include <optional>
 #include <string>
 #include <vector>
@@ -11,6 +12,7 @@
 #include "atoll/core/Progress.h"
 #include "atoll/core/TriangleMesh.h"
 #include "atoll/erosion/ErosionRun.h"
+#include "atoll/io/EcosystemFiles.h"
 #include "atoll/io/scene/Document.h"
 #include "atoll/island/IslandGenerator.h"
 
@@ -20,11 +22,14 @@ namespace Atoll::pipeline {
 struct SceneResults {
   std::optional<island::IslandFields> island;
   std::optional<erosion::ErosionOutcome> erosion;
+  std::optional<io::EcosystemOutcome> ecosystem;
   std::vector<std::string> ran;  ///< the sections run, in order
 };
 
 /// @brief Runs every section of the document in order: the island, then its erosion (on the
-/// island's heights when the erosion section's terrain starts from "island"). `job` reports
+/// island's heights when the erosion section's terrain starts from "island"), then the
+/// ecosystem (pipeline/EcosystemRun.h: on the island's or the eroded heights when its terrain
+/// starts from "island" or "eroded"). `job` reports
 /// progress over the whole scene and may cancel it. Throws InputError naming the JSON path.
 SceneResults runScene(const io::SceneDocument& document, JobControl* job = nullptr);
 

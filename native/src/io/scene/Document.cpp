@@ -58,6 +58,7 @@ const std::vector<SectionKind>& sceneSections() {
   static const std::vector<SectionKind> kinds{
       {"island", "coral reef islands (thesis ch. 2)"},
       {"erosion", "particle erosion (thesis ch. 5)"},
+      {"ecosystem", "semantic ecosystems of environmental objects (thesis ch. 3)"},
   };
   return kinds;
 }

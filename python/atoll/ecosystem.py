@@ -1,0 +1,58 @@
+"""Environmental objects (thesis ch. 3): a scene's "ecosystem" section run on its terrain, the
+objects that appeared, fitted their skeleton and survived, and the environment they made
+(docs/ecosystem.md, docs/ecosystem-definitions.md)."""
+
+import json
+import os
+
+import numpy as np
+
+from . import _atoll
+from .scene import _to_json
+
+#: What run_ecosystem returns: the environment's grids as numpy views, the objects, the reports.
+EcosystemResult = _atoll.EcosystemResult
+
+
+def default_definitions() -> dict:
+    """The built-in definitions: the materials and object types of the thesis' figures."""
+    return json.loads(_atoll.default_ecosystem_definitions())
+
+
+def run_ecosystem(
+    scene: dict | str,
+    height: np.ndarray | None = None,
+    origin: tuple[float, float] | None = None,
+    cell_size: tuple[float, float] | None = None,
+    job: _atoll.Job | None = None,
+    threads: int = 0,
+) -> _atoll.EcosystemResult:
+    """Runs the "ecosystem" section of a scene (a dict or JSON text; docs/scene-file.md).
+
+    ``height`` (float32 (ny, nx), with ``origin`` and ``cell_size`` in metres) replaces the
+    section's terrain: an island, an eroded terrain, any mesh sampled to a grid. ``job`` (an
+    ``atoll.Job``) gives progress and cancels between two iterations; the GIL is released.
+    ``threads`` caps the worker threads (0: all cores); the result is the same for any value.
+    Raises SceneError naming the bad field (an expression's with its column), atoll.Cancelled.
+    """
+    if height is not None:
+        height = np.ascontiguousarray(height, dtype=np.float32)
+        if not np.isfinite(height).all():
+            raise _atoll.InputError("height: contains NaN or infinite values")
+    return _atoll.run_ecosystem(
+        _to_json(scene),
+        height,
+        tuple(origin) if origin is not None else (0.0, 0.0),
+        tuple(cell_size) if cell_size is not None else (1.0, 1.0),
+        job,
+        int(threads),
+    )
+
+
+def write_ecosystem_outputs(result: _atoll.EcosystemResult, folder: str | os.PathLike, stem: str = "scene") -> dict[str, str]:
+    """Writes an EcosystemResult as the CLI does, all files or none: <stem>.objects.json,
+    <stem>.ecosystem.exr (height and one channel per material), <stem>.currents.exr,
+    <stem>.ecosystem.png and <stem>.ecosystem.json (the section as it ran). Returns the paths by
+    kind: {"objects", "exr", "currents", "png", "json"}."""
+    paths = _atoll.write_ecosystem_files(result, os.fspath(folder), stem)
+    return dict(zip(("objects", "exr", "currents", "png", "json"), paths, strict=False))
