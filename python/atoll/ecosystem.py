@@ -8,7 +8,7 @@ import os
 import numpy as np
 
 from . import _atoll
-from .scene import _to_json
+from .scene import _given_grid, _to_json
 
 #: What run_ecosystem returns: the environment's grids as numpy views, the objects, the reports.
 EcosystemResult = _atoll.EcosystemResult
@@ -35,18 +35,8 @@ def run_ecosystem(
     ``threads`` caps the worker threads (0: all cores); the result is the same for any value.
     Raises SceneError naming the bad field (an expression's with its column), atoll.Cancelled.
     """
-    if height is not None:
-        height = np.ascontiguousarray(height, dtype=np.float32)
-        if not np.isfinite(height).all():
-            raise _atoll.InputError("height: contains NaN or infinite values")
-    return _atoll.run_ecosystem(
-        _to_json(scene),
-        height,
-        tuple(origin) if origin is not None else (0.0, 0.0),
-        tuple(cell_size) if cell_size is not None else (1.0, 1.0),
-        job,
-        int(threads),
-    )
+    height, origin, cell_size = _given_grid(height, origin, cell_size)
+    return _atoll.run_ecosystem(_to_json(scene), height, origin, cell_size, job, int(threads))
 
 
 def write_ecosystem_outputs(result: _atoll.EcosystemResult, folder: str | os.PathLike, stem: str = "scene") -> dict[str, str]:

@@ -7,7 +7,7 @@ import os
 import numpy as np
 
 from . import _atoll
-from .scene import _to_json
+from .scene import _given_grid, _to_json
 
 #: Names of the built-in erosion presets (Table 5.1 of the thesis and §5.6.8's "multi").
 EROSION_PRESETS = tuple(_atoll.erosion_preset_names())
@@ -51,10 +51,7 @@ def erode(
     vertices move, its topology stays.
     Raises SceneError naming the bad field, atoll.Cancelled when cancelled.
     """
-    if height is not None:
-        height = np.ascontiguousarray(height, dtype=np.float32)
-        if not np.isfinite(height).all():
-            raise _atoll.InputError("height: contains NaN or infinite values")
+    height, origin, cell_size = _given_grid(height, origin, cell_size)
     vertices = faces = None
     if mesh is not None:
         vertices, faces = mesh
@@ -62,16 +59,7 @@ def erode(
         faces = np.ascontiguousarray(faces, dtype=np.int64)
         if not np.isfinite(vertices).all():
             raise _atoll.InputError("mesh: vertices contain NaN or infinite values")
-    return _atoll.erode(
-        _to_json(scene),
-        height,
-        tuple(origin) if origin is not None else (0.0, 0.0),
-        tuple(cell_size) if cell_size is not None else (1.0, 1.0),
-        job,
-        int(threads),
-        vertices,
-        faces,
-    )
+    return _atoll.erode(_to_json(scene), height, origin, cell_size, job, int(threads), vertices, faces)
 
 
 def write_erosion_outputs(result: _atoll.ErosionResult, folder: str | os.PathLike, stem: str = "eroded") -> dict[str, str]:

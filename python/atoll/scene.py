@@ -37,6 +37,21 @@ def _check_finite(value, path):
             _check_finite(item, f"{path}[{i}]")
 
 
+def _given_grid(height, origin, cell_size):
+    """``(height float32 C-contiguous or None, origin, cell_size)`` as the engine's runs take a
+    given height grid (origin (0, 0) and cells of 1 m unless given). Raises InputError for NaN or
+    infinite heights."""
+    if height is not None:
+        import numpy as np
+
+        height = np.ascontiguousarray(height, dtype=np.float32)
+        if not np.isfinite(height).all():
+            raise _atoll.InputError("height: contains NaN or infinite values")
+    origin = tuple(origin) if origin is not None else (0.0, 0.0)
+    cell_size = tuple(cell_size) if cell_size is not None else (1.0, 1.0)
+    return height, origin, cell_size
+
+
 def _to_json(scene):
     if isinstance(scene, str):
         return scene

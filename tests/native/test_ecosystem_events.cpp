@@ -17,6 +17,7 @@
 #include <map>
 #include <tuple>
 
+#include "EcosystemCone.h"
 #include "atoll/core/Error.h"
 #include "atoll/core/Progress.h"
 #include "atoll/ecosystem/Ecosystem.h"
@@ -26,25 +27,10 @@ namespace {
 
 using namespace Atoll;
 using namespace Atoll::ecosystem;
+using namespace ecosystem_test;
 
-constexpr double kCell = 10.0;
-constexpr int kSide = 81;                     // 800 m square
-constexpr double kTop = 60.0, kSlope = 0.25;  // H = 60 - 0.25 r [m]
-constexpr double kLevel = 20.0;               // L0 [m]
-const Vec2 kCentre{400.0, 400.0};
+constexpr double kLevel = 20.0;                              // L0 [m]
 constexpr double kRing = (kTop - (kLevel - 10.0)) / kSlope;  // 200 m: where the cone is 10 m deep
-
-Grid<float> cone() {
-  Grid<float> h(GridGeometry{kSide, kSide, {0.0, 0.0}, {kCell, kCell}});
-  for (int j = 0; j < kSide; ++j) {
-    for (int i = 0; i < kSide; ++i)
-      h(i, j) = static_cast<float>(kTop - kSlope * Atoll::length(h.geometry().position(i, j) - kCentre));
-  }
-  return h;
-}
-
-// The radius where the cone is `depth` metres under water level L.
-double ringRadius(double waterLevel, double depth) { return (kTop - (waterLevel - depth)) / kSlope; }
 
 // Corals that like 10 m of water (fitness above 0.5 within ±3.53 m of it). Sessile: Γ is flat, so
 // a coral stays on the sample it settled on (the seed of highest fitness) instead of following

@@ -8,6 +8,7 @@
 
 #include <cmath>
 
+#include "EcosystemCone.h"
 #include "atoll/core/Error.h"
 #include "atoll/core/Progress.h"
 #include "atoll/ecosystem/Ecosystem.h"
@@ -16,23 +17,7 @@ namespace {
 
 using namespace Atoll;
 using namespace Atoll::ecosystem;
-
-constexpr double kCell = 10.0;
-constexpr int kSide = 81;                     // 800 m square
-constexpr double kTop = 60.0, kSlope = 0.25;  // H = 60 - 0.25 r [m]
-const Vec2 kCentre{400.0, 400.0};
-
-Grid<float> cone() {
-  Grid<float> h(GridGeometry{kSide, kSide, {0.0, 0.0}, {kCell, kCell}});
-  for (int j = 0; j < kSide; ++j) {
-    for (int i = 0; i < kSide; ++i)
-      h(i, j) = static_cast<float>(kTop - kSlope * Atoll::length(h.geometry().position(i, j) - kCentre));
-  }
-  return h;
-}
-
-// The radius where the cone is `depth` metres under water level L.
-double ringRadius(double waterLevel, double depth) { return (kTop - (waterLevel - depth)) / kSlope; }
+using namespace ecosystem_test;
 
 Definitions corals(double sandRate = 0.0) {
   Definitions d;

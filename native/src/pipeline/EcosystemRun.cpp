@@ -18,22 +18,6 @@ using Source = io::EcosystemTerrainSource;
 
 const std::string kInitial = "ecosystem.terrain.initial";
 
-const char* sourceName(Source s) {
-  switch (s) {
-    case Source::Island:
-      return "island";
-    case Source::Eroded:
-      return "eroded";
-    case Source::Cone:
-      return "cone";
-    case Source::Canyon:
-      return "canyon";
-    case Source::Flat:
-      return "flat";
-  }
-  return "island";
-}
-
 // The sections a terrain taken from another section needs.
 void requireInputs(const io::SceneDocument& doc, const io::EcosystemSpec& spec) {
   if (spec.terrain.source == Source::Island && !doc.has("island"))
@@ -130,11 +114,11 @@ std::string checkEcosystem(const io::SceneDocument& doc) {
   char line[256];
   if (spec.terrain.source == Source::Island || spec.terrain.source == Source::Eroded) {
     std::snprintf(line, sizeof line, "ecosystem (%zu object types, %zu materials, %s terrain, %d iterations)", d.types.size(),
-                  d.materials.size(), sourceName(spec.terrain.source), spec.iterations);
+                  d.materials.size(), io::terrainSourceName(spec.terrain.source), spec.iterations);
   } else {
     std::snprintf(line, sizeof line, "ecosystem (%zu object types, %zu materials, %s terrain %dx%d, %d iterations)",
-                  d.types.size(), d.materials.size(), sourceName(spec.terrain.source), spec.terrain.nx, spec.terrain.ny,
-                  spec.iterations);
+                  d.types.size(), d.materials.size(), io::terrainSourceName(spec.terrain.source), spec.terrain.nx,
+                  spec.terrain.ny, spec.iterations);
   }
   return line;
 }

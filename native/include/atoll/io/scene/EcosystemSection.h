@@ -38,6 +38,9 @@ enum class EcosystemTerrainSource {
   Flat,    ///< flat ground at `height`
 };
 
+/// @brief The name a scene file gives the source ("island", "eroded", "cone", "canyon", "flat").
+const char* terrainSourceName(EcosystemTerrainSource source);
+
 /// @brief The terrain of the section. Synthetic terrains are centred on the origin: sample
 /// (i, j) lies at ((i - (nx - 1) / 2) cellSize, (j - (ny - 1) / 2) cellSize).
 struct EcosystemTerrainSpec {

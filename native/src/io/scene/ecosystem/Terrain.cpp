@@ -16,22 +16,6 @@ namespace {
 // the objects, the materials' fields and their transport's scratch [bytes].
 constexpr double kBytesPerSample = 512.0;
 
-const char* sourceName(Source s) {
-  switch (s) {
-    case Source::Island:
-      return "island";
-    case Source::Eroded:
-      return "eroded";
-    case Source::Cone:
-      return "cone";
-    case Source::Canyon:
-      return "canyon";
-    case Source::Flat:
-      return "flat";
-  }
-  return "island";
-}
-
 }  // namespace
 
 EcosystemTerrainSpec readTerrain(const json& t) {
@@ -107,7 +91,7 @@ EcosystemTerrainSpec readTerrain(const json& t) {
 }
 
 json terrainJson(const EcosystemTerrainSpec& t) {
-  json j = {{"initial", sourceName(t.source)}};
+  json j = {{"initial", terrainSourceName(t.source)}};
   if (t.source == Source::Island || t.source == Source::Eroded) return j;
   j["cells"] = {t.nx, t.ny};
   j["cell_size"] = t.cellSize;
@@ -121,6 +105,22 @@ json terrainJson(const EcosystemTerrainSpec& t) {
 }  // namespace Atoll::io::ecosystem_section
 
 namespace Atoll::io {
+
+const char* terrainSourceName(EcosystemTerrainSource source) {
+  switch (source) {
+    case EcosystemTerrainSource::Island:
+      return "island";
+    case EcosystemTerrainSource::Eroded:
+      return "eroded";
+    case EcosystemTerrainSource::Cone:
+      return "cone";
+    case EcosystemTerrainSource::Canyon:
+      return "canyon";
+    case EcosystemTerrainSource::Flat:
+      return "flat";
+  }
+  return "island";
+}
 
 Grid<float> syntheticTerrain(const EcosystemTerrainSpec& t) {
   if (t.source == EcosystemTerrainSource::Island || t.source == EcosystemTerrainSource::Eroded)
