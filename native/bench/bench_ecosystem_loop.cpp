@@ -65,11 +65,14 @@ void EcosystemIteration(benchmark::State& state) {
     eco.addObject(k % 5, Skeleton{SkeletonKind::Point, {{510.0 + r * std::cos(a), 510.0 + r * std::sin(a)}}}, false);
   }
   eco.iterate();
+  double steps = 0.0;
   for (auto _ : state) {
     const IterationReport r = eco.iterate();
+    for (const TransportReport& t : r.materials) steps += t.steps;
     benchmark::DoNotOptimize(r.alive);
   }
   state.counters["objects"] = static_cast<double>(eco.objects().size());
+  state.counters["transport steps"] = benchmark::Counter(steps, benchmark::Counter::kAvgIterations);
 }
 
 }  // namespace

@@ -297,15 +297,19 @@ IterationReport Ecosystem::iterateOn(JobControl* job) {
     dies[o] = !obj.forced && !(obj.fitness >= types[t].survivalThreshold);
   }
   checkpoint(0.2);
+  std::vector<char> changed(typeCount, 0);  // types whose skeletons died or moved
   std::vector<EnvironmentalObject> kept;
   for (std::size_t o = 0; o < objects.size(); ++o) {
     if (dies[o]) {
       ++report.died;
+      changed[static_cast<std::size_t>(objects[o].type)] = 1;
     } else {
       kept.push_back(std::move(objects[o]));
     }
   }
   objects = std::move(kept);
+  std::vector<std::vector<Vec2>> before(objects.size());
+  for (std::size_t o = 0; o < objects.size(); ++o) before[o] = objects[o].skeleton.points;
   for (EnvironmentalObject& obj : objects) {
     if (!obj.forced) gammaOf(static_cast<std::size_t>(obj.type));
   }
@@ -319,8 +323,27 @@ IterationReport Ecosystem::iterateOn(JobControl* job) {
       refit(types[t], obj.skeleton, *gamma[t], settings_.fitting, steps);
     }
   });
-  fields = detail::typeFields(g, typeCount, objects);
-  grid = detail::sampleGrid(env_, fields, settings_.temperatureLapse);
+  for (std::size_t o = 0; o < objects.size(); ++o) {
+    if (objects[o].skeleton.points != before[o]) changed[static_cast<std::size_t>(objects[o].type)] = 1;
+  }
+  // A type's distance, direction and inside fields follow its skeletons; nothing else sampled
+  // has changed since the start of the iteration.
+  auto refreshType = [&](std::size_t t) {
+    std::vector<const Skeleton*> own;
+    for (const EnvironmentalObject& o : objects) {
+      if (o.type == static_cast<int>(t)) own.push_back(&o.skeleton);
+    }
+    fields[t] = skeletonField(g, own);
+    grid.typeDistance[t] = fields[t].distance.values();
+    grid.typeInside[t] = fields[t].inside.values();
+    for (std::size_t k = 0; k < grid.count; ++k) {
+      const Vec2 d = fields[t].direction.values()[k];
+      grid.typeDirection[t][k] = {d.x, d.y, 0.0};
+    }
+  };
+  for (std::size_t t = 0; t < typeCount; ++t) {
+    if (changed[t]) refreshType(t);
+  }
   gamma.assign(typeCount, std::nullopt);
   checkpoint(0.4);
 
@@ -381,19 +404,8 @@ IterationReport Ecosystem::iterateOn(JobControl* job) {
       }
       ++made;
       ++report.spawned;
-      // The type's own field changes for its next spawn and for the types after it.
-      std::vector<const Skeleton*> own;
-      for (const EnvironmentalObject& o : objects) {
-        if (o.type == static_cast<int>(t)) own.push_back(&o.skeleton);
-      }
-      fields[t] = skeletonField(g, own);
-      grid.typeDistance[t] = fields[t].distance.values();
-      grid.typeInside[t] = fields[t].inside.values();
-      for (std::size_t k = 0; k < grid.count; ++k) {
-        const Vec2 d = fields[t].direction.values()[k];
-        grid.typeDirection[t][k] = {d.x, d.y, 0.0};
-      }
-      gamma[t].reset();
+      refreshType(t);                         // for its next spawn and for the types after it
+      gamma.assign(typeCount, std::nullopt);  // a Γ may read this type's distance
       omega.reset();
     }
     checkpoint(0.4 + 0.3 * double(t + 1) / double(std::max<std::size_t>(1, typeCount)));
