@@ -186,3 +186,56 @@ TEST(EcosystemLoop, BadInputsNameTheirField) {
 }
 
 }  // namespace
+
+namespace {
+
+using namespace Atoll;
+using namespace Atoll::ecosystem;
+using namespace ecosystem_test;
+
+TEST(EcosystemLoop, ACurveSeededAtTheBorderOrLongerThanTheGridStillGrows) {
+  // Γ = depth climbs to the cone's foot, at the grid's border; a 2 km reef is longer than the
+  // 800 m grid. Neither may stop the iteration.
+  for (double length : {120.0, 2000.0}) {
+    Definitions d;
+    ObjectTypeDefinition reef;
+    reef.name = "reef";
+    reef.skeleton = SkeletonKind::Curve;
+    reef.fitness = "1";
+    reef.fitting = "depth";
+    reef.targetSize = length;
+    d.types.push_back(reef);
+    EcosystemSettings s;
+    s.simulateCurrents = false;
+    Ecosystem eco(compileDefinitions(d), cone(), 20.0, s);
+    EXPECT_NO_THROW(eco.iterate()) << length;
+    EXPECT_NO_THROW(eco.iterate()) << length;
+    ASSERT_FALSE(eco.objects().empty()) << length;
+    for (const EnvironmentalObject& o : eco.objects()) EXPECT_TRUE(isWellFormed(o.skeleton));
+  }
+}
+
+TEST(EcosystemLoop, ObjectsRefittedSideBySideDoNotStackOnOneMaximum) {
+  // One maximum of Γ at the centre; two rocks placed on either side both climb towards it: the
+  // second to arrive goes back to where it was instead of landing on the first.
+  Definitions d;
+  ObjectTypeDefinition rock;
+  rock.name = "rock";
+  rock.fitness = "1";
+  rock.fitting = "-length(p - vec(400, 400, p.z))";
+  rock.targetSize = 10.0;
+  d.types.push_back(rock);
+  EcosystemSettings s;
+  s.simulateCurrents = false;
+  s.spawnsPerType = 0;
+  Ecosystem eco(compileDefinitions(d), cone(), 20.0, s);
+  eco.addObject(0, Skeleton{SkeletonKind::Point, {{370.0, 400.0}}}, false);
+  eco.addObject(0, Skeleton{SkeletonKind::Point, {{430.0, 400.0}}}, false);
+  eco.iterate();
+  ASSERT_EQ(eco.objects().size(), 2u);
+  const double gap = Atoll::length(eco.objects()[0].skeleton.points[0] - eco.objects()[1].skeleton.points[0]);
+  EXPECT_GE(gap, 2 * 10.0);
+  EXPECT_LT(Atoll::length(eco.objects()[0].skeleton.points[0] - kCentre), 1.0);  // the first reached the top
+}
+
+}  // namespace

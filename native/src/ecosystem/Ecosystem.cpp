@@ -126,8 +126,19 @@ Skeleton fitNew(const ObjectTypeDefinition& t, Vec2 seed, const FieldSampler& ga
     return {SkeletonKind::Point, {p}};
   }
   if (t.skeleton == SkeletonKind::Curve) {
-    Skeleton c = initialCurve(seed, contourDirection(gamma, seed), t.targetSize, std::max(2, fit.samples));
-    for (Vec2& p : c.points) p = gamma.clamp(p);
+    // The first shape must lie inside the grid without points piled on its border: a segment
+    // longer than the grid starts shorter (the length term then pulls it to its target), and
+    // one that sticks out is slid back in along itself.
+    const Vec2 lo = gamma.lower(), hi = gamma.upper();
+    const double room = 0.9 * std::min(hi.x - lo.x, hi.y - lo.y);
+    Skeleton c = initialCurve(seed, contourDirection(gamma, seed), std::min(t.targetSize, room), std::max(2, fit.samples));
+    Vec2 shift{};
+    for (const Vec2& p : c.points) {
+      const Vec2 q = gamma.clamp(p);
+      if (std::abs(q.x - p.x) > std::abs(shift.x)) shift.x = q.x - p.x;
+      if (std::abs(q.y - p.y) > std::abs(shift.y)) shift.y = q.y - p.y;
+    }
+    for (Vec2& p : c.points) p = gamma.clamp(p + shift);
     fitCurve(c, gamma, t.targetSize, fit);
     return c;
   }
@@ -136,6 +147,15 @@ Skeleton fitNew(const ObjectTypeDefinition& t, Vec2 seed, const FieldSampler& ga
   if (!isWellFormed(r) || selfIntersects(r)) r = initialRegion(seed, t.targetSize, std::max(3, fit.samples));
   fitRegion(r, gamma, t.targetSize, fit);
   return r;
+}
+
+// The smallest distance between two skeletons' points and outlines [m] (0 when one lies inside
+// the other's region).
+double separation(const Skeleton& a, const Skeleton& b) {
+  double d = std::numeric_limits<double>::infinity();
+  for (const Vec2& p : a.points) d = std::min(d, contains(b, p) ? 0.0 : closestPoint(b, p).distance);
+  for (const Vec2& p : b.points) d = std::min(d, contains(a, p) ? 0.0 : closestPoint(a, p).distance);
+  return d;
 }
 
 // Refits an existing object's skeleton on Γ with `steps` fitting steps.
@@ -320,9 +340,26 @@ IterationReport Ecosystem::iterateOn(JobControl* job) {
       if (obj.forced) continue;
       const std::size_t t = static_cast<std::size_t>(obj.type);
       const int steps = std::max(settings_.stableFittingSteps, settings_.fitting.iterations / (1 + obj.iterations));
-      refit(types[t], obj.skeleton, *gamma[t], settings_.fitting, steps);
+      try {
+        refit(types[t], obj.skeleton, *gamma[t], settings_.fitting, steps);
+      } catch (const InputError&) {
+        obj.skeleton.points = before[o];  // a shape the fitting cannot work on keeps its place
+      }
     }
   });
+  // Refits run side by side: one that climbed onto an object of its type refitted before it (in
+  // order) goes back to where it was.
+  for (std::size_t o = 0; o < objects.size(); ++o) {
+    EnvironmentalObject& obj = objects[o];
+    if (obj.forced || obj.skeleton.points == before[o]) continue;
+    const double apart = spacing(types[static_cast<std::size_t>(obj.type)], cell);
+    for (std::size_t e = 0; e < o; ++e) {
+      if (objects[e].type == obj.type && separation(objects[e].skeleton, obj.skeleton) < apart) {
+        obj.skeleton.points = before[o];
+        break;
+      }
+    }
+  }
   for (std::size_t o = 0; o < objects.size(); ++o) {
     if (objects[o].skeleton.points != before[o]) changed[static_cast<std::size_t>(objects[o].type)] = 1;
   }
@@ -380,7 +417,13 @@ IterationReport Ecosystem::iterateOn(JobControl* job) {
         }
         setAside[best] = 1;
       };
-      Skeleton skeleton = fitNew(type, seed, gammaOf(t), settings_.fitting);
+      Skeleton skeleton;
+      try {
+        skeleton = fitNew(type, seed, gammaOf(t), settings_.fitting);
+      } catch (const InputError&) {  // a seed the fitting cannot start from: the next one
+        putAside();
+        continue;
+      }
       if (!isWellFormed(skeleton) || (skeleton.kind == SkeletonKind::Region && selfIntersects(skeleton))) {
         putAside();
         continue;
