@@ -17,13 +17,17 @@ from dataclasses import dataclass
 import bpy
 from bpy.props import StringProperty
 
-from .. import engine, erosion_build, scene_build, sketch
+from .. import ecosystem_build, engine, erosion_build, scene_build, sketch
 from .layout import draw_erosion_parameters, draw_parameters
+from .panel import draw_ecosystem_parameters
 from .pref import export_directory, use_worker_process
 from .props import (
+    ECOSYSTEM_PARAMETER_NAMES,
     EROSION_PARAMETER_NAMES,
     PARAMETER_NAMES,
     PRESET_PARAMETER_NAMES,
+    ecosystem_parameters,
+    ecosystem_values,
     erosion_parameters,
     erosion_preset_values,
     erosion_values,
@@ -481,10 +485,173 @@ class ATOLL_OT_add_currents_layer(bpy.types.Operator):
         return {"FINISHED"}
 
 
+# --------------------------------------------------------------------------------------
+# Ecosystem
+# --------------------------------------------------------------------------------------
+
+ECOSYSTEM_STATUS_FORMAT = "Atoll: growing the ecosystem… {percent} % (Esc to cancel)"
+
+_ECOSYSTEM_JOB = []  # the job class, made once the engine is loaded (atoll.jobs is the engine's)
+
+
+def ecosystem_job(plan):
+    """An atoll.jobs job running ``atoll.run_ecosystem`` on *plan* in a thread of this process
+    (the worker process does not run ecosystems yet); its outcome's result is the
+    EcosystemResult."""
+    if not _ECOSYSTEM_JOB:
+        atoll = engine.load()
+
+        class EcosystemJob(atoll.jobs.EngineJob):
+            kind = "ecosystem"
+
+            @staticmethod
+            def compute(spec, token):
+                return atoll.run_ecosystem(spec.scene, spec.height, spec.origin, spec.cell_size, job=token), {}
+
+        _ECOSYSTEM_JOB.append(EcosystemJob)
+    return _ECOSYSTEM_JOB[0](plan)
+
+
+class ATOLL_OT_grow_ecosystem(bpy.types.Operator):
+    """Grow environmental objects (corals, reefs, sand, trees ...) on the active mesh (an Atoll island \
+or any terrain mesh) where they fit best (thesis ch. 3). Runs in the background; Esc cancels"""
+
+    bl_idname = "atoll.grow_ecosystem"
+    bl_label = "Grow Ecosystem"
+    bl_options = {"REGISTER", "UNDO"}
+
+    __annotations__ = ecosystem_parameters(for_operator=True)
+
+    @classmethod
+    def poll(cls, context):
+        if not _engine_poll(cls):
+            return False
+        if context.mode != "OBJECT":
+            cls.poll_message_set("Switch to Object Mode to grow an ecosystem")
+            return False
+        obj = context.active_object
+        if obj is None or obj.type != "MESH":
+            cls.poll_message_set("Select a terrain mesh: an Atoll island or any mesh")
+            return False
+        if engine.running_jobs():
+            cls.poll_message_set("A job is already running (Esc cancels it)")
+            return False
+        return True
+
+    def _sync_from_scene(self, context):
+        """Take the sidebar values (``scene.atoll_ecosystem``) for every parameter not set on this call."""
+        settings = getattr(context.scene, "atoll_ecosystem", None)
+        if settings is None:
+            return
+        for name in ECOSYSTEM_PARAMETER_NAMES:
+            if not self.properties.is_property_set(name):
+                setattr(self, name, getattr(settings, name))
+
+    def _plan_or_report(self, context):
+        try:
+            return ecosystem_build.plan_ecosystem(context, context.active_object, ecosystem_values(self))
+        except ValueError as err:  # EcosystemInputError, the terrain readers' refusals
+            self.report({"ERROR"}, str(err))
+        except MemoryError:
+            self.report({"ERROR"}, "Not enough memory to sample this mesh; lower the resolution")
+        except Exception as err:
+            traceback.print_exc()
+            self.report({"ERROR"}, f"Atoll failed before changing the scene: {type(err).__name__}: {err}")
+        return None
+
+    def invoke(self, context, event):
+        self._sync_from_scene(context)
+        if not has_event_loop(context):  # no events would ever reach modal(): run it here
+            return self.execute(context)
+        plan = self._plan_or_report(context)
+        if plan is None:
+            return {"CANCELLED"}
+        try:
+            self._job = ecosystem_job(plan).start()
+        except Exception as err:
+            self.report({"ERROR"}, f"Ecosystem failed: {err}")
+            return {"CANCELLED"}
+        self._ecosystem_plan = plan
+        wm = context.window_manager
+        self._timer = wm.event_timer_add(0.1, window=context.window)
+        wm.modal_handler_add(self)
+        _set_status(context, ECOSYSTEM_STATUS_FORMAT.format(percent=0))
+        return {"RUNNING_MODAL"}
+
+    _end_modal = ATOLL_OT_erode._end_modal
+    cancel = ATOLL_OT_erode.cancel
+
+    def modal(self, context, event):
+        if event.type == "ESC" and event.value == "PRESS":
+            self._job.cancel()  # returns at once; the run stops between two iterations and is dropped
+            self._end_modal(context)
+            self.report({"INFO"}, "Ecosystem cancelled")
+            return {"CANCELLED"}
+        if event.type != "TIMER":
+            return {"PASS_THROUGH"}
+        done, progress = self._job.poll()
+        if not done:
+            _set_status(context, ECOSYSTEM_STATUS_FORMAT.format(percent=int(100.0 * progress)))
+            return {"RUNNING_MODAL"}
+        self._end_modal(context)
+        return self.finish(context, self._ecosystem_plan, self._job)
+
+    def execute(self, context):
+        self._sync_from_scene(context)
+        plan = self._plan_or_report(context)
+        if plan is None:
+            return {"CANCELLED"}
+        job = ecosystem_job(plan)
+        try:
+            job.run()
+        except Exception as err:  # kept by the job, which finish() reports; or it could not start
+            if not job.done:
+                self.report({"ERROR"}, f"Ecosystem failed: {err}")
+                return {"CANCELLED"}
+        return self.finish(context, plan, job)
+
+    def finish(self, context, plan, job):
+        """Report a job that has ended and, if it succeeded, write its result into the file."""
+        atoll = engine.get()
+        try:
+            outcome = job.result()
+        except Exception as err:
+            if isinstance(err, atoll.Cancelled):
+                self.report({"INFO"}, "Ecosystem cancelled")
+            elif isinstance(err, ValueError):  # atoll.SceneError: names the section's field
+                self.report({"ERROR"}, f"Ecosystem ({plan.definitions_note}): {err}")
+            elif isinstance(err, MemoryError):
+                self.report({"ERROR"}, "Ecosystem: not enough memory; lower the resolution")
+            else:
+                self.report({"ERROR"}, f"Ecosystem failed: {type(err).__name__}: {err}")
+            return {"CANCELLED"}
+        try:
+            source = bpy.data.objects.get(plan.source_name)
+            terrain = source if source is not None and source.type == "MESH" else None  # gone: objects only
+            prepared = ecosystem_build.prepare_result(plan, outcome.result, terrain)
+            ecosystem_build.apply_ecosystem(context, plan, prepared)
+        except Exception as err:
+            traceback.print_exc()
+            self.report({"ERROR"}, f"Atoll could not write the ecosystem: {type(err).__name__}: {err}")
+            return {"CANCELLED"}
+        settings = getattr(context.scene, "atoll_ecosystem", None)
+        if settings is not None:
+            settings.last_summary = prepared.summary
+        self.report({"INFO"}, f"Ecosystem: {prepared.summary} ({outcome.seconds:.1f} s)")
+        return {"FINISHED"}
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        draw_ecosystem_parameters(layout, self)
+
+
 CLASSES = [
     ATOLL_OT_new_island_sketch,
     ATOLL_OT_island_from_sketch,
     ATOLL_OT_export_island,
     ATOLL_OT_erode,
     ATOLL_OT_add_currents_layer,
+    ATOLL_OT_grow_ecosystem,
 ]

@@ -119,15 +119,69 @@ class ATOLL_PT_erosion(bpy.types.Panel):
         if obj is None or obj.type != "MESH":
             layout.label(text="Select a mesh to erode", icon="INFO")
         layout.operator("atoll.erode", icon="MOD_OCEAN")
-        if engine.running_jobs():
+        if _running("erosion"):
             layout.label(text="Eroding… (Esc cancels)", icon="TIME")
         if settings.last_balance:
             for index, line in enumerate(_wrap(settings.last_balance, 40)):
                 layout.label(text=line, icon="INFO" if index == 0 else "BLANK1")
 
 
+def draw_ecosystem_parameters(layout, owner):
+    """Lay out the ecosystem parameters of *owner* (scene settings or the Grow Ecosystem operator)."""
+    column = layout.column(align=True)
+    column.prop(owner, "definitions_source")
+    if owner.definitions_source == "FILE":
+        column.prop(owner, "definitions_path")
+    column = layout.column(align=True)
+    for name in ("iterations", "spawns_per_type", "iteration_time", "seed"):
+        column.prop(owner, name)
+    column = layout.column(align=True)
+    column.prop(owner, "use_island_water_level")
+    row = column.row()
+    row.active = not owner.use_island_water_level
+    row.prop(owner, "water_level")
+    layout.column().prop(owner, "resolution")
+
+
+class ATOLL_PT_ecosystem(bpy.types.Panel):
+    """Grow environmental objects on the active mesh: definitions, the loop, the last run."""
+
+    bl_label = "Ecosystem"
+    bl_idname = "ATOLL_PT_ecosystem"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "Atoll"
+    bl_parent_id = "ATOLL_PT_island"
+
+    @classmethod
+    def poll(cls, context):
+        return getattr(context.scene, "atoll_ecosystem", None) is not None
+
+    def draw(self, context):
+        layout = self.layout
+        settings = context.scene.atoll_ecosystem
+        column = layout.column()
+        column.use_property_split = True
+        column.use_property_decorate = False
+        draw_ecosystem_parameters(column, settings)
+        obj = context.active_object
+        if obj is None or obj.type != "MESH":
+            layout.label(text="Select a terrain mesh", icon="INFO")
+        layout.operator("atoll.grow_ecosystem", icon="OUTLINER_OB_POINTCLOUD")
+        if _running("ecosystem"):
+            layout.label(text="Growing… (Esc cancels)", icon="TIME")
+        if settings.last_summary:
+            for index, line in enumerate(_wrap(settings.last_summary, 40)):
+                layout.label(text=line, icon="INFO" if index == 0 else "BLANK1")
+
+
+def _running(kind):
+    """Whether a job of *kind* ('erosion', 'ecosystem') is running."""
+    return any(getattr(job, "kind", kind) == kind for job in engine.running_jobs())
+
+
 def _wrap(text, width):
     return textwrap.wrap(text, width, break_long_words=False, break_on_hyphens=False)
 
 
-CLASSES = [ATOLL_PT_island, ATOLL_PT_coral, ATOLL_PT_wind, ATOLL_PT_resistance, ATOLL_PT_erosion]
+CLASSES = [ATOLL_PT_island, ATOLL_PT_coral, ATOLL_PT_wind, ATOLL_PT_resistance, ATOLL_PT_erosion, ATOLL_PT_ecosystem]

@@ -556,15 +556,124 @@ class AtollErosionSettings(bpy.types.PropertyGroup):
     }
 
 
-CLASSES = [AtollSettings, AtollErosionSettings]
+# --------------------------------------------------------------------------------------
+# Ecosystem parameters (scene.atoll_ecosystem and the Grow Ecosystem operator)
+# --------------------------------------------------------------------------------------
+
+# The defaults of the scene's ecosystem section (docs/scene-file.md), but for one run in the
+# sidebar: a few iterations with a few spawns each.
+ECOSYSTEM_DEFAULTS = {"iterations": 10, "spawns_per_type": 1, "iteration_time": 1.0}
+
+DEFINITIONS_SOURCES = (
+    ("BUILTIN", "Built-in", "The materials and object types of the thesis' reef island, canyon and coral scenes"),
+    ("FILE", "File", "A definitions JSON file (docs/ecosystem-definitions.md)"),
+)
+
+
+def ecosystem_parameters(for_operator=False):
+    """Fresh ``{name: bpy.props definition}`` for every ecosystem parameter (the ecosystem
+    section's knobs); *for_operator* adds SKIP_SAVE as for the other operators."""
+    d = ECOSYSTEM_DEFAULTS
+    options = {"SKIP_SAVE"} if for_operator else {"ANIMATABLE"}
+    return {
+        "definitions_source": EnumProperty(
+            name="Definitions",
+            description="Which materials and object types grow",
+            items=DEFINITIONS_SOURCES,
+            default="BUILTIN",
+            options=options,
+        ),
+        "definitions_path": StringProperty(
+            name="Definitions File",
+            description="Definitions JSON file: materials and object types with their fitness expressions",
+            default="",
+            subtype="FILE_PATH",
+            options=options,
+        ),
+        "iterations": IntProperty(
+            name="Iterations",
+            description="Iterations of the loop: objects spawn, fit, change the environment and die in each",
+            default=d["iterations"],
+            min=0,
+            max=10000,
+            soft_max=200,
+            options=options,
+        ),
+        "spawns_per_type": IntProperty(
+            name="Spawns per Type",
+            description="Most new objects of each type per iteration",
+            default=d["spawns_per_type"],
+            min=0,
+            max=1000,
+            soft_max=50,
+            options=options,
+        ),
+        "iteration_time": FloatProperty(
+            name="Iteration Time",
+            description="Simulated time of one iteration (s): ages, growth and events advance by it",
+            default=d["iteration_time"],
+            min=1e-6,
+            soft_max=1000.0,
+            options=options,
+        ),
+        "use_island_water_level": BoolProperty(
+            name="Island Water Level",
+            description="Use the water level of the Atoll island (0 for other meshes) instead of the value below",
+            default=True,
+            options=options,
+        ),
+        "water_level": FloatProperty(
+            name="Water Level",
+            description="Height of the water surface (m): depth is measured from it",
+            default=0.0,
+            subtype="DISTANCE",
+            options=options,
+        ),
+        "resolution": IntProperty(
+            name="Resolution",
+            description="Samples along the longer side when a mesh is sampled from above; 0: an Atoll island's "
+            "own grid (or any regular grid mesh's), 256 for other meshes",
+            default=0,
+            min=0,
+            max=4096,
+            soft_max=1024,
+            options=options,
+        ),
+        "seed": IntProperty(
+            name="Seed", description="Seed of the expressions' noise and random", default=0, min=0, options=options
+        ),
+    }
+
+
+ECOSYSTEM_PARAMETER_NAMES = tuple(ecosystem_parameters())
+
+
+def ecosystem_values(owner):
+    """``{name: value}`` of every ecosystem parameter on *owner* (settings or operator)."""
+    return {name: _tidy(getattr(owner, name)) for name in ECOSYSTEM_PARAMETER_NAMES}
+
+
+class AtollEcosystemSettings(bpy.types.PropertyGroup):
+    """Sidebar ecosystem parameters (``scene.atoll_ecosystem``); Grow Ecosystem starts from them."""
+
+    __annotations__ = {
+        **ecosystem_parameters(),
+        "last_summary": StringProperty(name="Last Ecosystem", description="What the last run grew", default=""),
+    }
+
+
+CLASSES = [AtollSettings, AtollErosionSettings, AtollEcosystemSettings]
 
 
 def register_scene_properties():
     bpy.types.Scene.atoll = PointerProperty(type=AtollSettings)
     bpy.types.Scene.atoll_erosion = PointerProperty(type=AtollErosionSettings)
+    bpy.types.Scene.atoll_ecosystem = PointerProperty(type=AtollEcosystemSettings)
 
 
 def unregister_scene_properties():
+    if hasattr(bpy.types.Scene, "atoll_ecosystem"):
+        del bpy.types.Scene.atoll_ecosystem
     if hasattr(bpy.types.Scene, "atoll_erosion"):
         del bpy.types.Scene.atoll_erosion
     if hasattr(bpy.types.Scene, "atoll"):
