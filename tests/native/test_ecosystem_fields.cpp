@@ -395,8 +395,9 @@ TEST(HeightModifiers, Equation39OnHandBuiltCases) {
         if (k == HeightCategory::Surface) {
           expected = h0 + 6.0 * f1 - 3.0 * f2;
         } else {
+          const HeightCategory category = k;  // a structured binding cannot be captured before C++20 in clang 14
           auto top = [&](double a, double f) {
-            return k == HeightCategory::Ground ? groundTop(a, f, h0) : altitudeTop(a, f, h0);
+            return category == HeightCategory::Ground ? groundTop(a, f, h0) : altitudeTop(a, f, h0);
           };
           const bool in1 = f1 > 0, in2 = f2 > 0;
           if (in1 && in2) {

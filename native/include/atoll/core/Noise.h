@@ -4,6 +4,7 @@
 /// terrains. A pure function of (seed, position): the same everywhere, whatever the threads.
 #include <cmath>
 #include <cstdint>
+#include <limits>
 
 #include "atoll/core/Random.h"
 
@@ -11,6 +12,8 @@ namespace Atoll {
 
 /// @brief Value noise in [-1, 1] on an integer lattice, smoothly (quintic) interpolated.
 inline double valueNoise(double x, double y, std::uint64_t seed) {
+  // NaN, infinite or beyond any lattice index (2^62): no noise there, NaN as IEEE would say.
+  if (!(std::abs(x) < 0x1.0p62 && std::abs(y) < 0x1.0p62)) return std::numeric_limits<double>::quiet_NaN();
   const double fx = std::floor(x), fy = std::floor(y);
   const auto ix = static_cast<std::int64_t>(fx), iy = static_cast<std::int64_t>(fy);
   auto lattice = [&](std::int64_t i, std::int64_t j) {
