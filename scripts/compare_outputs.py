@@ -5,8 +5,9 @@ through a restructuring.
     python3 scripts/compare_outputs.py --record tests/golden/outputs.json   # after a change that may alter outputs on purpose
     python3 scripts/compare_outputs.py --check  tests/golden/outputs.json   # every file must match
 
-It runs the CLI (``build/bin/atoll`` or ``$ATOLL_CLI``) on the default island and on every
-erosion preset, and hashes each file it writes (SHA-256). ``--mask-vdb-uuid`` zeroes the
+It runs the CLI (``build/bin/atoll`` or ``$ATOLL_CLI``) on the default island, on every
+erosion preset, on the default ecosystem scene and on every shipped ecosystem scene
+(presets/ecosystem/scenes), and hashes each file it writes (SHA-256). ``--mask-vdb-uuid`` zeroes the
 36-byte UUID in VDB headers first, for comparing against a build older than the content-derived
 UUIDs. A difference names the run and the file; the exit status is 1.
 """
@@ -39,6 +40,9 @@ def runs() -> dict[str, list[str]]:
     r = {"island/default": ["island", "--stem", "island"]}
     for name in presets():
         r[f"erode/{name}"] = ["erode", "-p", name]
+    r["ecosystem/default"] = ["ecosystem", "--stem", "ecosystem"]
+    for scene in sorted((ROOT / "presets" / "ecosystem" / "scenes").glob("*.json")):
+        r[f"ecosystem/{scene.stem}"] = ["ecosystem", str(scene), "--stem", scene.stem]
     return r
 
 
