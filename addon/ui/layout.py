@@ -42,11 +42,7 @@ def draw_erosion_parameters(layout, owner, sections=("main", "particle", "water"
         ):
             column.prop(owner, name, text=text)
     if "water" in sections:
-        column = layout.column(align=True)
-        column.prop(owner, "use_island_water_level")
-        row = column.row()
-        row.active = not owner.use_island_water_level
-        row.prop(owner, "water_level")
+        draw_water_level(layout, owner)
     if "flow" in sections:
         column = layout.column(align=True)
         column.prop(owner, "flow_source")
@@ -69,3 +65,25 @@ def draw_erosion_parameters(layout, owner, sections=("main", "particle", "water"
         row.prop(owner, "trajectory_count")
     if "advanced" in sections:
         layout.column().prop(owner, "overrides")
+
+
+def draw_water_level(layout, owner):
+    """The island's water level, or the value of *owner* when that is off (erosion, ecosystem)."""
+    column = layout.column(align=True)
+    column.prop(owner, "use_island_water_level")
+    row = column.row()
+    row.active = not owner.use_island_water_level
+    row.prop(owner, "water_level")
+
+
+def draw_ecosystem_parameters(layout, owner):
+    """Lay out the ecosystem parameters of *owner* (scene settings or the Grow Ecosystem operator)."""
+    column = layout.column(align=True)
+    column.prop(owner, "definitions_source")
+    if owner.definitions_source == "FILE":
+        column.prop(owner, "definitions_path")
+    column = layout.column(align=True)
+    for name in ("iterations", "spawns_per_type", "iteration_time", "seed"):
+        column.prop(owner, name)
+    draw_water_level(layout, owner)
+    layout.column().prop(owner, "resolution")

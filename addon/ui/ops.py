@@ -18,8 +18,7 @@ import bpy
 from bpy.props import StringProperty
 
 from .. import ecosystem_build, engine, erosion_build, scene_build, sketch
-from .layout import draw_erosion_parameters, draw_parameters
-from .panel import draw_ecosystem_parameters
+from .layout import draw_ecosystem_parameters, draw_erosion_parameters, draw_parameters
 from .pref import export_directory, use_worker_process
 from .props import (
     ECOSYSTEM_PARAMETER_NAMES,
@@ -274,6 +273,24 @@ def _set_status(context, text):
             workspace.status_text_set(text)
 
 
+def _terrain_job_poll(cls, context, object_mode, select_mesh, busy):
+    """Whether a job on the active terrain mesh can start, saying why not: the engine is there, in
+    Object Mode, a mesh is active, no other job runs."""
+    if not _engine_poll(cls):
+        return False
+    if context.mode != "OBJECT":
+        cls.poll_message_set(object_mode)
+        return False
+    obj = context.active_object
+    if obj is None or obj.type != "MESH":
+        cls.poll_message_set(select_mesh)
+        return False
+    if engine.running_jobs():
+        cls.poll_message_set(busy)
+        return False
+    return True
+
+
 class ATOLL_OT_erode(bpy.types.Operator):
     """Erode the active mesh (an Atoll island or any terrain mesh) with particles in air and water \
 (thesis ch. 5). Runs in the background with a progress in the status bar; Esc cancels"""
@@ -290,19 +307,13 @@ class ATOLL_OT_erode(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        if not _engine_poll(cls):
-            return False
-        if context.mode != "OBJECT":
-            cls.poll_message_set("Switch to Object Mode to erode")
-            return False
-        obj = context.active_object
-        if obj is None or obj.type != "MESH":
-            cls.poll_message_set("Select a mesh to erode: an Atoll island or any terrain mesh")
-            return False
-        if engine.running_jobs():
-            cls.poll_message_set("An erosion is already running (Esc cancels it)")
-            return False
-        return True
+        return _terrain_job_poll(
+            cls,
+            context,
+            "Switch to Object Mode to erode",
+            "Select a mesh to erode: an Atoll island or any terrain mesh",
+            "An erosion is already running (Esc cancels it)",
+        )
 
     def _sync_from_scene(self, context):
         """Parameters not set on this call come from the sidebar (``scene.atoll_erosion``), or from
@@ -524,19 +535,13 @@ or any terrain mesh) where they fit best (thesis ch. 3). Runs in the background;
 
     @classmethod
     def poll(cls, context):
-        if not _engine_poll(cls):
-            return False
-        if context.mode != "OBJECT":
-            cls.poll_message_set("Switch to Object Mode to grow an ecosystem")
-            return False
-        obj = context.active_object
-        if obj is None or obj.type != "MESH":
-            cls.poll_message_set("Select a terrain mesh: an Atoll island or any mesh")
-            return False
-        if engine.running_jobs():
-            cls.poll_message_set("A job is already running (Esc cancels it)")
-            return False
-        return True
+        return _terrain_job_poll(
+            cls,
+            context,
+            "Switch to Object Mode to grow an ecosystem",
+            "Select a terrain mesh: an Atoll island or any mesh",
+            "A job is already running (Esc cancels it)",
+        )
 
     def _sync_from_scene(self, context):
         """Take the sidebar values (``scene.atoll_ecosystem``) for every parameter not set on this call."""

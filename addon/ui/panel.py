@@ -5,7 +5,7 @@ import textwrap
 import bpy
 
 from .. import engine, sketch
-from .layout import draw_erosion_parameters, draw_parameters
+from .layout import draw_ecosystem_parameters, draw_erosion_parameters, draw_parameters
 
 
 class ATOLL_PT_island(bpy.types.Panel):
@@ -124,23 +124,6 @@ class ATOLL_PT_erosion(bpy.types.Panel):
         if settings.last_balance:
             for index, line in enumerate(_wrap(settings.last_balance, 40)):
                 layout.label(text=line, icon="INFO" if index == 0 else "BLANK1")
-
-
-def draw_ecosystem_parameters(layout, owner):
-    """Lay out the ecosystem parameters of *owner* (scene settings or the Grow Ecosystem operator)."""
-    column = layout.column(align=True)
-    column.prop(owner, "definitions_source")
-    if owner.definitions_source == "FILE":
-        column.prop(owner, "definitions_path")
-    column = layout.column(align=True)
-    for name in ("iterations", "spawns_per_type", "iteration_time", "seed"):
-        column.prop(owner, name)
-    column = layout.column(align=True)
-    column.prop(owner, "use_island_water_level")
-    row = column.row()
-    row.active = not owner.use_island_water_level
-    row.prop(owner, "water_level")
-    layout.column().prop(owner, "resolution")
 
 
 class ATOLL_PT_ecosystem(bpy.types.Panel):

@@ -320,6 +320,20 @@ def _preset_changed(self, context):
     load_erosion_preset(self)
 
 
+def water_level_properties(options, meaning):
+    """The island's water level or a value of one's own (erosion, ecosystem); *meaning* describes
+    the value."""
+    return {
+        "use_island_water_level": BoolProperty(
+            name="Island Water Level",
+            description="Use the water level of the Atoll island (0 for other meshes) instead of the value below",
+            default=True,
+            options=options,
+        ),
+        "water_level": FloatProperty(name="Water Level", description=meaning, default=0.0, subtype="DISTANCE", options=options),
+    }
+
+
 def erosion_parameters(for_operator=False):
     """Fresh ``{name: bpy.props definition}`` for every erosion parameter.
 
@@ -418,19 +432,7 @@ def erosion_parameters(for_operator=False):
             default=True,
             options=options,
         ),
-        "use_island_water_level": BoolProperty(
-            name="Island Water Level",
-            description="Use the water level of the Atoll island (0 for other meshes) instead of the value below",
-            default=True,
-            options=options,
-        ),
-        "water_level": FloatProperty(
-            name="Water Level",
-            description="Height of the water surface (m): water below, air above",
-            default=0.0,
-            subtype="DISTANCE",
-            options=options,
-        ),
+        **water_level_properties(options, "Height of the water surface (m): water below, air above"),
         "flow_source": EnumProperty(
             name="Flow",
             description="Where the air and water velocities come from",
@@ -616,19 +618,7 @@ def ecosystem_parameters(for_operator=False):
             soft_max=1000.0,
             options=options,
         ),
-        "use_island_water_level": BoolProperty(
-            name="Island Water Level",
-            description="Use the water level of the Atoll island (0 for other meshes) instead of the value below",
-            default=True,
-            options=options,
-        ),
-        "water_level": FloatProperty(
-            name="Water Level",
-            description="Height of the water surface (m): depth is measured from it",
-            default=0.0,
-            subtype="DISTANCE",
-            options=options,
-        ),
+        **water_level_properties(options, "Height of the water surface (m): depth is measured from it"),
         "resolution": IntProperty(
             name="Resolution",
             description="Samples along the longer side when a mesh is sampled from above; 0: an Atoll island's "
