@@ -166,10 +166,10 @@ void runInstruction(const Instruction& ins, const double* const* in, double* con
       binary(d, a, b, n, [](double x, double y) { return x != y ? 1.0 : 0.0; });
       break;
     case Op::And:
-      binary(d, a, b, n, [](double x, double y) { return (x != 0.0) & (y != 0.0) ? 1.0 : 0.0; });
+      binary(d, a, b, n, [](double x, double y) { return ((x != 0.0) & (y != 0.0)) ? 1.0 : 0.0; });
       break;
     case Op::Or:
-      binary(d, a, b, n, [](double x, double y) { return (x != 0.0) | (y != 0.0) ? 1.0 : 0.0; });
+      binary(d, a, b, n, [](double x, double y) { return ((x != 0.0) | (y != 0.0)) ? 1.0 : 0.0; });
       break;
     case Op::Step:
       binary(d, a, b, n, [](double edge, double x) { return x >= edge ? 1.0 : 0.0; });
