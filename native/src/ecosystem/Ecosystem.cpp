@@ -52,6 +52,8 @@ void checkSettings(const EcosystemSettings& s, const GridGeometry& g) {
     throw InputError("surface_temperature", "must be finite [°C], got " + valueText(s.surfaceTemperature));
   if (!(std::isfinite(s.temperatureLapse) && s.temperatureLapse >= 0.0))
     throw InputError("temperature_lapse", "must be a finite number >= 0 [°C/m], got " + valueText(s.temperatureLapse));
+  if (!(std::isfinite(s.startTime) && s.startTime >= 0.0))
+    throw InputError("start_time", "must be a finite number of seconds >= 0, got " + valueText(s.startTime));
   for (std::size_t k = 0; k < s.events.size(); ++k)
     within("events[" + std::to_string(k) + "]", [&] { validateEvent(s.events[k]); });
 }
@@ -188,9 +190,11 @@ Ecosystem::Ecosystem(CompiledDefinitions definitions, Grid<float> heights, doubl
   checkSettings(settings_, heights.geometry());
   initialWaterLevel_ = waterLevel;
   initialHeights_ = std::move(heights);
+  env_.time = settings_.startTime;
   applyEventsNow();
   for (std::size_t m = 0; m < defs_.definitions.materials.size(); ++m)
     env_.materials.emplace_back(initialHeights_.geometry(), 0.0);
+  groundSources_.resize(defs_.definitions.materials.size());
   IterationReport unused;
   updateEnvironment(unused);
 }
@@ -231,9 +235,36 @@ void Ecosystem::setUserCurrents(Grid<Vec2> currents) {
   initialUserCurrents_ = std::move(currents);
 }
 
-std::uint64_t Ecosystem::addObject(int type, Skeleton skeleton, bool forced) {
+void Ecosystem::setTerrain(Grid<float> heights) {
+  checkHeights(heights);
+  const GridGeometry &g = heights.geometry(), &e = initialHeights_.geometry();
+  if (g.nx != e.nx || g.ny != e.ny || g.cellSize.x != e.cellSize.x || g.cellSize.y != e.cellSize.y || g.origin.x != e.origin.x ||
+      g.origin.y != e.origin.y)
+    throw InputError("heights", "must lie on the environment's grid (" + std::to_string(e.nx) + " x " + std::to_string(e.ny) +
+                                    " samples, same origin and spacing)");
+  initialHeights_ = std::move(heights);
+}
+
+void Ecosystem::setGroundSource(int material, Grid<double> rate) {
+  if (material < 0 || material >= static_cast<int>(groundSources_.size()))
+    throw InputError("ground_sources", "no material " + std::to_string(material));
+  const GridGeometry& e = initialHeights_.geometry();
+  if (rate.size() != 0 && (rate.nx() != e.nx || rate.ny() != e.ny))
+    throw InputError("ground_sources", "must have the environment's " + std::to_string(e.nx) + " x " + std::to_string(e.ny) +
+                                           " samples, got " + std::to_string(rate.nx()) + " x " + std::to_string(rate.ny()));
+  for (double v : rate.values()) {
+    if (!(std::isfinite(v) && v >= 0.0))
+      throw InputError("ground_sources", "rates must be finite and >= 0 [amount/(m^2 s)], got " + valueText(v));
+  }
+  groundSources_[static_cast<std::size_t>(material)] = std::move(rate);
+}
+
+std::uint64_t Ecosystem::addObject(int type, Skeleton skeleton, bool forced, double age) {
   checkSkeleton(defs_, type, skeleton);
+  if (!(std::isfinite(age) && age >= 0.0))
+    throw InputError("age", "must be a finite number of seconds >= 0, got " + valueText(age));
   EnvironmentalObject o;
+  o.age = age;
   o.id = nextId_++;
   o.type = type;
   o.skeleton = std::move(skeleton);
@@ -560,6 +591,8 @@ void Ecosystem::updateMaterials(IterationReport& report) {
   for (std::size_t m = 0; m < defs_.definitions.materials.size(); ++m) {
     const MaterialDefinition& material = defs_.definitions.materials[m];
     Grid<double> source(g, 0.0);
+    if (groundSources_[m].size() == source.size())
+      std::copy(groundSources_[m].values().begin(), groundSources_[m].values().end(), source.values().begin());
     for (const EnvironmentalObject& o : objects_) {
       const ObjectTypeDefinition& t = types[static_cast<std::size_t>(o.type)];
       const double gamma = growth(t, o.age);

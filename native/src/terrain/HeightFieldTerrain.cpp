@@ -3,6 +3,7 @@
 /// the height-field terrain built on them.
 #include "atoll/terrain/HeightFieldTerrain.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <utility>
@@ -258,6 +259,29 @@ TerrainState HeightFieldTerrain::state(const Grid3Geometry&) const {
   s.erosion = erosion();
   s.deposition = deposition();
   return s;
+}
+
+double HeightFieldTerrain::hardness(const Vec3& p) const {
+  if (hardness_.size() == 0) return 1.0;
+  const GridGeometry& g = surface_.grid().geometry();
+  const double fx = std::clamp((p.x - g.origin.x) / g.cellSize.x, 0.0, double(g.nx - 1));
+  const double fy = std::clamp((p.y - g.origin.y) / g.cellSize.y, 0.0, double(g.ny - 1));
+  if (!(std::isfinite(fx) && std::isfinite(fy))) return 1.0;
+  const int i = std::min(static_cast<int>(fx), g.nx - 2), j = std::min(static_cast<int>(fy), g.ny - 2);
+  const double u = fx - i, v = fy - j;
+  const double a = hardness_(i, j), b = hardness_(i + 1, j), c = hardness_(i, j + 1), d = hardness_(i + 1, j + 1);
+  return (1.0 - v) * ((1.0 - u) * a + u * b) + v * ((1.0 - u) * c + u * d);
+}
+
+void HeightFieldTerrain::setHardness(Grid<float> hardness) {
+  const GridGeometry& g = surface_.grid().geometry();
+  if (hardness.size() != 0 && (hardness.nx() != g.nx || hardness.ny() != g.ny))
+    throw InputError("hardness", "must have the heights' " + std::to_string(g.nx) + " x " + std::to_string(g.ny) +
+                                     " samples, got " + std::to_string(hardness.nx()) + " x " + std::to_string(hardness.ny()));
+  for (float h : hardness.values()) {
+    if (!(std::isfinite(h) && h > 0.0f)) throw InputError("hardness", "values must be finite and > 0, got " + valueText(h));
+  }
+  hardness_ = std::move(hardness);
 }
 
 }  // namespace Atoll::terrain

@@ -81,6 +81,8 @@ struct EcosystemSettings {
   std::vector<GeomorphicEvent> events;  ///< scheduled geomorphic events (Events.h), applied at every iteration
   double surfaceTemperature = 26.0;     ///< T0, the water's temperature at its surface [°C]
   double temperatureLapse = 0.02;       ///< c: how much colder the water is per metre of depth [°C/m]
+  double startTime = 0.0;               ///< the environment's time before the first iteration [s], >= 0
+                                        ///< (an ecosystem continued from an earlier run starts where it ended)
 };
 
 /// @brief What one iteration did.
@@ -108,7 +110,9 @@ class Ecosystem {
   /// @brief Places an object of `type` with `skeleton` (the artist forcing it), kept whatever its
   /// fitness; the environment is updated at the next iteration. Returns its id.
   /// @throws InputError for an unknown type or a skeleton of the wrong kind or shape.
-  std::uint64_t addObject(int type, Skeleton skeleton, bool forced = true);
+  /// `age` [s], finite and >= 0: how long it has lived already (an object carried over from an
+  /// earlier run keeps its growth γ(age)).
+  std::uint64_t addObject(int type, Skeleton skeleton, bool forced = true, double age = 0.0);
   /// @brief Removes object `id`; false when there is none.
   bool removeObject(std::uint64_t id);
   /// @brief Replaces the skeleton of object `id` (moved or reshaped by the artist); false when
@@ -121,6 +125,16 @@ class Ecosystem {
   /// @brief Sets the user's currents W*_user [m/s] on the environment's grid (empty: none), to
   /// which the storms add theirs; the objects feel them at the next iteration.
   void setUserCurrents(Grid<Vec2> currents);
+  /// @brief Replaces the terrain H0 [m] (the same grid: an erosion pass between iterations
+  /// changed it); the objects stay, the events apply to it, and the environment is recomputed at
+  /// the next iteration. @throws InputError "heights" for another grid or non-finite samples.
+  void setTerrain(Grid<float> heights);
+  /// @brief A steady supply of material `material` [amount/(m^2 s)] on the environment's grid,
+  /// added to the objects' deposition at every steady state (eq. 3.7's source term): the sediment
+  /// an erosion pass deposited feeds the sand it lies as (ErosionCoupling.h). Empty: none. Felt
+  /// from the next iteration on. @throws InputError "ground_sources" for an unknown material,
+  /// another grid, or negative or non-finite values.
+  void setGroundSource(int material, Grid<double> rate);
   /// @brief Schedules a geomorphic event (Events.h), applied from the next iteration on (the
   /// artist adding one between iterations); settings().events lists it.
   /// @throws InputError naming "events[k].<field>", k its index, for a bad event.
@@ -147,9 +161,10 @@ class Ecosystem {
   void updateMaterials(IterationReport& report);
   CompiledDefinitions defs_;
   EcosystemSettings settings_;
-  double initialWaterLevel_ = 0.0;  // L0 [m]
-  Grid<float> initialHeights_;      // H0 before the events [m]
-  Grid<Vec2> initialUserCurrents_;  // W*_user [m/s]; empty: none
+  double initialWaterLevel_ = 0.0;           // L0 [m]
+  Grid<float> initialHeights_;               // H0 before the events [m]
+  Grid<Vec2> initialUserCurrents_;           // W*_user [m/s]; empty: none
+  std::vector<Grid<double>> groundSources_;  // per material: a steady supply [amount/(m^2 s)]; empty: none
   Environment env_;
   std::vector<EnvironmentalObject> objects_;
   std::uint64_t nextId_ = 1;

@@ -197,6 +197,16 @@ class HeightFieldTerrain final : public ErodibleTerrain {
   double applyChange(const Vec3& center, double radius, double volume) override;
   /// @brief Matter within the change kernel around `center` [m^3] (see ErodibleTerrain).
   double matterNear(const Vec3& center, double radius, const Vec3& normal) const override;
+  /// @brief The ground's resistance at p: the hardness grid (setHardness()) sampled bilinearly at
+  /// (p.x, p.y), clamped to its edges; 1 (reference rock) without one.
+  double hardness(const Vec3& p) const override;
+  /// @brief Gives the ground a hardness per sample (1 = reference rock, larger = harder), e.g. the
+  /// ecosystem's materials (ecosystem/ErosionCoupling.h); empty: none.
+  /// @throws InputError "hardness" for a grid of other dimensions than the heights' or values
+  /// that are not finite and > 0.
+  void setHardness(Grid<float> hardness);
+  /// @brief The hardness per sample; empty when none was given.
+  const Grid<float>& hardnessGrid() const { return hardness_; }
   /// @brief See HeightSurface::changeReach.
   Vec3 changeReach(double radius) const override { return surface_.changeReach(radius); }
   /// @brief sum (h - floorHeight) * cellArea [m^3].
@@ -224,6 +234,7 @@ class HeightFieldTerrain final : public ErodibleTerrain {
  private:
   HeightSurface surface_;
   Grid<float> erosion_, deposition_;
+  Grid<float> hardness_;  // per sample; empty: 1 everywhere
   double floor_ = 0.0;
   float floorF_ = 0.0f;
   double headroom_ = 0.0;
