@@ -17,17 +17,23 @@ namespace {
 
 using io::EcosystemOutcome;
 using FloatArray = py::array_t<float, py::array::c_style | py::array::forcecast>;
+using DoubleArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
 EcosystemOutcome runEcosystem(const std::string& sceneJson, const std::optional<FloatArray>& height,
-                              std::pair<double, double> origin, std::pair<double, double> cell, JobControl* job, int threads) {
+                              std::pair<double, double> origin, std::pair<double, double> cell, JobControl* job, int threads,
+                              const std::optional<DoubleArray>& mask) {
   std::optional<Grid<float>> given;
   if (height) given = fromNumpy<float>(*height, "height", origin, cell);
+  std::optional<Grid<double>> fitnessMask;
+  if (mask) fitnessMask = fromNumpy<double>(*mask, "mask", origin, cell);
   if (threads < 0 || threads > 1024) throw InputError("threads", "must be 0 (all cores) or a thread count");
   EcosystemOutcome o;
   {
     py::gil_scoped_release release;
     tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
-    arena.execute([&] { o = pipeline::runEcosystemScene(sceneJson, given ? &*given : nullptr, job); });
+    arena.execute([&] {
+      o = pipeline::runEcosystemScene(sceneJson, given ? &*given : nullptr, job, fitnessMask ? &*fitnessMask : nullptr);
+    });
   }
   return o;
 }
@@ -52,6 +58,22 @@ py::list objectsList(const EcosystemOutcome& o) {
     d["fitness"] = obj.fitness;
     d["iterations"] = obj.iterations;
     d["forced"] = obj.forced;
+    out.append(d);
+  }
+  return out;
+}
+
+py::list erosionPassesList(const py::object& self) {
+  const EcosystemOutcome& o = self.cast<const EcosystemOutcome&>();
+  py::list out;
+  for (const io::ErosionPassOutcome& e : o.erosionPasses) {
+    py::dict d;
+    d["after_iteration"] = e.afterIteration;
+    d["detached"] = e.report.detached;
+    d["deposited"] = e.report.deposited;
+    for (auto [name, g] :
+         {std::pair{"hardness", &e.hardness}, std::pair{"erosion", &e.erosion}, std::pair{"deposition", &e.deposition}})
+      d[name] = view(g->data(), {g->ny(), g->nx()}, self);
     out.append(d);
   }
   return out;
@@ -138,6 +160,10 @@ void bindEcosystem(py::module_& m) {
                              "The objects alive: [{id, type, skeleton ('point'|'curve'|'region'), points (n, 2) [m], "
                              "age [s], fitness, iterations, forced}]")
       .def_property_readonly("reports", &reportsList, "One per iteration: {spawned, died, alive, material_steps}")
+      .def_property_readonly("erosion_passes", &erosionPassesList,
+                             "The erosion passes between the rounds of a coupled scene: [{after_iteration, detached [m^3], "
+                             "deposited [m^3], hardness, erosion, deposition (ny, nx) float32 (hardness empty when not "
+                             "coupled) [m]}]")
       .def_property_readonly(
           "type_colors",
           [](const EcosystemOutcome& o) {
@@ -163,7 +189,7 @@ void bindEcosystem(py::module_& m) {
           "(ny, nx, 3) uint8: the top view the CLI writes as <stem>.ecosystem.png (row 0 = north)");
   m.def("run_ecosystem", &runEcosystem, py::arg("scene_json"), py::arg("height") = py::none(),
         py::arg("origin") = std::make_pair(0.0, 0.0), py::arg("cell_size") = std::make_pair(1.0, 1.0), py::arg("job") = nullptr,
-        py::arg("threads") = 0, "Runs a scene's ecosystem section; returns an EcosystemResult");
+        py::arg("threads") = 0, py::arg("mask") = py::none(), "Runs a scene's ecosystem section; returns an EcosystemResult");
   m.def(
       "write_ecosystem_files",
       [](const EcosystemOutcome& o, const std::string& dir, const std::string& stem) {

@@ -35,6 +35,11 @@ class EcosystemResult:
         (ny, nx, 2) float64: the currents W = W_user + W_simulation + W_objects [m/s]
         """
     @property
+    def erosion_passes(self) -> list:
+        """
+        The erosion passes between the rounds of a coupled scene: [{after_iteration, detached [m^3], deposited [m^3], hardness, erosion, deposition (ny, nx) float32 (hardness empty when not coupled) [m]}]
+        """
+    @property
     def height(self) -> typing.Annotated[numpy.ndarray, numpy.float32]:
         """
         (ny, nx) float32: the terrain H with the objects' height modifiers [m]
@@ -329,7 +334,7 @@ def resolve_erosion_scene(scene_json: str) -> str:
     """
     The preset with the scene's overrides applied, validated, as JSON text
     """
-def run_ecosystem(scene_json: str, height: typing.Annotated[numpy.ndarray, numpy.float32] | None = None, origin: tuple[float, float] = (0.0, 0.0), cell_size: tuple[float, float] = (1.0, 1.0), job: Job = None, threads: int = 0) -> EcosystemResult:
+def run_ecosystem(scene_json: str, height: typing.Annotated[numpy.ndarray, numpy.float32] | None = None, origin: tuple[float, float] = (0.0, 0.0), cell_size: tuple[float, float] = (1.0, 1.0), job: Job = None, threads: int = 0, mask: typing.Annotated[numpy.ndarray, numpy.float64] | None = None) -> EcosystemResult:
     """
     Runs a scene's ecosystem section; returns an EcosystemResult
     """

@@ -26,6 +26,7 @@ def run_ecosystem(
     cell_size: tuple[float, float] | None = None,
     job: _atoll.Job | None = None,
     threads: int = 0,
+    mask: np.ndarray | None = None,
 ) -> _atoll.EcosystemResult:
     """Runs the "ecosystem" section of a scene (a dict or JSON text; docs/scene-file.md).
 
@@ -33,10 +34,14 @@ def run_ecosystem(
     section's terrain: an island, an eroded terrain, any mesh sampled to a grid. ``job`` (an
     ``atoll.Job``) gives progress and cancels between two iterations; the GIL is released.
     ``threads`` caps the worker threads (0: all cores); the result is the same for any value.
+    ``mask`` ((ny, nx) values in [0, 1] on the terrain's samples) is the fitness mask λ(p) the
+    artist painted: every type's fitness is multiplied by it where objects spawn.
     Raises SceneError naming the bad field (an expression's with its column), atoll.Cancelled.
     """
     height, origin, cell_size = _given_grid(height, origin, cell_size)
-    return _atoll.run_ecosystem(_to_json(scene), height, origin, cell_size, job, int(threads))
+    if mask is not None:
+        mask = np.ascontiguousarray(mask, dtype=np.float64)
+    return _atoll.run_ecosystem(_to_json(scene), height, origin, cell_size, job, int(threads), mask)
 
 
 def write_ecosystem_outputs(result: _atoll.EcosystemResult, folder: str | os.PathLike, stem: str = "scene") -> dict[str, str]:

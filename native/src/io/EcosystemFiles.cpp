@@ -69,8 +69,16 @@ std::string ecosystemObjectsJson(const EcosystemOutcome& o, int indent) {
   json reports = json::array();
   for (const ecosystem::IterationReport& r : o.reports)
     reports.push_back({{"spawned", r.spawned}, {"died", r.died}, {"alive", r.alive}});
-  const json doc = {{"schema", "atoll.ecosystem-objects"},     {"version", 1},       {"time", o.environment.time},
-                    {"water_level", o.environment.waterLevel}, {"objects", objects}, {"iterations", reports}};
+  json passes = json::array();
+  for (const ErosionPassOutcome& e : o.erosionPasses)
+    passes.push_back({{"after_iteration", e.afterIteration}, {"detached", e.report.detached}, {"deposited", e.report.deposited}});
+  const json doc = {{"schema", "atoll.ecosystem-objects"},
+                    {"version", 1},
+                    {"time", o.environment.time},
+                    {"water_level", o.environment.waterLevel},
+                    {"objects", objects},
+                    {"iterations", reports},
+                    {"erosion_passes", passes}};
   return doc.dump(indent);
 }
 

@@ -4,6 +4,7 @@
 #include <optional>
 
 #include "atoll/core/Error.h"
+#include "atoll/ecosystem/ErosionCoupling.h"
 #include "atoll/io/JsonFields.h"
 #include "atoll/io/scene/EcosystemSection.h"
 #include "atoll/io/scene/ErosionSection.h"
@@ -48,12 +49,54 @@ std::optional<double> erosionWaterLevel(const erosion::ErosionOutcome& o) {
   return std::nullopt;
 }
 
+// The sediment lying on the ground after an erosion pass [m]: what the passes deposited less
+// what they took back, never below 0.
+void addSediment(Grid<float>& sediment, const erosion::ErosionOutcome& pass) {
+  if (!pass.deposition) return;
+  for (std::size_t k = 0; k < sediment.size() && k < pass.deposition->size(); ++k) {
+    const float taken = pass.erosion && k < pass.erosion->size() ? pass.erosion->values()[k] : 0.0f;
+    sediment.values()[k] = std::max(0.0f, sediment.values()[k] + pass.deposition->values()[k] - taken);
+  }
+}
+
+// Feeds the sediment lying on the ground to the coupling's material (ErosionCoupling.h).
+void supplySediment(ecosystem::Ecosystem& eco, const io::ErosionCouplingSpec& c, const Grid<float>& sediment) {
+  if (c.sedimentIndex >= 0) eco.setGroundSource(c.sedimentIndex, ecosystem::sedimentSupply(sediment, c.sedimentRate));
+}
+
+// One erosion pass between two rounds: the scene's erosion section on the ecosystem's terrain H0,
+// with the hardness of its materials and its currents as the coupling asks; the eroded heights
+// become the ecosystem's terrain and the sediment they hold feeds its material.
+io::ErosionPassOutcome erosionPass(const io::SceneDocument& doc, const io::ErosionCouplingSpec& c, ecosystem::Ecosystem& eco,
+                                   Grid<float>& sediment, JobControl* job) {
+  io::ErosionPassOutcome pass;
+  if (c.hardness) pass.hardness = ecosystem::groundHardness(eco.environment(), eco.definitions().definitions, c.cover);
+  const Grid<Vec2>* currents = c.currents ? &eco.environment().currents : nullptr;
+  erosion::ErosionOutcome e = runCoupledErosion(doc, eco.initialHeights(), c.hardness ? &pass.hardness : nullptr, currents, job);
+  if (!e.height || e.height->geometry().count() != eco.initialHeights().geometry().count())
+    throw InputError(kInitial, "is 'eroded' but an erosion pass between rounds gave no heights on the ecosystem's grid");
+  Grid<float> eroded(eco.initialHeights().geometry());
+  std::copy(e.height->values().begin(), e.height->values().end(), eroded.values().begin());
+  eco.setTerrain(std::move(eroded));
+  addSediment(sediment, e);
+  supplySediment(eco, c, sediment);
+  pass.report = std::move(e.report);
+  pass.report.trajectories.clear();
+  if (e.erosion) pass.erosion = std::move(*e.erosion);
+  if (e.deposition) pass.deposition = std::move(*e.deposition);
+  return pass;
+}
+
 }  // namespace
 
 io::EcosystemOutcome runEcosystem(const io::SceneDocument& doc, const EcosystemLinks& links, JobControl* job) {
-  const io::EcosystemSpec spec = io::readEcosystemSection(doc.section("ecosystem"), doc.seed);
+  io::EcosystemSpec spec = io::readEcosystemSection(doc.section("ecosystem"), doc.seed);
+  if (links.mask) spec.settings.mask = *links.mask;
+  if (spec.erosion) requireInputs(doc, spec);  // the erosion passes between rounds run its erosion section
   Grid<float> heights;
   std::optional<double> waterLevel = spec.waterLevel;
+  std::optional<erosion::ErosionOutcome> ownErosion;
+  const erosion::ErosionOutcome* eroded = nullptr;  // the erosion run before the ecosystem, if any
   std::optional<island::IslandFields> island;
   const island::IslandFields* islandOf = links.island;
   auto generatedIsland = [&]() -> const island::IslandFields& {
@@ -71,12 +114,12 @@ io::EcosystemOutcome runEcosystem(const io::SceneDocument& doc, const EcosystemL
     if (!waterLevel) waterLevel = generatedIsland().waterLevel;
   } else if (spec.terrain.source == Source::Eroded) {
     requireInputs(doc, spec);
-    std::optional<erosion::ErosionOutcome> eroded;
     const erosion::ErosionOutcome* e = links.erosion;
     if (!e) {
-      eroded = runErosionScene(documentText(doc), nullptr, job);
-      e = &*eroded;
+      ownErosion = runErosionScene(documentText(doc), nullptr, job);
+      e = &*ownErosion;
     }
+    eroded = e;
     if (!e->height)
       throw InputError(kInitial, "is 'eroded' but the erosion's '" + e->representation + "' terrain gives no heights");
     heights = *e->height;
@@ -88,11 +131,29 @@ io::EcosystemOutcome runEcosystem(const io::SceneDocument& doc, const EcosystemL
   ecosystem::Ecosystem eco = io::buildEcosystem(spec, std::move(heights), level);
   io::EcosystemOutcome out;
   out.definitions = spec.definitions.definitions;
+  // Coupled with erosion: the sediment of the erosion run before the first round feeds the
+  // ecosystem from the start, and an erosion pass runs between two rounds.
+  Grid<float> sediment(eco.initialHeights().geometry(), 0.0f);
+  if (spec.erosion && eroded) {
+    addSediment(sediment, *eroded);
+    supplySediment(eco, *spec.erosion, sediment);
+  }
+  const int rounds = spec.erosion ? spec.erosion->rounds : 1;
+  const double steps = double(rounds) * double(spec.iterations) + double(rounds - 1);
   reportProgress(job, 0.0);
-  for (int k = 0; k < spec.iterations; ++k) {
-    if (job && job->cancelled()) throw Cancelled();
-    out.reports.push_back(eco.iterate(nullptr));
-    reportProgress(job, double(k + 1) / double(spec.iterations));
+  int done = 0;
+  for (int r = 0; r < rounds; ++r) {
+    if (r > 0) {
+      if (job && job->cancelled()) throw Cancelled();
+      out.erosionPasses.push_back(erosionPass(doc, *spec.erosion, eco, sediment, nullptr));
+      out.erosionPasses.back().afterIteration = static_cast<int>(out.reports.size());
+      reportProgress(job, double(++done) / steps);
+    }
+    for (int k = 0; k < spec.iterations; ++k) {
+      if (job && job->cancelled()) throw Cancelled();
+      out.reports.push_back(eco.iterate(nullptr));
+      reportProgress(job, double(++done) / steps);
+    }
   }
   out.environment = eco.environment();
   out.objects = eco.objects();
@@ -100,10 +161,12 @@ io::EcosystemOutcome runEcosystem(const io::SceneDocument& doc, const EcosystemL
   return out;
 }
 
-io::EcosystemOutcome runEcosystemScene(const std::string& sceneJson, const Grid<float>* givenHeights, JobControl* job) {
+io::EcosystemOutcome runEcosystemScene(const std::string& sceneJson, const Grid<float>* givenHeights, JobControl* job,
+                                       const Grid<double>* mask) {
   const io::SceneDocument doc = io::parseDocument(sceneJson);
   EcosystemLinks links;
   links.heights = givenHeights;
+  links.mask = mask;
   return runEcosystem(doc, links, job);
 }
 

@@ -70,11 +70,22 @@ ErosionInputs erosionInputs(const io::SceneDocument& doc, const Grid<float>* giv
   return in;
 }
 
+// What an erosion pass takes from the ecosystem it alternates with (runCoupledErosion).
+struct FromEcosystem {
+  const Grid<float>* hardness = nullptr;
+  const Grid<Vec2>* currents = nullptr;
+};
+
 erosion::ErosionOutcome runErosion(const io::SceneDocument& doc, const Grid<float>* given, const TriangleMesh* mesh,
-                                   const island::IslandFields* island, JobControl* job, bool runParticles) {
+                                   const island::IslandFields* island, JobControl* job, bool runParticles,
+                                   FromEcosystem ecosystem = {}) {
   ErosionInputs in = erosionInputs(doc, given, island);
   erosion::ErosionOutcome out;
-  io::ErosionLinks links{in.heights ? &*in.heights : given, mesh};
+  const Grid<float>* heights = in.heights ? &*in.heights : given;
+  if (ecosystem.hardness && heights && ecosystem.hardness->geometry().count() != heights->geometry().count())
+    throw InputError("erosion.terrain.cells",
+                     "the erosion's grid differs from the ecosystem's, whose materials give its hardness");
+  io::ErosionLinks links{heights, mesh, ecosystem.hardness, ecosystem.currents};
   erosion::ErosionSetup setup = io::buildErosionSetup(in.resolved, links, out);
   reportProgress(job, 0.02);
   if (runParticles) io::guardedErosion([&] { erosion::runErosion(setup, out, job); });
@@ -123,6 +134,11 @@ erosion::ErosionOutcome runErosionScene(const std::string& sceneJson, const Grid
                                         const TriangleMesh* givenMesh) {
   const io::SceneDocument doc = io::parseDocument(sceneJson);
   return runErosion(doc, givenHeight, givenMesh, nullptr, job, true);
+}
+
+erosion::ErosionOutcome runCoupledErosion(const io::SceneDocument& doc, const Grid<float>& heights, const Grid<float>* hardness,
+                                          const Grid<Vec2>* waterCurrents, JobControl* job) {
+  return runErosion(doc, &heights, nullptr, nullptr, job, true, {hardness, waterCurrents});
 }
 
 erosion::ErosionOutcome checkErosionScene(const std::string& sceneJson) {

@@ -19,6 +19,7 @@ struct EcosystemLinks {
   const Grid<float>* heights = nullptr;              ///< given heights: replace the section's terrain
   const island::IslandFields* island = nullptr;      ///< the island already generated, if any
   const erosion::ErosionOutcome* erosion = nullptr;  ///< the erosion already run, if any
+  const Grid<double>* mask = nullptr;  ///< the fitness mask λ(p) in [0, 1] on the terrain's samples (painted by the artist)
 };
 
 /// @brief Runs the ecosystem section of `document`: the terrain is `links.heights` when given,
@@ -32,7 +33,7 @@ io::EcosystemOutcome runEcosystem(const io::SceneDocument& document, const Ecosy
 
 /// @brief As runEcosystem, on scene JSON text (docs/scene-file.md).
 io::EcosystemOutcome runEcosystemScene(const std::string& sceneJson, const Grid<float>* givenHeights = nullptr,
-                                       JobControl* job = nullptr);
+                                       JobControl* job = nullptr, const Grid<double>* mask = nullptr);
 
 /// @brief Checks the ecosystem section of `document` without generating, eroding or iterating
 /// anything: its definitions compiled, its terrain, objects and events read, and the sections it

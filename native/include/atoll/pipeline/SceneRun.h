@@ -11,6 +11,7 @@
 #include "atoll/core/Grid.h"
 #include "atoll/core/Progress.h"
 #include "atoll/core/TriangleMesh.h"
+#include "atoll/core/Vec2.h"
 #include "atoll/erosion/ErosionRun.h"
 #include "atoll/io/EcosystemFiles.h"
 #include "atoll/io/scene/Document.h"
@@ -45,6 +46,14 @@ std::vector<std::string> checkScene(const io::SceneDocument& document);
 /// Cancelled if the job is cancelled.
 erosion::ErosionOutcome runErosionScene(const std::string& sceneJson, const Grid<float>* givenHeight = nullptr,
                                         JobControl* job = nullptr, const TriangleMesh* givenMesh = nullptr);
+
+/// @brief Runs the "erosion" section of `document` on `heights` [m] (an ecosystem's terrain between
+/// two rounds, pipeline/EcosystemRun.h), with the ground's `hardness` per sample of `heights` and
+/// the `waterCurrents` [m/s] seen from the top added to its water flow (either may be null).
+/// Throws InputError naming the field (a hardness needs a height_field terrain), Cancelled.
+erosion::ErosionOutcome runCoupledErosion(const io::SceneDocument& document, const Grid<float>& heights,
+                                          const Grid<float>* hardness, const Grid<Vec2>* waterCurrents,
+                                          JobControl* job = nullptr);
 
 /// @brief Builds everything a run of the scene's erosion section needs without running a
 /// particle (the island generated, Stable Fluids simulated); returns the preset,

@@ -48,7 +48,7 @@ std::string typeNames(const ecosystem::Definitions& d) {
 
 ForcedObjectSpec readObject(const json& o, const std::string& p, const ecosystem::CompiledDefinitions& defs) {
   object(o, p);
-  allowKeys(o, p, {"type", "points", "forced"});
+  allowKeys(o, p, {"type", "points", "forced", "age"});
   ForcedObjectSpec s;
   if (!o.contains("type")) throw InputError(p + ".type", "is missing: the name of an object type");
   s.type = text(o["type"], p + ".type");
@@ -73,6 +73,7 @@ ForcedObjectSpec readObject(const json& o, const std::string& p, const ecosystem
   if (kind == SkeletonKind::Region && ecosystem::selfIntersects(s.skeleton))
     throw InputError(p + ".points", "the region's outline crosses itself");
   ifPresent(o, "forced", [&](const json& v) { s.forced = boolean(v, p + ".forced"); });
+  ifPresent(o, "age", [&](const json& v) { s.age = numberIn(v, p + ".age", 0.0, 1e15); });
   return s;
 }
 
@@ -103,7 +104,7 @@ EcosystemSpec readEcosystemSection(const json& section, std::optional<std::uint6
   object(section, p);
   allowKeys(section, p,
             {"definitions", "terrain", "water_level", "iterations", "iteration_time", "spawns_per_type", "currents", "fitting",
-             "transport", "objects", "events", "surface_temperature", "temperature_lapse", "seed"});
+             "transport", "objects", "events", "surface_temperature", "temperature_lapse", "start_time", "erosion", "seed"});
   EcosystemSpec s;
   s.seed = documentSeed.value_or(0);
   ifPresent(section, "seed", [&](const json& v) { s.seed = seedAt(v, p + ".seed"); });
@@ -140,6 +141,14 @@ EcosystemSpec readEcosystemSection(const json& section, std::optional<std::uint6
             [&](const json& v) { st.surfaceTemperature = numberIn(v, p + ".surface_temperature", -100.0, 100.0); });
   ifPresent(section, "temperature_lapse",
             [&](const json& v) { st.temperatureLapse = numberIn(v, p + ".temperature_lapse", -10.0, 10.0); });
+  ifPresent(section, "start_time", [&](const json& v) { st.startTime = numberIn(v, p + ".start_time", 0.0, 1e15); });
+  ifPresent(section, "erosion", [&](const json& v) {
+    s.erosion = readErosionCoupling(v, s.definitions.definitions);
+    if (s.terrain.source != EcosystemTerrainSource::Eroded)
+      throw InputError(p + ".erosion",
+                       std::string("alternates with erosion passes on an eroded terrain, but terrain.initial is '") +
+                           terrainSourceName(s.terrain.source) + "' (use 'eroded')");
+  });
   return s;
 }
 
@@ -149,22 +158,25 @@ json ecosystemSectionJson(const EcosystemSpec& s, double waterLevel) {
   for (const ForcedObjectSpec& o : s.objects) {
     json pts = json::array();
     for (const Vec2& q : o.skeleton.points) pts.push_back({q.x, q.y});
-    objects.push_back({{"type", o.type}, {"points", pts}, {"forced", o.forced}});
+    objects.push_back({{"type", o.type}, {"points", pts}, {"forced", o.forced}, {"age", o.age}});
   }
-  return {{"definitions", definitionsJson(s.definitions.definitions)},
-          {"terrain", terrainJson(s.terrain)},
-          {"water_level", waterLevel},
-          {"iterations", s.iterations},
-          {"iteration_time", st.iterationTime},
-          {"spawns_per_type", st.spawnsPerType},
-          {"currents", currentsJson(st, s.strokes)},
-          {"fitting", {{"iterations", st.fitting.iterations}, {"samples", st.fitting.samples}}},
-          {"transport", {{"tolerance", st.transport.tolerance}, {"max_steps", st.transport.maxSteps}}},
-          {"objects", objects},
-          {"events", eventsJson(st.events)},
-          {"surface_temperature", st.surfaceTemperature},
-          {"temperature_lapse", st.temperatureLapse},
-          {"seed", s.seed}};
+  json j = {{"definitions", definitionsJson(s.definitions.definitions)},
+            {"terrain", terrainJson(s.terrain)},
+            {"water_level", waterLevel},
+            {"iterations", s.iterations},
+            {"iteration_time", st.iterationTime},
+            {"spawns_per_type", st.spawnsPerType},
+            {"currents", currentsJson(st, s.strokes)},
+            {"fitting", {{"iterations", st.fitting.iterations}, {"samples", st.fitting.samples}}},
+            {"transport", {{"tolerance", st.transport.tolerance}, {"max_steps", st.transport.maxSteps}}},
+            {"objects", objects},
+            {"events", eventsJson(st.events)},
+            {"surface_temperature", st.surfaceTemperature},
+            {"temperature_lapse", st.temperatureLapse},
+            {"start_time", st.startTime},
+            {"seed", s.seed}};
+  if (s.erosion) j["erosion"] = erosionCouplingJson(*s.erosion);
+  return j;
 }
 
 std::optional<std::string> ecosystemInput(const EcosystemSpec& s) {
@@ -191,7 +203,7 @@ ecosystem::Ecosystem buildEcosystem(const EcosystemSpec& s, Grid<float> heights,
     eco.setUserCurrents(std::move(currents));
     for (std::size_t k = 0; k < s.objects.size(); ++k)
       within("objects[" + std::to_string(k) + "]",
-             [&] { eco.addObject(s.objects[k].typeIndex, s.objects[k].skeleton, s.objects[k].forced); });
+             [&] { eco.addObject(s.objects[k].typeIndex, s.objects[k].skeleton, s.objects[k].forced, s.objects[k].age); });
     return eco;
   });
 }

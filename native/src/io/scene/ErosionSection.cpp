@@ -3,6 +3,8 @@
 #include <memory>
 
 #include "atoll/core/Error.h"
+#include "atoll/flow/GridFlow.h"
+#include "atoll/flow/SumFlow.h"
 #include "atoll/io/ErosionParamsJson.h"
 #include "atoll/io/JsonFields.h"
 #include "atoll/io/Presets.h"
@@ -54,6 +56,32 @@ json resolve(const json& s, std::optional<std::uint64_t> documentSeed) {
   return merged;
 }
 
+// The currents [m/s] of a grid seen from the top as a flow, the same at every height.
+std::shared_ptr<const FlowField> topViewFlow(const Grid<Vec2>& currents) {
+  const GridGeometry& g = currents.geometry();
+  if (g.nx < 1 || g.ny < 1 || currents.size() != g.count() || g.cellSize.x != g.cellSize.y)
+    throw InputError("erosion.flow.water", "the currents given to the water must lie on a grid of square cells");
+  Grid3Geometry v;
+  v.nx = g.nx;
+  v.ny = g.ny;
+  v.nz = 1;
+  v.origin = Vec3(g.origin.x, g.origin.y, 0.0);
+  v.voxelSize = g.cellSize.x;
+  Grid3<Vec3> velocities(v);
+  for (int j = 0; j < g.ny; ++j) {
+    for (int i = 0; i < g.nx; ++i) velocities(i, j, 0) = Vec3(currents(i, j).x, currents(i, j).y, 0.0);
+  }
+  return std::make_shared<flow::GridFlow>(std::move(velocities), flow::OutsideGrid::Clamp);
+}
+
+// `own` plus `added` (either may be null).
+std::unique_ptr<FlowField> withCurrents(std::unique_ptr<FlowField> own, const std::shared_ptr<const FlowField>& added) {
+  if (!added) return own;
+  std::vector<std::shared_ptr<const FlowField>> terms{added};
+  if (own) terms.emplace_back(std::move(own));
+  return std::make_unique<flow::SumFlow>(std::move(terms));
+}
+
 }  // namespace
 
 json resolveErosionSection(const json& section, std::optional<std::uint64_t> documentSeed) {
@@ -87,6 +115,12 @@ ErosionSetup buildErosionSetup(const json& merged, const ErosionLinks& links, Er
         buildTerrain(merged.value("terrain", json::object()), links.heights, links.mesh, params.seed, params.waterLevel));
     b->view = b->ground.get();
     out.representation = b->representation;
+    if (links.hardness) {
+      if (!b->heightField)
+        throw InputError("erosion.terrain.representation",
+                         "is '" + b->representation + "': a hardness from the ecosystem's materials needs 'height_field'");
+      b->heightField->setHardness(*links.hardness);
+    }
     checkContactWork(params, *b);
     setup.voxels = b->voxels;
     setup.emitter = buildEmitter(merged.value("emitter", json::object()), *b->view, params.waterLevel);
@@ -96,10 +130,12 @@ ErosionSetup buildErosionSetup(const json& merged, const ErosionLinks& links, Er
       json spec = flow.value(name, json());
       const std::string path = std::string("erosion.flow.") + name;
       medium->refreshEvery = refreshInterval(spec, path);
-      medium->flow = buildFlow(spec, path, *b, waterLevel);
+      const std::shared_ptr<const FlowField> added =
+          medium == &setup.water && links.waterCurrents ? topViewFlow(*links.waterCurrents) : nullptr;
+      medium->flow = withCurrents(buildFlow(spec, path, *b, waterLevel), added);
       // Rebuilt from the terrain as it is then; `b` shares the setup's lifetime and its view
       // points at the terrain the setup owns.
-      medium->rebuild = [b, spec, path, waterLevel] { return buildFlow(spec, path, *b, waterLevel); };
+      medium->rebuild = [b, spec, path, waterLevel, added] { return withCurrents(buildFlow(spec, path, *b, waterLevel), added); };
     }
     setup.ground = std::move(b->ground);
     return setup;

@@ -66,6 +66,23 @@ struct ForcedObjectSpec {
   int typeIndex = -1;            ///< its index in the definitions
   ecosystem::Skeleton skeleton;  ///< of the type's kind [m]
   bool forced = true;            ///< kept whatever its fitness
+  double age = 0.0;              ///< how long it has lived already [s] (an object carried over from an earlier run)
+};
+
+/// @brief How the scene alternates ecosystem iterations and erosion passes on an eroded terrain
+/// (the section's "erosion" key; pipeline/EcosystemRun.h, ecosystem/ErosionCoupling.h): the
+/// erosion section runs first, as always; then `rounds` times the ecosystem runs its iterations,
+/// and between two rounds the erosion section runs again on the ecosystem's terrain, with the
+/// ground's hardness from the materials and the ecosystem's currents in its water. What each
+/// erosion pass deposits feeds the sediment material from the next round on.
+struct ErosionCouplingSpec {
+  int rounds = 1;                ///< ecosystem runs of `iterations` each, an erosion pass between two
+  bool hardness = true;          ///< the materials' hardness factors make the erosion's hardness
+  bool currents = true;          ///< the currents W are added to the erosion's water flow
+  double cover = 1.0;            ///< M_half [amount/m^2]: the amount of a material covering half the ground
+  std::string sedimentMaterial;  ///< the material the deposited sediment supplies; empty: none
+  int sedimentIndex = -1;        ///< its index in the definitions
+  double sedimentRate = 0.1;     ///< r [amount/(m^3 s)]: supply per metre of deposit
 };
 
 /// @brief Everything an ecosystem section says, checked.
@@ -78,6 +95,7 @@ struct EcosystemSpec {
   ecosystem::EcosystemSettings settings;   ///< iteration time, spawns, fitting, transport, currents, events, temperature
   std::vector<CurrentStrokeSpec> strokes;  ///< W_user
   std::vector<ForcedObjectSpec> objects;
+  std::optional<ErosionCouplingSpec> erosion;  ///< alternating with erosion passes; absent: the ecosystem alone
   std::uint64_t seed = 0;
 };
 

@@ -13,6 +13,7 @@
 #include "atoll/core/Error.h"
 #include "atoll/core/Grid.h"
 #include "atoll/core/TriangleMesh.h"
+#include "atoll/core/Vec2.h"
 #include "atoll/erosion/ErosionRun.h"
 #include "atoll/io/JsonFields.h"
 
@@ -23,6 +24,12 @@ namespace Atoll::io {
 struct ErosionLinks {
   const Grid<float>* heights = nullptr;  ///< replaces the preset's initial terrain
   const TriangleMesh* mesh = nullptr;    ///< the terrain of the "mesh" representation
+  /// The ground's hardness per sample of the heights (the ecosystem's materials,
+  /// ecosystem/ErosionCoupling.h); height_field terrains only.
+  const Grid<float>* hardness = nullptr;
+  /// Currents [m/s] on a grid seen from the top (the ecosystem's W), added to the section's water
+  /// flow, the same at every depth; square cells.
+  const Grid<Vec2>* waterCurrents = nullptr;
 };
 
 /// @brief The preset merged with the section's overrides (RFC 7386 merge patch; a sub-object

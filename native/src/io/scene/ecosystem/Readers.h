@@ -44,4 +44,10 @@ json currentsJson(const ecosystem::EcosystemSettings& settings, const std::vecto
 std::vector<ecosystem::GeomorphicEvent> readEvents(const json& events);
 json eventsJson(const std::vector<ecosystem::GeomorphicEvent>& events);
 
+// The coupling with erosion (Coupling.cpp).
+/// "erosion": the rounds and what passes between the two engines; material names checked against
+/// `definitions`.
+ErosionCouplingSpec readErosionCoupling(const json& c, const ecosystem::Definitions& definitions);
+json erosionCouplingJson(const ErosionCouplingSpec& c);
+
 }  // namespace Atoll::io::ecosystem_section
