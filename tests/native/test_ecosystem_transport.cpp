@@ -198,7 +198,7 @@ TEST(EcosystemTransport, SteadyStateIsDetected) {
 
   const TransportReport again = transportToSteadyState(field, source, warp, material, settings);
   EXPECT_TRUE(again.steady);
-  EXPECT_EQ(again.steps, 1);
+  EXPECT_EQ(again.steps, 0);  // already steady: no sweep
 
   Grid<double> cold(g, 0.0);
   settings.maxSteps = 5;

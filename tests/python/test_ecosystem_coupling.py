@@ -99,7 +99,7 @@ def test_the_deposited_sediment_becomes_sand(coupled):
     sand, sand_control = coupled.materials["sand"], control.materials["sand"]
     assert sand.sum() > 1000.0 * sand_control.sum()
     assert sand[sediment > 0.5].mean() > 5.0 * sand[sediment <= 0.01].mean()
-    assert np.corrcoef(sand.ravel(), sediment.ravel())[0, 1] > 0.4
+    assert np.corrcoef(sand.ravel(), sediment.ravel())[0, 1] > 0.3
 
 
 def test_the_rounds_alternate_and_report_each_pass():

@@ -19,6 +19,8 @@ namespace {
 
 // A step may exceed the stable limit by this share (rounding of duration / steps).
 constexpr double kStepSlack = 1e-9;
+// The largest over-relaxation factor of the steady-state solver.
+constexpr double kMaxOverRelaxation = 1.9;
 
 std::string sizeText(int nx, int ny) { return std::to_string(nx) + " x " + std::to_string(ny); }
 
@@ -113,6 +115,44 @@ class EulerScheme {
     return change / dt_;
   }
 
+  // The rate max|dM/dt| that one step would make from the field as it is, and `peak` = max M,
+  // without stepping (the steady-state criterion of the file comment).
+  double rate(double& peak) {
+    tbb::parallel_for(tbb::blocked_range<int>(0, ny_, 8), [this](const tbb::blocked_range<int>& rows) {
+      for (int j = rows.begin(); j != rows.end(); ++j) rateRow(j);
+    });
+    double change = 0.0;
+    peak = 0.0;
+    for (int j = 0; j < ny_; ++j) {
+      change = std::max(change, rowChange_[static_cast<std::size_t>(j)]);
+      peak = std::max(peak, rowPeak_[static_cast<std::size_t>(j)]);
+    }
+    return change / dt_;
+  }
+
+  // One red-black sweep of projected successive over-relaxation on the steady state, the fixed
+  // point M = step(M): every cell of one colour set to max(0, M + omega (M_gs - M)), M_gs the value
+  // that solves its own equation given its neighbours (all of the other colour), then the other
+  // colour. Each half sweep reads only the colour it does not write: the same bits for any threads.
+  void relax(double omega) {
+    for (int colour = 0; colour < 2; ++colour) {
+      tbb::parallel_for(tbb::blocked_range<int>(0, ny_, 8), [this, colour, omega](const tbb::blocked_range<int>& rows) {
+        for (int j = rows.begin(); j != rows.end(); ++j) relaxRow(j, colour, omega);
+      });
+    }
+  }
+
+  // The Jacobi iteration's contraction bound: max over cells of (what the neighbours weigh) /
+  // (what the cell weighs) = 1 - k dt / a, a the cell's own weight (relaxRow).
+  double jacobiBound() const {
+    double bound = 0.0;
+    for (std::size_t q = 0; q < courantX_.size(); ++q) {
+      const double a = 1.0 - centre_ + std::abs(courantX_[q]) + std::abs(courantY_[q]);
+      bound = std::max(bound, 1.0 - (1.0 - centre_ - 2.0 * diffusionX_ - 2.0 * diffusionY_) / a);
+    }
+    return bound;
+  }
+
   void copyTo(Grid<double>& field) const {
     for (int j = 0; j < ny_; ++j)
       std::copy_n(current_.data() + interior(j), nx_, field.data() + static_cast<std::ptrdiff_t>(j) * nx_);
@@ -125,6 +165,44 @@ class EulerScheme {
     const std::ptrdiff_t row = static_cast<std::ptrdiff_t>(j) * nx_;
     stepLine(current_.data() + interior(j), next_.data() + interior(j), courantX_.data() + row, courantY_.data() + row,
              sourceStep_.data() + row, rowChange_[static_cast<std::size_t>(j)], rowPeak_[static_cast<std::size_t>(j)]);
+  }
+
+  void rateRow(int j) {
+    const std::ptrdiff_t row = static_cast<std::ptrdiff_t>(j) * nx_;
+    const double* m = current_.data() + interior(j);
+    const double *cx = courantX_.data() + row, *cy = courantY_.data() + row, *s = sourceStep_.data() + row;
+    const std::ptrdiff_t up = stride_;
+    const double centre = centre_, dX = diffusionX_, dY = diffusionY_;
+    std::int64_t change = 0, peak = 0;
+    for (int i = 0; i < nx_; ++i) {
+      const double ax = cx[i], ay = cy[i], here = m[i];
+      const double bx = std::abs(ax), by = std::abs(ay);
+      double v = here * (centre - bx - by) + m[i - 1] * (dX + 0.5 * (bx + ax)) + m[i + 1] * (dX + 0.5 * (bx - ax)) +
+                 m[i - up] * (dY + 0.5 * (by + ay)) + m[i + up] * (dY + 0.5 * (by - ay)) + s[i];
+      v = 0.5 * (v + std::abs(v));
+      const std::int64_t d = std::bit_cast<std::int64_t>(std::abs(v - here)), h = std::bit_cast<std::int64_t>(here);
+      change = change > d ? change : d;
+      peak = peak > h ? peak : h;
+    }
+    rowChange_[static_cast<std::size_t>(j)] = std::bit_cast<double>(change);
+    rowPeak_[static_cast<std::size_t>(j)] = std::bit_cast<double>(peak);
+  }
+
+  void relaxRow(int j, int colour, double omega) {
+    const std::ptrdiff_t row = static_cast<std::ptrdiff_t>(j) * nx_;
+    double* m = current_.data() + interior(j);
+    const double *cx = courantX_.data() + row, *cy = courantY_.data() + row, *s = sourceStep_.data() + row;
+    const std::ptrdiff_t up = stride_;
+    const double own = 1.0 - centre_, dX = diffusionX_, dY = diffusionY_;
+    for (int i = (j + colour) & 1; i < nx_; i += 2) {
+      const double ax = cx[i], ay = cy[i];
+      const double bx = std::abs(ax), by = std::abs(ay);
+      const double neighbours = m[i - 1] * (dX + 0.5 * (bx + ax)) + m[i + 1] * (dX + 0.5 * (bx - ax)) +
+                                m[i - up] * (dY + 0.5 * (by + ay)) + m[i + up] * (dY + 0.5 * (by - ay)) + s[i];
+      const double solved = neighbours / (own + bx + by);
+      const double v = m[i] + omega * (solved - m[i]);
+      m[i] = v > 0.0 ? v : 0.0;
+    }
   }
 
   // One row of cells: plain locals and unaliased pointers, so that the compiler vectorises it.
@@ -273,12 +351,25 @@ TransportReport transportToSteadyState(Grid<double>& field, const Grid<double>& 
     return report;
   }
   EulerScheme scheme(field, source, warp, material, dt);
+  // Over-relaxation: the optimal factor of a symmetric problem whose Jacobi iteration contracts by
+  // rho; when the warp makes the residual grow instead, it falls back towards Gauss-Seidel (1).
+  const double rho = scheme.jacobiBound();
+  double omega = std::min(kMaxOverRelaxation, 2.0 / (1.0 + std::sqrt(std::max(0.0, 1.0 - rho * rho))));
+  report.rate = scheme.rate(report.peak);
+  report.steady = isSteady(report.rate, report.peak, material.decay, settings.tolerance);
+  int growing = 0;
   while (report.steps < settings.maxSteps && !report.steady) {
-    report.rate = scheme.step(report.peak);
+    scheme.relax(omega);
     ++report.steps;
+    const double previous = report.rate;
+    report.rate = scheme.rate(report.peak);
     report.steady = isSteady(report.rate, report.peak, material.decay, settings.tolerance);
+    growing = report.rate > previous ? growing + 1 : 0;
+    if (growing >= 2 && omega > 1.0) {
+      omega = 1.0 + 0.5 * (omega - 1.0);
+      growing = 0;
+    }
   }
-  report.time = report.steps * dt;
   scheme.copyTo(field);
   return report;
 }

@@ -32,9 +32,17 @@
 /// peak = max over cells of M. The field is steady when rate <= tolerance · k · peak. Because
 /// the discrete operator loses at least k of every unit per second, ‖M − M*‖∞ <= rate / k, so a
 /// steady field lies within tolerance · peak of the exact discrete steady state M* everywhere.
+/// transportToSteadyState does not step through time to reach it: it solves the steady equations
+/// of the same discrete operator (the fixed point of one Euler step, clamped at 0) by red-black
+/// projected successive over-relaxation, starting from the field given, and measures the rate
+/// above after every sweep; the criterion, and so the bound, are the Euler scheme's. The
+/// over-relaxation factor is the optimal one of a symmetric problem whose Jacobi iteration
+/// contracts as this one's does (at most 1.9); when the residual grows twice in a row (a strong
+/// warp), it is brought halfway back to 1 (Gauss-Seidel). A field already steady takes no sweep.
 ///
-/// Determinism: each step is a Jacobi update into a second buffer, split over rows; the results
-/// are the same bit for bit for any number of threads.
+/// Determinism: each Euler step is a Jacobi update into a second buffer, split over rows; each
+/// half sweep of the solver updates the cells of one colour from the other colour's only. The
+/// results are the same bit for bit for any number of threads.
 #include "atoll/core/Grid.h"
 #include "atoll/core/Vec2.h"
 
@@ -59,7 +67,7 @@ struct TransportSettings {
   /// @brief Steady when max|dM/dt| <= tolerance · k · max M [1], > 0 (see the file comment: the
   /// field is then within tolerance · max M of the exact steady state).
   double tolerance = 1e-4;
-  /// @brief Most Euler steps to take before giving up [1], >= 1.
+  /// @brief Most solver sweeps to take before giving up [1], >= 1.
   int maxSteps = 100000;
   /// @brief Euler step [s]; 0: 0.9 times the stable limit. A step above the limit is an error.
   double timeStep = 0.0;
@@ -67,10 +75,10 @@ struct TransportSettings {
 
 /// @brief What a transport run did.
 struct TransportReport {
-  int steps = 0;        ///< Euler steps taken [1]
-  double time = 0.0;    ///< simulated time [s]
-  double rate = 0.0;    ///< max|dM/dt| of the last step [amount/(m² s)]
-  double peak = 0.0;    ///< max M before the last step [amount/m²]
+  int steps = 0;        ///< Euler steps taken (transportFor), solver sweeps (transportToSteadyState) [1]
+  double time = 0.0;    ///< simulated time (transportFor; 0 for transportToSteadyState) [s]
+  double rate = 0.0;    ///< max|dM/dt| at the end [amount/(m² s)]
+  double peak = 0.0;    ///< max M at the end (transportFor: before its last step) [amount/m²]
   bool steady = false;  ///< the last step met the steady-state criterion
 };
 
@@ -87,7 +95,8 @@ Grid<Vec2> materialWarp(const Grid<float>& heights, const Grid<Vec2>* currents, 
 /// with this warp and material (the limit of the file comment).
 double stableTimeStep(const GridGeometry& geometry, const Grid<Vec2>& warp, const MaterialProperties& material);
 
-/// @brief Runs Euler steps until the field is steady or settings.maxSteps steps are taken.
+/// @brief Solves for the steady state (see the file comment) until the field is steady or
+/// settings.maxSteps sweeps are taken.
 /// @param field availability M [amount/m²], >= 0: the initial state (a warm start from the
 ///   previous ecosystem iteration), replaced by the final state.
 /// @param source net rate S, deposition minus absorption [amount/(m² s)], any sign, on the
