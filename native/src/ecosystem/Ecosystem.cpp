@@ -529,12 +529,20 @@ void Ecosystem::updateHeightsAndCurrents() {
   Grid<Vec2> w(g, Vec2{});
   if (env_.userCurrents.size() == g.count()) w = env_.userCurrents;
   if (settings_.simulateCurrents) {
-    flow::TerrainWindParams params = settings_.currentSimulation;
-    params.referenceHeight = env_.waterLevel;
-    const flow::TerrainWindFlow simulated(env_.heights, params);
-    for (int j = 0; j < g.ny; ++j) {
-      for (int i = 0; i < g.nx; ++i) w(i, j) += simulated.windAt(i, j);
+    // The simulation depends on H and L only: most iterations change neither where it matters.
+    if (simulatedCurrents_.size() != g.count() || simulatedLevel_ != env_.waterLevel ||
+        simulatedHeights_.values() != env_.heights.values()) {
+      flow::TerrainWindParams params = settings_.currentSimulation;
+      params.referenceHeight = env_.waterLevel;
+      const flow::TerrainWindFlow simulated(env_.heights, params);
+      simulatedCurrents_ = Grid<Vec2>(g);
+      for (int j = 0; j < g.ny; ++j) {
+        for (int i = 0; i < g.nx; ++i) simulatedCurrents_(i, j) = simulated.windAt(i, j);
+      }
+      simulatedHeights_ = env_.heights;
+      simulatedLevel_ = env_.waterLevel;
     }
+    for (std::size_t k = 0; k < w.size(); ++k) w.values()[k] += simulatedCurrents_.values()[k];
   }
   std::vector<flow::PointKelvinlet> points;
   std::vector<flow::CurveKelvinlet> curves;

@@ -165,6 +165,10 @@ class Ecosystem {
   Grid<float> initialHeights_;               // H0 before the events [m]
   Grid<Vec2> initialUserCurrents_;           // W*_user [m/s]; empty: none
   std::vector<Grid<double>> groundSources_;  // per material: a steady supply [amount/(m^2 s)]; empty: none
+  // W_simulation and the heights and water level it was computed from (recomputed when they change).
+  Grid<Vec2> simulatedCurrents_;
+  Grid<float> simulatedHeights_;
+  double simulatedLevel_ = 0.0;
   Environment env_;
   std::vector<EnvironmentalObject> objects_;
   std::uint64_t nextId_ = 1;
