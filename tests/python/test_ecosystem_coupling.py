@@ -6,6 +6,7 @@ the returned grids against a control run without the link."""
 import copy
 import json
 import os
+import subprocess
 
 import numpy as np
 import pytest
@@ -139,3 +140,18 @@ def test_bad_coupling_names_the_field(change, field):
     with pytest.raises(atoll.SceneError) as err:
         atoll.run_ecosystem(s)
     assert field in str(err.value)
+
+
+CLI = os.path.join(os.environ.get("ATOLL_BUILD_DIR", os.path.join(ROOT, "build")), "bin", "atoll")
+
+
+@pytest.mark.skipif(not os.access(CLI, os.X_OK), reason=f"the CLI is not built ({CLI})")
+def test_the_cli_runs_the_shipped_coupled_scene(tmp_path):
+    checked = subprocess.run([CLI, "validate", SCENE], capture_output=True, text=True, check=True).stdout
+    assert "2 rounds of 2 iterations, an erosion pass between two" in checked
+    subprocess.run([CLI, "ecosystem", SCENE, "-o", str(tmp_path)], capture_output=True, text=True, check=True)
+    with open(tmp_path / "scene.objects.json") as f:
+        written = json.load(f)
+    [p] = written["erosion_passes"]
+    assert p["after_iteration"] == 2 and p["detached"] > 0.0 and p["deposited"] > 0.0
+    assert any(o["type"] == "reef" and o["forced"] for o in written["objects"])

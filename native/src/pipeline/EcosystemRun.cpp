@@ -175,7 +175,12 @@ std::string checkEcosystem(const io::SceneDocument& doc) {
   requireInputs(doc, spec);
   const ecosystem::Definitions& d = spec.definitions.definitions;
   char line[256];
-  if (spec.terrain.source == Source::Island || spec.terrain.source == Source::Eroded) {
+  if (spec.erosion) {
+    std::snprintf(
+        line, sizeof line,
+        "ecosystem (%zu object types, %zu materials, %s terrain, %d rounds of %d iterations, an erosion pass between two)",
+        d.types.size(), d.materials.size(), io::terrainSourceName(spec.terrain.source), spec.erosion->rounds, spec.iterations);
+  } else if (spec.terrain.source == Source::Island || spec.terrain.source == Source::Eroded) {
     std::snprintf(line, sizeof line, "ecosystem (%zu object types, %zu materials, %s terrain, %d iterations)", d.types.size(),
                   d.materials.size(), io::terrainSourceName(spec.terrain.source), spec.iterations);
   } else {
