@@ -4,6 +4,7 @@ objects that appeared, fitted their skeleton and survived, and the environment t
 
 import json
 import os
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -12,6 +13,44 @@ from .scene import _given_grid, _to_json
 
 #: What run_ecosystem returns: the environment's grids as numpy views, the objects, the reports.
 EcosystemResult = _atoll.EcosystemResult
+
+
+@dataclass
+class EcosystemInputs:
+    """Everything one ``run_ecosystem`` call takes besides the job, as plain data (the spec of an
+    ``atoll.jobs.EcosystemJob``)."""
+
+    scene: dict | str
+    height: np.ndarray | None = None  #: float32 (ny, nx) [m], or None for the section's own terrain
+    origin: tuple | None = None  #: world (x0, y0) of sample [0, 0] [m]
+    cell_size: tuple | None = None  #: (dx, dy) [m]
+    mask: np.ndarray | None = None  #: (ny, nx) in [0, 1], the fitness mask, or None
+
+    def kwargs(self):
+        """The keyword arguments of ``run_ecosystem`` besides the scene and the job."""
+        return {"height": self.height, "origin": self.origin, "cell_size": self.cell_size, "mask": self.mask}
+
+
+@dataclass
+class EcosystemData:
+    """An EcosystemResult as plain data, with the same names for its grids, objects and reports
+    (not its erosion passes, preview() or objects_json()): what a worker process hands back
+    (``atoll.jobs.EcosystemJob``). ``objects`` are dicts as EcosystemResult.objects gives them, their
+    ``points`` (n, 2) float64 arrays."""
+
+    height: np.ndarray
+    base_height: np.ndarray
+    currents: np.ndarray
+    materials: dict
+    origin: tuple
+    cell_size: tuple
+    water_level: float
+    time: float
+    temperature: float
+    objects: list = field(default_factory=list)
+    reports: list = field(default_factory=list)
+    type_colors: dict = field(default_factory=dict)
+    section_json: str = ""
 
 
 def default_definitions() -> dict:

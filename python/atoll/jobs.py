@@ -1,5 +1,6 @@
-"""Engine runs as jobs that another thread can watch and cancel: an island or an erosion, in a
-thread of this process or in a worker process (``python -m atoll.worker``), behind one interface.
+"""Engine runs as jobs that another thread can watch and cancel: an island, an erosion or an
+ecosystem, in a thread of this process or in a worker process (``python -m atoll.worker``), behind
+one interface.
 
     job = atoll.jobs.ErosionJob(inputs, worker=False).start()  # returns at once
     job.poll()      # (done, progress in 0..1)
@@ -27,7 +28,7 @@ from .erosion_spec import ErosionInputs
 class JobOutcome:
     """What a finished job hands back."""
 
-    result: object  #: an atoll.Island or an atoll.ErosionResult
+    result: object  #: an atoll.Island, an atoll.ErosionResult, an atoll.EcosystemResult (EcosystemData from a worker)
     paths: dict = field(default_factory=dict)  #: files written for it
     seconds: float = 0.0  #: how long the run took
 
@@ -369,5 +370,88 @@ class ErosionJob(EngineJob):
         return JobOutcome(ErosionResult(**values), meta["paths"], float(meta["seconds"]))
 
 
+_ECOSYSTEM_GRIDS = ("height", "base_height", "currents")
+_ECOSYSTEM_VALUES = ("water_level", "time", "temperature", "section_json")
+
+
+class EcosystemJob(EngineJob):
+    """``atoll.run_ecosystem`` on ``ecosystem.EcosystemInputs``; the outcome's result is an
+    atoll.EcosystemResult in a thread, an ``ecosystem.EcosystemData`` (the same names, plain data)
+    from a worker."""
+
+    kind = "ecosystem"
+
+    @staticmethod
+    def compute(spec, token):
+        from . import run_ecosystem  # through the package, as generate_island
+
+        return run_ecosystem(spec.scene, job=token, **spec.kwargs()), {}
+
+    @staticmethod
+    def save_spec(spec, path):
+        from .scene import _to_json
+
+        arrays = {"scene": _text(_to_json(spec.scene))}
+        for name in ("height", "origin", "cell_size", "mask"):
+            value = getattr(spec, name)
+            if value is not None:
+                arrays[name] = np.asarray(value)
+        np.savez(path, **arrays)
+
+    @staticmethod
+    def load_spec(path):
+        from .ecosystem import EcosystemInputs
+
+        with np.load(path, allow_pickle=False) as d:
+            values = {name: d[name] for name in ("height", "mask") if name in d}
+            values.update({name: tuple(float(v) for v in d[name]) for name in ("origin", "cell_size") if name in d})
+            return EcosystemInputs(scene=_saved_text(d, "scene"), **values)
+
+    @staticmethod
+    def save_result(outcome, path):
+        result = outcome.result
+        materials = dict(result.materials)
+        objects = list(result.objects)
+        meta = {name: getattr(result, name) for name in _ECOSYSTEM_VALUES}
+        meta.update(
+            origin=list(result.origin),
+            cell_size=list(result.cell_size),
+            materials=list(materials),
+            objects=[{k: v for k, v in o.items() if k != "points"} for o in objects],
+            reports=list(result.reports),
+            type_colors={k: list(v) for k, v in result.type_colors.items()},
+            seconds=outcome.seconds,
+        )
+        arrays = {"json": _text(json.dumps(meta))}
+        arrays.update({name: np.asarray(getattr(result, name)) for name in _ECOSYSTEM_GRIDS})
+        arrays.update({f"material_{k}": np.asarray(values) for k, values in enumerate(materials.values())})
+        points = [np.asarray(o["points"], dtype=np.float64).reshape(-1, 2) for o in objects]
+        arrays["point_counts"] = np.array([len(p) for p in points], dtype=np.int64)
+        arrays["points"] = np.concatenate(points) if points else np.zeros((0, 2))
+        np.savez(path, **arrays)
+
+    @staticmethod
+    def load_result(path):
+        from .ecosystem import EcosystemData
+
+        with np.load(path, allow_pickle=False) as d:
+            meta = json.loads(_saved_text(d, "json"))
+            counts = d["point_counts"]
+            ends = np.cumsum(counts)
+            points = d["points"]
+            objects = [dict(o, points=points[end - n : end]) for o, n, end in zip(meta["objects"], counts, ends, strict=True)]
+            data = EcosystemData(
+                **{name: d[name] for name in _ECOSYSTEM_GRIDS},
+                materials={name: d[f"material_{k}"] for k, name in enumerate(meta["materials"])},
+                origin=tuple(meta["origin"]),
+                cell_size=tuple(meta["cell_size"]),
+                objects=objects,
+                reports=meta["reports"],
+                type_colors={k: tuple(v) for k, v in meta["type_colors"].items()},
+                **{name: meta[name] for name in _ECOSYSTEM_VALUES},
+            )
+        return JobOutcome(data, {}, float(meta["seconds"]))
+
+
 #: Job kinds by name (the worker's first argument).
-KINDS = {job.kind: job for job in (IslandJob, ErosionJob)}
+KINDS = {job.kind: job for job in (IslandJob, ErosionJob, EcosystemJob)}

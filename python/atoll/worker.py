@@ -3,7 +3,7 @@ caller (an artist's Blender session) down with it.
 
     python -m atoll.worker KIND SPEC RESULT.npz [--parent]
 
-KIND is a job kind of atoll.jobs (``island``, ``erosion``); SPEC is the job's inputs as its
+KIND is a job kind of atoll.jobs (``island``, ``erosion``, ``ecosystem``); SPEC is the job's inputs as its
 ``save_spec`` writes them (.npz; for ``island`` also a scene file, .json). The result goes to
 RESULT.npz and the exit status is 0; on bad input the error message is printed on stderr and
 the status is 2; a cancelled run exits with 3, one out of memory with 4, one whose files could

@@ -2,6 +2,7 @@
 a running job (in a thread or a worker) cancels at once."""
 
 import dataclasses
+import json
 import os
 import time
 
@@ -163,3 +164,49 @@ def test_cancelling_a_running_job_returns_at_once(worker):
     with pytest.raises(atoll.Cancelled):
         job.result()
     assert atoll.jobs.running_jobs() == []
+
+
+def ecosystem_inputs(**kw):
+    from atoll.ecosystem import EcosystemInputs
+
+    scene = {
+        "ecosystem": {
+            "terrain": {"initial": "cone", "cells": [48, 48], "cell_size": 4.0},
+            "iterations": 3,
+            "spawns_per_type": 2,
+        }
+    }
+    height = np.fromfunction(lambda j, i: 10.0 - 0.3 * np.hypot(i - 24, j - 24) * 4.0, (48, 48)).astype(np.float32)
+    mask = np.ones((48, 48))
+    mask[:, :24] = 0.0
+    return EcosystemInputs(scene=scene, height=height, origin=(-96.0, -96.0), cell_size=(4.0, 4.0), mask=mask, **kw)
+
+
+def test_the_worker_runs_an_ecosystem_like_in_process():
+    inputs = ecosystem_inputs()
+    here = atoll.jobs.EcosystemJob(inputs).run().result
+    there = atoll.jobs.EcosystemJob(inputs, worker=True).run().result
+    assert here.objects, "something grows on the cone"
+    for name in ("height", "base_height", "currents"):
+        assert np.array_equal(getattr(here, name), getattr(there, name))
+    assert here.materials.keys() == there.materials.keys()
+    for name in here.materials:
+        assert np.array_equal(here.materials[name], there.materials[name])
+    assert [o["id"] for o in here.objects] == [o["id"] for o in there.objects]
+    for a, b in zip(here.objects, there.objects, strict=True):
+        assert np.array_equal(a["points"], b["points"]) and a["age"] == b["age"] and a["type"] == b["type"]
+    assert (here.time, here.water_level) == (there.time, there.water_level)
+    assert json.loads(json.dumps(here.reports)) == there.reports  # tuples cross as lists
+    # the mask crossed the process boundary: without it other objects grow
+    unmasked = atoll.jobs.EcosystemJob(dataclasses.replace(inputs, mask=None), worker=True).run().result
+    assert [o["points"].tolist() for o in unmasked.objects] != [o["points"].tolist() for o in there.objects]
+
+
+def test_the_worker_reports_bad_ecosystem_input_as_in_process():
+    inputs = ecosystem_inputs()
+    inputs.scene["ecosystem"]["iteration_time"] = -1
+    with pytest.raises(atoll.SceneError) as here:
+        atoll.jobs.EcosystemJob(inputs).run()
+    with pytest.raises(atoll.SceneError) as there:
+        atoll.jobs.EcosystemJob(inputs, worker=True).run()
+    assert (there.value.path, there.value.detail) == (here.value.path, here.value.detail)
