@@ -15,10 +15,11 @@ import traceback
 from dataclasses import dataclass
 
 import bpy
-from bpy.props import StringProperty
+from bpy.props import EnumProperty, StringProperty
+from mathutils import Vector
 
-from .. import ecosystem_build, engine, erosion_build, scene_build, sketch
-from .layout import draw_ecosystem_parameters, draw_erosion_parameters, draw_parameters
+from .. import ecosystem_build, ecosystem_inputs, engine, erosion_build, scene_build, sketch
+from .layout import ATOLL_UL_ecosystem_events, draw_ecosystem_parameters, draw_erosion_parameters, draw_parameters
 from .pref import export_directory, use_worker_process
 from .props import (
     ECOSYSTEM_PARAMETER_NAMES,
@@ -30,6 +31,7 @@ from .props import (
     erosion_parameters,
     erosion_preset_values,
     erosion_values,
+    event_values,
     island_parameters,
     parameter_values,
 )
@@ -501,31 +503,39 @@ class ATOLL_OT_add_currents_layer(bpy.types.Operator):
 # --------------------------------------------------------------------------------------
 
 ECOSYSTEM_STATUS_FORMAT = "Atoll: growing the ecosystem… {percent} % (Esc to cancel)"
+NO_ECOSYSTEM_WORKER = "the worker process does not run ecosystems with this engine: it ran in Blender's process"
 
-_ECOSYSTEM_JOB = []  # the job class, made once the engine is loaded (atoll.jobs is the engine's)
+_ECOSYSTEM_JOB = []  # the in-process job class, made once the engine is loaded (atoll.jobs is the engine's)
 
 
-def ecosystem_job(plan):
-    """An atoll.jobs job running ``atoll.run_ecosystem`` on *plan* in a thread of this process
-    (the worker process does not run ecosystems yet); its outcome's result is the
-    EcosystemResult."""
+def ecosystem_job(plan, worker=False):
+    """``(job, note)``: an atoll.jobs job running ``atoll.run_ecosystem`` on *plan*, its outcome's
+    result the EcosystemResult. *worker*: in the worker process when the engine can run ecosystems
+    there (``atoll.jobs.EcosystemJob``), else in a thread of this process, *note* saying so."""
+    atoll = engine.load()
+    if worker:
+        worker_job = getattr(atoll.jobs, "EcosystemJob", None)
+        inputs = getattr(atoll.ecosystem, "EcosystemInputs", None)
+        if worker_job is not None and inputs is not None:
+            spec = inputs(plan.scene, plan.height, plan.origin, plan.cell_size, mask=plan.mask)
+            return worker_job(spec, worker=True), ""
     if not _ECOSYSTEM_JOB:
-        atoll = engine.load()
 
         class EcosystemJob(atoll.jobs.EngineJob):
             kind = "ecosystem"
 
             @staticmethod
             def compute(spec, token):
-                return atoll.run_ecosystem(spec.scene, spec.height, spec.origin, spec.cell_size, job=token), {}
+                return atoll.run_ecosystem(spec.scene, job=token, **spec.run_arguments()), {}
 
         _ECOSYSTEM_JOB.append(EcosystemJob)
-    return _ECOSYSTEM_JOB[0](plan)
+    return _ECOSYSTEM_JOB[0](plan), NO_ECOSYSTEM_WORKER if worker else ""
 
 
 class ATOLL_OT_grow_ecosystem(bpy.types.Operator):
     """Grow environmental objects (corals, reefs, sand, trees ...) on the active mesh (an Atoll island \
-or any terrain mesh) where they fit best (thesis ch. 3). Runs in the background; Esc cancels"""
+or any terrain mesh) where they fit best (thesis ch. 3), going on from the objects of the previous run as \
+they are now. Runs in the background; Esc cancels"""
 
     bl_idname = "atoll.grow_ecosystem"
     bl_label = "Grow Ecosystem"
@@ -553,8 +563,9 @@ or any terrain mesh) where they fit best (thesis ch. 3). Runs in the background;
                 setattr(self, name, getattr(settings, name))
 
     def _plan_or_report(self, context):
+        events = event_values(getattr(context.scene, "atoll_ecosystem", None))
         try:
-            return ecosystem_build.plan_ecosystem(context, context.active_object, ecosystem_values(self))
+            return ecosystem_inputs.plan_ecosystem(context, context.active_object, ecosystem_values(self), events)
         except ValueError as err:  # EcosystemInputError, the terrain readers' refusals
             self.report({"ERROR"}, str(err))
         except MemoryError:
@@ -572,8 +583,9 @@ or any terrain mesh) where they fit best (thesis ch. 3). Runs in the background;
         if plan is None:
             return {"CANCELLED"}
         try:
-            self._job = ecosystem_job(plan).start()
-        except Exception as err:
+            job, self._job_note = ecosystem_job(plan, use_worker_process(context))
+            self._job = job.start()
+        except Exception as err:  # the worker process cannot start
             self.report({"ERROR"}, f"Ecosystem failed: {err}")
             return {"CANCELLED"}
         self._ecosystem_plan = plan
@@ -599,23 +611,27 @@ or any terrain mesh) where they fit best (thesis ch. 3). Runs in the background;
             _set_status(context, ECOSYSTEM_STATUS_FORMAT.format(percent=int(100.0 * progress)))
             return {"RUNNING_MODAL"}
         self._end_modal(context)
-        return self.finish(context, self._ecosystem_plan, self._job)
+        return self.finish(context, self._ecosystem_plan, self._job, self._job_note)
 
     def execute(self, context):
         self._sync_from_scene(context)
         plan = self._plan_or_report(context)
         if plan is None:
             return {"CANCELLED"}
-        job = ecosystem_job(plan)
+        try:
+            job, note = ecosystem_job(plan, use_worker_process(context))
+        except Exception as err:
+            self.report({"ERROR"}, f"Ecosystem failed: {err}")
+            return {"CANCELLED"}
         try:
             job.run()
         except Exception as err:  # kept by the job, which finish() reports; or it could not start
             if not job.done:
                 self.report({"ERROR"}, f"Ecosystem failed: {err}")
                 return {"CANCELLED"}
-        return self.finish(context, plan, job)
+        return self.finish(context, plan, job, note)
 
-    def finish(self, context, plan, job):
+    def finish(self, context, plan, job, note=""):
         """Report a job that has ended and, if it succeeded, write its result into the file."""
         atoll = engine.get()
         try:
@@ -624,24 +640,27 @@ or any terrain mesh) where they fit best (thesis ch. 3). Runs in the background;
             if isinstance(err, atoll.Cancelled):
                 self.report({"INFO"}, "Ecosystem cancelled")
             elif isinstance(err, ValueError):  # atoll.SceneError: names the section's field
-                self.report({"ERROR"}, f"Ecosystem ({plan.definitions_note}): {err}")
+                self.report({"ERROR"}, f"Ecosystem ({plan.definitions_note}): {ecosystem_inputs.explain_error(plan, err)}")
             elif isinstance(err, MemoryError):
                 self.report({"ERROR"}, "Ecosystem: not enough memory; lower the resolution")
             else:
                 self.report({"ERROR"}, f"Ecosystem failed: {type(err).__name__}: {err}")
             return {"CANCELLED"}
+        settings = getattr(context.scene, "atoll_ecosystem", None)
         try:
             source = bpy.data.objects.get(plan.source_name)
-            terrain = source if source is not None and source.type == "MESH" else None  # gone: objects only
-            prepared = ecosystem_build.prepare_result(plan, outcome.result, terrain)
-            ecosystem_build.apply_ecosystem(context, plan, prepared)
+            terrain = source is not None and source.type == "MESH"  # gone: objects only
+            prepared = ecosystem_build.prepare_result(plan, outcome.result, attributes=terrain)
+            show = bool(settings.show_materials) if settings is not None else False
+            ecosystem_build.apply_ecosystem(context, plan, prepared, show_materials=show)
         except Exception as err:
             traceback.print_exc()
             self.report({"ERROR"}, f"Atoll could not write the ecosystem: {type(err).__name__}: {err}")
             return {"CANCELLED"}
-        settings = getattr(context.scene, "atoll_ecosystem", None)
         if settings is not None:
             settings.last_summary = prepared.summary
+        if note:
+            self.report({"WARNING"}, f"Ecosystem: {note}")
         self.report({"INFO"}, f"Ecosystem: {prepared.summary} ({outcome.seconds:.1f} s)")
         return {"FINISHED"}
 
@@ -652,6 +671,112 @@ or any terrain mesh) where they fit best (thesis ch. 3). Runs in the background;
         draw_ecosystem_parameters(layout, self)
 
 
+class ATOLL_OT_add_fitness_mask(bpy.types.Operator):
+    """Add the fitness mask 'eco_mask' to the active mesh: a vertex attribute, 1 everywhere (objects spawn \
+as without a mask); set it towards 0 where nothing may spawn, in Edit Mode with Mesh > Set Attribute"""
+
+    bl_idname = "atoll.add_fitness_mask"
+    bl_label = "Add Fitness Mask"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.active_object
+        if obj is None or obj.type != "MESH":
+            cls.poll_message_set("Select the terrain mesh")
+            return False
+        if context.mode != "OBJECT":
+            cls.poll_message_set("Switch to Object Mode to add the mask")
+            return False
+        if ecosystem_build.has_fitness_mask(obj):
+            cls.poll_message_set(f"'{obj.name}' has a fitness mask ('{ecosystem_build.MASK_ATTRIBUTE}') already")
+            return False
+        return True
+
+    def execute(self, context):
+        obj = context.active_object
+        try:
+            replaced = ecosystem_build.add_fitness_mask(obj)
+        except Exception as err:
+            self.report({"ERROR"}, f"Cannot add the fitness mask: {type(err).__name__}: {err}")
+            return {"CANCELLED"}
+        if replaced:
+            self.report({"WARNING"}, f"Replaced '{ecosystem_build.MASK_ATTRIBUTE}' of '{obj.name}', a {replaced} attribute")
+        with contextlib.suppress(Exception):  # no window (background): stay in Object Mode
+            if bpy.ops.object.mode_set.poll():
+                bpy.ops.object.mode_set(mode="EDIT")
+        self.report(
+            {"INFO"},
+            f"Added the fitness mask '{ecosystem_build.MASK_ATTRIBUTE}' (1 everywhere) to '{obj.name}': select where "
+            "nothing may spawn and set it to 0 with Mesh > Set Attribute, then Grow Ecosystem in Object Mode",
+        )
+        return {"FINISHED"}
+
+
+def _ecosystem_settings_poll(cls, context):
+    if getattr(context.scene, "atoll_ecosystem", None) is None:
+        cls.poll_message_set("The Atoll add-on is not registered in this scene")
+        return False
+    return True
+
+
+class ATOLL_OT_add_ecosystem_event(bpy.types.Operator):
+    """Add a geomorphic event to the ecosystem (a change of the water level, a subsidence, a storm, a change of \
+temperature), starting when the last run ended"""
+
+    bl_idname = "atoll.add_ecosystem_event"
+    bl_label = "Add Event"
+    bl_options = {"REGISTER", "UNDO"}
+
+    kind: EnumProperty(
+        name="Kind",
+        items=[(kind, label, description) for kind, label, description, _ in ecosystem_inputs.EVENT_KINDS],
+        default="WATER_LEVEL",
+    )
+
+    @classmethod
+    def poll(cls, context):
+        return _ecosystem_settings_poll(cls, context)
+
+    def execute(self, context):
+        settings = context.scene.atoll_ecosystem
+        collection = ecosystem_build.find_collection(context.scene)
+        start = ecosystem_inputs.previous_end_time(collection) if collection is not None else 0.0
+        event = settings.events.add()
+        event.kind = self.kind
+        event.start = event.end = start
+        obj = context.active_object
+        if obj is not None and obj.type == "MESH":  # storms and subsidences start at the terrain's centre
+            corners = [obj.matrix_world @ Vector(corner) for corner in obj.bound_box]
+            event.centre = (sum(c.x for c in corners) / 8.0, sum(c.y for c in corners) / 8.0)
+        settings.active_event = len(settings.events) - 1
+        return {"FINISHED"}
+
+
+class ATOLL_OT_remove_ecosystem_event(bpy.types.Operator):
+    """Remove the selected geomorphic event"""
+
+    bl_idname = "atoll.remove_ecosystem_event"
+    bl_label = "Remove Event"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        if not _ecosystem_settings_poll(cls, context):
+            return False
+        settings = context.scene.atoll_ecosystem
+        if not 0 <= settings.active_event < len(settings.events):
+            cls.poll_message_set("Select an event in the list")
+            return False
+        return True
+
+    def execute(self, context):
+        settings = context.scene.atoll_ecosystem
+        settings.events.remove(settings.active_event)
+        settings.active_event = max(0, min(settings.active_event, len(settings.events) - 1))
+        return {"FINISHED"}
+
+
 CLASSES = [
     ATOLL_OT_new_island_sketch,
     ATOLL_OT_island_from_sketch,
@@ -659,4 +784,8 @@ CLASSES = [
     ATOLL_OT_erode,
     ATOLL_OT_add_currents_layer,
     ATOLL_OT_grow_ecosystem,
+    ATOLL_OT_add_fitness_mask,
+    ATOLL_OT_add_ecosystem_event,
+    ATOLL_OT_remove_ecosystem_event,
+    ATOLL_UL_ecosystem_events,  # a UI list: it registers with the operators (panel.CLASSES holds panels)
 ]

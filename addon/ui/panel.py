@@ -4,8 +4,8 @@ import textwrap
 
 import bpy
 
-from .. import engine, sketch
-from .layout import draw_ecosystem_parameters, draw_erosion_parameters, draw_parameters
+from .. import ecosystem_build, ecosystem_inputs, engine, sketch
+from .layout import draw_ecosystem_events, draw_ecosystem_parameters, draw_erosion_parameters, draw_parameters
 
 
 class ATOLL_PT_island(bpy.types.Panel):
@@ -127,7 +127,7 @@ class ATOLL_PT_erosion(bpy.types.Panel):
 
 
 class ATOLL_PT_ecosystem(bpy.types.Panel):
-    """Grow environmental objects on the active mesh: definitions, the loop, the last run."""
+    """Grow environmental objects on the active mesh: definitions, the loop, currents, the mask, the last run."""
 
     bl_label = "Ecosystem"
     bl_idname = "ATOLL_PT_ecosystem"
@@ -148,6 +148,16 @@ class ATOLL_PT_ecosystem(bpy.types.Panel):
         column.use_property_decorate = False
         draw_ecosystem_parameters(column, settings)
         obj = context.active_object
+        if engine.available() and settings.use_current_strokes:
+            currents_sketch, _layer = ecosystem_inputs.currents_layer(context)
+            if currents_sketch is None and sketch.find_sketch(context) is not None:
+                layout.operator("atoll.add_currents_layer", icon="GREASEPENCIL")
+        if obj is not None and obj.type == "MESH" and settings.use_fitness_mask:
+            if ecosystem_build.has_fitness_mask(obj):
+                layout.label(text=f"Fitness mask: '{ecosystem_build.MASK_ATTRIBUTE}' of '{obj.name}'", icon="MOD_MASK")
+            else:
+                layout.operator("atoll.add_fitness_mask", icon="MOD_MASK")
+        layout.prop(settings, "show_materials")
         if obj is None or obj.type != "MESH":
             layout.label(text="Select a terrain mesh", icon="INFO")
         layout.operator("atoll.grow_ecosystem", icon="OUTLINER_OB_POINTCLOUD")
@@ -156,6 +166,28 @@ class ATOLL_PT_ecosystem(bpy.types.Panel):
         if settings.last_summary:
             for index, line in enumerate(_wrap(settings.last_summary, 40)):
                 layout.label(text=line, icon="INFO" if index == 0 else "BLANK1")
+
+
+class ATOLL_PT_ecosystem_events(bpy.types.Panel):
+    """The geomorphic events of the ecosystem: water level, subsidence, storms, temperature."""
+
+    bl_label = "Events"
+    bl_idname = "ATOLL_PT_ecosystem_events"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "Atoll"
+    bl_parent_id = "ATOLL_PT_ecosystem"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    @classmethod
+    def poll(cls, context):
+        return getattr(context.scene, "atoll_ecosystem", None) is not None
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        draw_ecosystem_events(layout, context.scene.atoll_ecosystem)
 
 
 def _running(kind):
@@ -167,4 +199,12 @@ def _wrap(text, width):
     return textwrap.wrap(text, width, break_long_words=False, break_on_hyphens=False)
 
 
-CLASSES = [ATOLL_PT_island, ATOLL_PT_coral, ATOLL_PT_wind, ATOLL_PT_resistance, ATOLL_PT_erosion, ATOLL_PT_ecosystem]
+CLASSES = [
+    ATOLL_PT_island,
+    ATOLL_PT_coral,
+    ATOLL_PT_wind,
+    ATOLL_PT_resistance,
+    ATOLL_PT_erosion,
+    ATOLL_PT_ecosystem,
+    ATOLL_PT_ecosystem_events,
+]

@@ -1,6 +1,7 @@
-"""Island and erosion parameters: one definition each, shared by the Scene settings
-(``scene.atoll``, ``scene.atoll_erosion``, shown in the sidebar) and the operators (shown in
-the redo panel).
+"""Island, erosion and ecosystem parameters: one definition each, shared by the Scene settings
+(``scene.atoll``, ``scene.atoll_erosion``, ``scene.atoll_ecosystem``, shown in the sidebar) and
+the operators (shown in the redo panel); the ecosystem's geomorphic events, a list, live in the
+settings only.
 
 Blender reads property defaults when the add-on registers, and registering loads no native
 code: the defaults are written here, the default scene's values and the "rain" preset's, and
@@ -9,9 +10,19 @@ tests keep them equal to the engine's ``atoll.default_scene()`` and ``atoll.eros
 
 import bpy
 import numpy as np
-from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, PointerProperty, StringProperty
+from bpy.props import (
+    BoolProperty,
+    CollectionProperty,
+    EnumProperty,
+    FloatProperty,
+    FloatVectorProperty,
+    IntProperty,
+    PointerProperty,
+    StringProperty,
+)
 
-from .. import engine
+from .. import ecosystem_build, engine
+from ..ecosystem_inputs import EVENT_KINDS
 
 # The values of the engine's default scene (``atoll.default_scene()``), with Blender's own 256² grid.
 ISLAND_DEFAULTS = {
@@ -563,8 +574,9 @@ class AtollErosionSettings(bpy.types.PropertyGroup):
 # --------------------------------------------------------------------------------------
 
 # The defaults of the scene's ecosystem section (docs/scene-file.md), but for one run in the
-# sidebar: a few iterations with a few spawns each.
-ECOSYSTEM_DEFAULTS = {"iterations": 10, "spawns_per_type": 1, "iteration_time": 1.0}
+# sidebar: a few iterations with a few spawns each; the current strokes' speed and σ are the
+# section's own defaults.
+ECOSYSTEM_DEFAULTS = {"iterations": 10, "spawns_per_type": 1, "iteration_time": 1.0, "current_speed": 1.0, "current_sigma": 10.0}
 
 DEFINITIONS_SOURCES = (
     ("BUILTIN", "Built-in", "The materials and object types of the thesis' reef island, canyon and coral scenes"),
@@ -618,6 +630,14 @@ def ecosystem_parameters(for_operator=False):
             soft_max=1000.0,
             options=options,
         ),
+        "continue_run": BoolProperty(
+            name="Continue",
+            description="Go on from the objects of the previous run on this terrain (the 'Atoll Ecosystem' collection) "
+            "as they are now, moved, deleted or reshaped, with their ages, and from the time that run ended; "
+            "off: start from an empty terrain at time 0",
+            default=True,
+            options=options,
+        ),
         **water_level_properties(options, "Height of the water surface (m): depth is measured from it"),
         "resolution": IntProperty(
             name="Resolution",
@@ -627,6 +647,43 @@ def ecosystem_parameters(for_operator=False):
             min=0,
             max=4096,
             soft_max=1024,
+            options=options,
+        ),
+        "use_current_strokes": BoolProperty(
+            name="Current Strokes",
+            description="The strokes of the Atoll Sketch's 'currents' layer are currents the artist draws (W_user), "
+            "in the direction they were drawn",
+            default=True,
+            options=options,
+        ),
+        "current_speed": FloatProperty(
+            name="Stroke Speed",
+            description="Speed of the water on a current stroke (m/s), along its drawing direction",
+            default=d["current_speed"],
+            soft_min=-10.0,
+            soft_max=10.0,
+            options=options,
+        ),
+        "current_sigma": FloatProperty(
+            name="Stroke Width σ",
+            description="Width σ of the band of water each current stroke moves (m)",
+            default=d["current_sigma"],
+            min=1e-3,
+            soft_max=1000.0,
+            subtype="DISTANCE",
+            options=options,
+        ),
+        "use_fitness_mask": BoolProperty(
+            name="Fitness Mask",
+            description="Multiply every fitness for spawning by the terrain's 'eco_mask' vertex attribute "
+            "(0: nothing spawns, 1: as it is) when the terrain has one",
+            default=True,
+            options=options,
+        ),
+        "show_currents": BoolProperty(
+            name="Current Arrows",
+            description="Show the run's currents as the arrows of an object 'Eco Currents' in the collection",
+            default=True,
             options=options,
         ),
         "seed": IntProperty(
@@ -643,16 +700,94 @@ def ecosystem_values(owner):
     return {name: _tidy(getattr(owner, name)) for name in ECOSYSTEM_PARAMETER_NAMES}
 
 
+class AtollEcosystemEvent(bpy.types.PropertyGroup):
+    """One geomorphic event of the ecosystem (``scene.atoll_ecosystem.events``); only the fields its
+    kind uses are written into the section."""
+
+    __annotations__ = {
+        "kind": EnumProperty(
+            name="Kind",
+            description="What the event changes",
+            items=[(kind, label, description) for kind, label, description, _ in EVENT_KINDS],
+            default="WATER_LEVEL",
+        ),
+        "start": FloatProperty(
+            name="Start", description="Simulated time the event begins (s)", default=0.0, min=0.0, soft_max=1000.0
+        ),
+        "end": FloatProperty(
+            name="End",
+            description="Simulated time the event is complete (s); the same as the start: a sudden change",
+            default=0.0,
+            min=0.0,
+            soft_max=1000.0,
+        ),
+        "amount": FloatProperty(
+            name="Amount",
+            description="How much the event changes: the water level or the ground (m), the temperature (°C)",
+            default=-2.0,
+            soft_min=-100.0,
+            soft_max=100.0,
+        ),
+        "centre": FloatVectorProperty(
+            name="Centre", description="World X and Y of the event's centre (m)", size=2, default=(0.0, 0.0), subtype="XYZ"
+        ),
+        "sigma": FloatProperty(
+            name="Width σ",
+            description="Width σ of the event's footprint around its centre (m)",
+            default=100.0,
+            min=1e-3,
+            soft_max=10000.0,
+            subtype="DISTANCE",
+        ),
+        "wind": FloatVectorProperty(
+            name="Wind", description="The storm's current at its centre, X and Y (m/s)", size=2, default=(0.0, 2.0)
+        ),
+    }
+
+
+def event_values(settings):
+    """The events of *settings* (``scene.atoll_ecosystem``) as plain dicts, in list order:
+    ``{"kind", "start", "end", "amount", "centre", "sigma", "wind"}`` (every field; which ones a kind
+    uses is ``ecosystem_inputs.EVENT_FIELDS``)."""
+    if settings is None:
+        return []
+    return [
+        {
+            "kind": event.kind,
+            "start": _tidy(event.start),
+            "end": _tidy(event.end),
+            "amount": _tidy(event.amount),
+            "centre": [_tidy(v) for v in event.centre],
+            "sigma": _tidy(event.sigma),
+            "wind": [_tidy(v) for v in event.wind],
+        }
+        for event in settings.events
+    ]
+
+
+def _show_materials_changed(self, context):
+    ecosystem_build.show_materials(context, self.show_materials)
+
+
 class AtollEcosystemSettings(bpy.types.PropertyGroup):
     """Sidebar ecosystem parameters (``scene.atoll_ecosystem``); Grow Ecosystem starts from them."""
 
     __annotations__ = {
         **ecosystem_parameters(),
+        "events": CollectionProperty(type=AtollEcosystemEvent, name="Events", description="Geomorphic events of the run"),
+        "active_event": IntProperty(name="Active Event", default=0, min=0),
+        "show_materials": BoolProperty(
+            name="Show Materials",
+            description="Show the ecosystem's materials (sand, limestone, polyps ...) on the terrain with the "
+            "material 'Atoll Ecosystem Materials'; off: the terrain's own material again",
+            default=False,
+            update=_show_materials_changed,
+        ),
         "last_summary": StringProperty(name="Last Ecosystem", description="What the last run grew", default=""),
     }
 
 
-CLASSES = [AtollSettings, AtollErosionSettings, AtollEcosystemSettings]
+CLASSES = [AtollSettings, AtollErosionSettings, AtollEcosystemEvent, AtollEcosystemSettings]
 
 
 def register_scene_properties():

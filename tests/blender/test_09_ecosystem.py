@@ -11,7 +11,7 @@ import pytest
 from gp_tools import LayoutRecorder, mesh_attribute, world_vertices
 from gp_tools import activate as _activate
 
-from addon import ecosystem_build, scene_build
+from addon import ecosystem_build, ecosystem_inputs, scene_build
 from addon.ui import ops, panel, props
 
 RUN = {"iterations": 3, "spawns_per_type": 2}
@@ -40,8 +40,11 @@ def _api_run(atoll, obj, **changes):
 
 
 def _collection_objects():
+    """The objects of the run by the type they show (not the currents' arrows)."""
     collection = bpy.data.collections.get(ecosystem_build.COLLECTION_NAME)
-    return {obj[ecosystem_build.TYPE_PROPERTY]: obj for obj in collection.objects} if collection is not None else {}
+    if collection is None:
+        return {}
+    return {obj[ecosystem_build.TYPE_PROPERTY]: obj for obj in collection.objects if ecosystem_build.TYPE_PROPERTY in obj}
 
 
 def _skeleton_points(obj):
@@ -110,15 +113,17 @@ def test_the_terrain_carries_the_fields_of_the_run(island, atoll):
 
 
 def test_a_second_run_replaces_the_first(island):
-    assert bpy.ops.atoll.grow_ecosystem(**RUN) == {"FINISHED"}
+    """Without Continue a run starts afresh and replaces the previous one (Continue: test_10)."""
+    fresh = dict(RUN, continue_run=False)
+    assert bpy.ops.atoll.grow_ecosystem(**fresh) == {"FINISHED"}
     counts = {kind: len(getattr(bpy.data, kind)) for kind in ("objects", "meshes", "curves", "materials", "collections")}
     first = {name: len(list(obj[ecosystem_build.IDS_PROPERTY])) for name, obj in _collection_objects().items()}
     _activate(island)
-    assert bpy.ops.atoll.grow_ecosystem(**RUN) == {"FINISHED"}
+    assert bpy.ops.atoll.grow_ecosystem(**fresh) == {"FINISHED"}
     assert {kind: len(getattr(bpy.data, kind)) for kind in counts} == counts
     assert {name: len(list(obj[ecosystem_build.IDS_PROPERTY])) for name, obj in _collection_objects().items()} == first
     _activate(island)
-    assert bpy.ops.atoll.grow_ecosystem(iterations=1, spawns_per_type=1) == {"FINISHED"}
+    assert bpy.ops.atoll.grow_ecosystem(iterations=1, spawns_per_type=1, continue_run=False) == {"FINISHED"}
     assert sum(len(list(o[ecosystem_build.IDS_PROPERTY])) for o in _collection_objects().values()) < sum(first.values())
     assert len([c for c in bpy.data.collections if c.name.startswith(ecosystem_build.COLLECTION_NAME)]) == 1
     assert all(m.users > 0 for m in bpy.data.meshes), "orphan meshes accumulate"
@@ -290,7 +295,7 @@ def test_the_water_level_comes_from_the_island(sketch_object):
     bpy.context.scene.atoll.water_level = -2.0
     assert bpy.ops.atoll.island_from_sketch(resolution=24) == {"FINISHED"}
     island = _activate(bpy.data.objects[scene_build.ISLAND_NAME])
-    plan = ecosystem_build.plan_ecosystem(bpy.context, island, props.ecosystem_values(bpy.context.scene.atoll_ecosystem))
+    plan = ecosystem_inputs.plan_ecosystem(bpy.context, island, props.ecosystem_values(bpy.context.scene.atoll_ecosystem))
     assert plan.scene["ecosystem"]["water_level"] == pytest.approx(-2.0)
     values = dict(props.ecosystem_values(bpy.context.scene.atoll_ecosystem), use_island_water_level=False, water_level=3.0)
-    assert ecosystem_build.plan_ecosystem(bpy.context, island, values).water_level == pytest.approx(3.0)
+    assert ecosystem_inputs.plan_ecosystem(bpy.context, island, values).water_level == pytest.approx(3.0)
