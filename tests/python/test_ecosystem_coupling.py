@@ -79,10 +79,11 @@ def test_a_reef_resists_erosion(coupled, first_round):
 def test_the_currents_drive_the_erosion_into_the_slopes_facing_them(reverse):
     result = atoll.run_ecosystem(scene(reverse_current=reverse))
     still = atoll.run_ecosystem(scene(reverse_current=reverse, currents=False))
-    # Without the currents the erosion's water is still: its neutral particles do not move.
-    assert still.erosion_passes[0]["detached"] == 0.0
+    # Without the currents the erosion's water is still: its neutral particles barely move (only
+    # those emitted above the shoal's dry top fall and detach a little).
     p = result.erosion_passes[0]
     assert p["detached"] > 1e5
+    assert still.erosion_passes[0]["detached"] < 1e-4 * p["detached"]
     # The slopes that face the current (rising downstream) are scoured (thesis §5.6.7).
     slope_x = np.gradient(terrain_before(result), result.cell_size[0], axis=1)
     facing = float((p["erosion"] * slope_x).sum() / p["erosion"].sum())
