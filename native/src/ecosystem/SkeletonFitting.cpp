@@ -34,6 +34,13 @@ class XAntiderivative {
   }
 
   double operator()(Vec2 p) const {
+    double unused = 0.0;
+    return withValue(p, unused);
+  }
+
+  // The antiderivative at p, and Γ(p) into `value` (FieldSampler::value's bilinear formula, the
+  // same bits): one cell lookup for both.
+  double withValue(Vec2 p, double& value) const {
     const Grid<double>& f = gamma_.field();
     const GridGeometry& g = f.geometry();
     p = gamma_.clamp(p);
@@ -41,11 +48,13 @@ class XAntiderivative {
     const int i = std::clamp(static_cast<int>(std::floor(fx)), 0, g.nx - 2);
     const int j = std::clamp(static_cast<int>(std::floor(fy)), 0, g.ny - 2);
     const double t = std::clamp(fx - i, 0.0, 1.0), u = std::clamp(fy - j, 0.0, 1.0);
+    const double f00 = f(i, j), f10 = f(i + 1, j), f01 = f(i, j + 1), f11 = f(i + 1, j + 1);
+    const double a = f00 + (f10 - f00) * t, b = f01 + (f11 - f01) * t;
+    value = a + (b - a) * u;
     // ∫_0^t of (1 − τ) a + τ b dτ, times the cell width, on the rows j and j + 1.
-    const auto row = [&](int jj) {
-      return nodes_(i, jj) + g.cellSize.x * (t * f(i, jj) + 0.5 * t * t * (f(i + 1, jj) - f(i, jj)));
-    };
-    return (1.0 - u) * row(j) + u * row(j + 1);
+    const double lower = nodes_(i, j) + g.cellSize.x * (t * f00 + 0.5 * t * t * (f10 - f00));
+    const double upper = nodes_(i, j + 1) + g.cellSize.x * (t * f01 + 0.5 * t * t * (f11 - f01));
+    return (1.0 - u) * lower + u * upper;
   }
 
  private:
@@ -174,6 +183,24 @@ class SnakeEnergy {
     s.length = Atoll::length(d);
     s.twiceArea = cross(a, b);
     const double w = 1.0 / pieces_;
+    if (weights_.border != 0.0 && antiderivative_) {  // a region's outline: both from one lookup per point
+      const XAntiderivative& f = *antiderivative_;
+      double va = 0.0, vb = 0.0, v = 0.0;
+      const double fa = f.withValue(a, va), fb = f.withValue(b, vb);
+      double border = 0.5 * (va + vb), inside = 0.5 * (fa + fb);
+      for (int q = 1; q < pieces_; ++q) {
+        inside += f.withValue(a + d * (q * w), v);
+        border += v;
+      }
+      s.border = border * w * s.length;
+      s.inside = inside * w * d.y;
+      if (weights_.slope != 0.0) {
+        Vec2 sum;
+        for (int q = 0; q < pieces_; ++q) sum += gamma_.gradient(a + d * ((q + 0.5) * w));
+        s.slope = dot(d, sum) * w;
+      }
+      return s;
+    }
     if (weights_.border != 0.0) {
       double sum = 0.5 * (gamma_.value(a) + gamma_.value(b));
       for (int q = 1; q < pieces_; ++q) sum += gamma_.value(a + d * (q * w));
