@@ -133,11 +133,15 @@ class SnakeEnergy {
     return s;
   }
 
-  // The part of the sums that depends on point k.
-  Sums local(const std::vector<Vec2>& p, int k) const {
+  // The part of the sums that depends on point k; `segments`, when given, holds segment k
+  // (from point k to the next) of p as segment() makes it.
+  Sums local(const std::vector<Vec2>& p, int k, const std::vector<Sums>* segments = nullptr) const {
     Sums s;
-    if (closed_ || k > 0) s += segment(p[previous(k)], p[k]);
-    if (closed_ || k + 1 < size()) s += segment(p[k], p[next(k)]);
+    const auto seg = [&](int from) {
+      return segments ? (*segments)[static_cast<std::size_t>(from)] : segment(p[from], p[next(from)]);
+    };
+    if (closed_ || k > 0) s += seg(previous(k));
+    if (closed_ || k + 1 < size()) s += seg(k);
     for (int d = -1; d <= 1; ++d) {
       const int c = closed_ ? (k + d + size()) % size() : k + d;
       if (c >= 0 && c < size() && inner(c)) s.bending += bend(p, c);
@@ -149,9 +153,11 @@ class SnakeEnergy {
   std::vector<Vec2> gradient(std::vector<Vec2>& p, const Sums& sums) const {
     const double h = kDifferenceStep * gamma_.cell();
     std::vector<Vec2> g(p.size());
+    std::vector<Sums> segments(static_cast<std::size_t>(segments_));  // of p unmoved, for the bases
+    for (int k = 0; k < segments_; ++k) segments[static_cast<std::size_t>(k)] = segment(p[k], p[next(k)]);
     for (int k = 0; k < size(); ++k) {
       const Vec2 keep = p[k];
-      const Sums base = local(p, k);
+      const Sums base = local(p, k, &segments);
       const auto at = [&](Vec2 q) {
         p[k] = q;
         Sums s = sums;
