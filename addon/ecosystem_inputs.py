@@ -94,13 +94,6 @@ class EcosystemPlan:
     def section(self):
         return self.scene["ecosystem"]
 
-    def run_arguments(self):
-        """The keyword arguments of ``atoll.run_ecosystem`` besides the scene."""
-        out = {"height": self.grid.height, "origin": self.origin, "cell_size": self.cell_size}
-        if self.mask is not None:
-            out["mask"] = self.mask
-        return out
-
 
 def definitions_of(values):
     """``(definitions, note)`` for the section: "default", or the absolute path of the chosen

@@ -503,33 +503,15 @@ class ATOLL_OT_add_currents_layer(bpy.types.Operator):
 # --------------------------------------------------------------------------------------
 
 ECOSYSTEM_STATUS_FORMAT = "Atoll: growing the ecosystem… {percent} % (Esc to cancel)"
-NO_ECOSYSTEM_WORKER = "the worker process does not run ecosystems with this engine: it ran in Blender's process"
-
-_ECOSYSTEM_JOB = []  # the in-process job class, made once the engine is loaded (atoll.jobs is the engine's)
 
 
 def ecosystem_job(plan, worker=False):
-    """``(job, note)``: an atoll.jobs job running ``atoll.run_ecosystem`` on *plan*, its outcome's
-    result the EcosystemResult. *worker*: in the worker process when the engine can run ecosystems
-    there (``atoll.jobs.EcosystemJob``), else in a thread of this process, *note* saying so."""
+    """An ``atoll.jobs.EcosystemJob`` running ``atoll.run_ecosystem`` on *plan*'s plain inputs (in
+    the worker process with *worker*); its outcome's result is the EcosystemResult (an
+    ``EcosystemData`` from the worker)."""
     atoll = engine.load()
-    if worker:
-        worker_job = getattr(atoll.jobs, "EcosystemJob", None)
-        inputs = getattr(atoll.ecosystem, "EcosystemInputs", None)
-        if worker_job is not None and inputs is not None:
-            spec = inputs(plan.scene, plan.height, plan.origin, plan.cell_size, mask=plan.mask)
-            return worker_job(spec, worker=True), ""
-    if not _ECOSYSTEM_JOB:
-
-        class EcosystemJob(atoll.jobs.EngineJob):
-            kind = "ecosystem"
-
-            @staticmethod
-            def compute(spec, token):
-                return atoll.run_ecosystem(spec.scene, job=token, **spec.run_arguments()), {}
-
-        _ECOSYSTEM_JOB.append(EcosystemJob)
-    return _ECOSYSTEM_JOB[0](plan), NO_ECOSYSTEM_WORKER if worker else ""
+    spec = atoll.ecosystem.EcosystemInputs(plan.scene, plan.height, plan.origin, plan.cell_size, mask=plan.mask)
+    return atoll.jobs.EcosystemJob(spec, worker=worker)
 
 
 class ATOLL_OT_grow_ecosystem(bpy.types.Operator):
@@ -583,8 +565,7 @@ they are now. Runs in the background; Esc cancels"""
         if plan is None:
             return {"CANCELLED"}
         try:
-            job, self._job_note = ecosystem_job(plan, use_worker_process(context))
-            self._job = job.start()
+            self._job = ecosystem_job(plan, use_worker_process(context)).start()
         except Exception as err:  # the worker process cannot start
             self.report({"ERROR"}, f"Ecosystem failed: {err}")
             return {"CANCELLED"}
@@ -611,7 +592,7 @@ they are now. Runs in the background; Esc cancels"""
             _set_status(context, ECOSYSTEM_STATUS_FORMAT.format(percent=int(100.0 * progress)))
             return {"RUNNING_MODAL"}
         self._end_modal(context)
-        return self.finish(context, self._ecosystem_plan, self._job, self._job_note)
+        return self.finish(context, self._ecosystem_plan, self._job)
 
     def execute(self, context):
         self._sync_from_scene(context)
@@ -619,7 +600,7 @@ they are now. Runs in the background; Esc cancels"""
         if plan is None:
             return {"CANCELLED"}
         try:
-            job, note = ecosystem_job(plan, use_worker_process(context))
+            job = ecosystem_job(plan, use_worker_process(context))
         except Exception as err:
             self.report({"ERROR"}, f"Ecosystem failed: {err}")
             return {"CANCELLED"}
@@ -629,9 +610,9 @@ they are now. Runs in the background; Esc cancels"""
             if not job.done:
                 self.report({"ERROR"}, f"Ecosystem failed: {err}")
                 return {"CANCELLED"}
-        return self.finish(context, plan, job, note)
+        return self.finish(context, plan, job)
 
-    def finish(self, context, plan, job, note=""):
+    def finish(self, context, plan, job):
         """Report a job that has ended and, if it succeeded, write its result into the file."""
         atoll = engine.get()
         try:
@@ -659,8 +640,6 @@ they are now. Runs in the background; Esc cancels"""
             return {"CANCELLED"}
         if settings is not None:
             settings.last_summary = prepared.summary
-        if note:
-            self.report({"WARNING"}, f"Ecosystem: {note}")
         self.report({"INFO"}, f"Ecosystem: {prepared.summary} ({outcome.seconds:.1f} s)")
         return {"FINISHED"}
 

@@ -370,7 +370,7 @@ def test_masks_the_run_cannot_use_are_refused(island):
     plan = ecosystem_inputs.plan_ecosystem(
         bpy.context, island, dict(props.ecosystem_values(bpy.context.scene.atoll_ecosystem), use_fitness_mask=False)
     )
-    assert plan.mask is None and "mask" not in plan.run_arguments()
+    assert plan.mask is None
 
 
 def test_a_mask_on_a_sampled_mesh_lies_on_the_grid_of_its_heights():
@@ -394,7 +394,6 @@ def test_a_mask_on_a_sampled_mesh_lies_on_the_grid_of_its_heights():
     assert (plan.mask[inside & (y < -15.0)] < 1e-3).all() and (plan.mask[inside & (y > 15.0)] > 1.0 - 1e-3).all()
     assert (plan.mask[~inside & ((np.abs(u) > 105.0) | (np.abs(v) > 105.0))] == 1.0).all(), "off the mesh: as without a mask"
     assert ((plan.mask >= 0.0) & (plan.mask <= 1.0)).all()
-    assert plan.run_arguments()["mask"] is plan.mask
 
 
 # --------------------------------------------------------------------------------------
@@ -616,22 +615,12 @@ def test_the_worker_preference_runs_the_ecosystem_in_the_worker_job(island, monk
         def compute(spec, token):
             return atoll.run_ecosystem(spec.scene, spec.height, spec.origin, spec.cell_size, job=token), {}
 
-    monkeypatch.setattr(atoll.jobs, "EcosystemJob", WorkerJob, raising=False)
-    monkeypatch.setattr(atoll.ecosystem, "EcosystemInputs", Inputs, raising=False)
+    monkeypatch.setattr(atoll.jobs, "EcosystemJob", WorkerJob)
+    monkeypatch.setattr(atoll.ecosystem, "EcosystemInputs", Inputs)
     assert bpy.ops.atoll.grow_ecosystem(**FRESH) == {"FINISHED"}
     ((spec, worker),) = made
     assert worker is True and spec.mask is None and spec.scene["ecosystem"]["iterations"] == 3
     assert spec.height.shape == (32, 32) and _objects()
-
-
-def test_without_an_ecosystem_worker_the_run_stays_in_blender(island, monkeypatch, atoll):
-    monkeypatch.setattr(ops, "use_worker_process", lambda context=None: True)
-    monkeypatch.delattr(atoll.jobs, "EcosystemJob", raising=False)
-    values = dict(props.ecosystem_values(bpy.context.scene.atoll_ecosystem), **FRESH)
-    job, note = ops.ecosystem_job(ecosystem_inputs.plan_ecosystem(bpy.context, island, values), worker=True)
-    assert note == ops.NO_ECOSYSTEM_WORKER and not job.worker
-    assert bpy.ops.atoll.grow_ecosystem(**FRESH) == {"FINISHED"}
-    assert _objects()
 
 
 def _run_state(island):
@@ -643,8 +632,6 @@ def _run_state(island):
 
 
 def test_the_worker_process_grows_what_blender_grows(island, monkeypatch, atoll):
-    if getattr(atoll.jobs, "EcosystemJob", None) is None:
-        pytest.skip("this engine's atoll.jobs has no EcosystemJob: ecosystems run in Blender's process")
     assert bpy.ops.atoll.add_fitness_mask() == {"FINISHED"}
     _object_mode()
     east = (world_vertices(island)[:, 0] > 0.0).astype(np.float32)
@@ -654,8 +641,8 @@ def test_the_worker_process_grows_what_blender_grows(island, monkeypatch, atoll)
     here = _run_state(island)
     monkeypatch.setattr(ops, "use_worker_process", lambda context=None: True)
     values = dict(props.ecosystem_values(bpy.context.scene.atoll_ecosystem), **FRESH)
-    job, note = ops.ecosystem_job(ecosystem_inputs.plan_ecosystem(bpy.context, island, values), worker=True)
-    assert job.worker and note == ""
+    job = ops.ecosystem_job(ecosystem_inputs.plan_ecosystem(bpy.context, island, values), worker=True)
+    assert job.worker
     _activate(island)
     assert bpy.ops.atoll.grow_ecosystem(**FRESH) == {"FINISHED"}
     assert _run_state(island) == here
