@@ -2,6 +2,7 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cmath>
@@ -418,69 +419,106 @@ IterationReport Ecosystem::iterateOn(JobControl* job) {
   // 3. Spawning: each type at its best place, away from its own objects. A seed whose fitted
   // skeleton ends up on one of the type's objects (the fitting climbed to the same maximum) or
   // no longer fits is set aside, and the next best seed is tried, a few times at most.
+  // The seeds a type tries one after the other are known in advance until one of them gives an
+  // object (which changes the type's distance field): they are fitted side by side, then judged
+  // in order exactly as one after the other; the fits after a seed that gave an object are thrown
+  // away. The same objects for any thread count.
+  const std::size_t lanes = static_cast<std::size_t>(std::max(1, tbb::this_task_arena::max_concurrency()));
   for (std::size_t t = 0; t < typeCount; ++t) {
     const ObjectTypeDefinition& type = types[t];
     const double apart = spacing(type, cell);
     std::vector<char> setAside(g.count(), 0);
     std::optional<Grid<double>> omega;
     const int attempts = 4 * settings_.spawnsPerType + 4;
-    for (int made = 0, tries = 0; made < settings_.spawnsPerType && tries < attempts; ++tries) {
-      if (!omega) omega = evaluateOnGrid(defs_.types[t].fitness, grid, g, env_.waterLevel, env_.time);
+    // Every sample within `apart` of sample k, and k itself, into `aside`.
+    auto putAside = [&](std::vector<char>& aside, std::size_t k) {
+      const Vec2 seed = g.position(static_cast<int>(k % g.nx), static_cast<int>(k / g.nx));
+      const int reachX = static_cast<int>(std::ceil(apart / g.cellSize.x)),
+                reachY = static_cast<int>(std::ceil(apart / g.cellSize.y));
+      const int si = static_cast<int>(k % g.nx), sj = static_cast<int>(k / g.nx);
+      for (int j = std::max(0, sj - reachY); j <= std::min(g.ny - 1, sj + reachY); ++j) {
+        for (int i = std::max(0, si - reachX); i <= std::min(g.nx - 1, si + reachX); ++i) {
+          if (Atoll::length(g.position(i, j) - seed) <= apart) aside[static_cast<std::size_t>(j) * g.nx + i] = 1;
+        }
+      }
+      aside[k] = 1;
+    };
+    // The best sample of ω × mask away from the type's objects and from `aside`; none below the
+    // survival threshold.
+    auto bestSeed = [&](const std::vector<char>& aside) -> std::optional<std::size_t> {
       std::size_t best = omega->size();
       double bestValue = -std::numeric_limits<double>::infinity();
       for (std::size_t k = 0; k < omega->size(); ++k) {
         const double w = omega->values()[k] * (settings_.mask.size() ? settings_.mask.values()[k] : 1.0);
-        if (!(w > bestValue) || !std::isfinite(w) || setAside[k]) continue;
+        if (!(w > bestValue) || !std::isfinite(w) || aside[k]) continue;
         if (fields[t].distance.values()[k] < apart || fields[t].inside.values()[k] > 0.0) continue;
         best = k;
         bestValue = w;
       }
-      if (best == omega->size() || !(bestValue >= type.survivalThreshold)) break;
-      const Vec2 seed = g.position(static_cast<int>(best % g.nx), static_cast<int>(best / g.nx));
-      auto putAside = [&] {  // every sample within `apart` of the seed
-        const int reachX = static_cast<int>(std::ceil(apart / g.cellSize.x)),
-                  reachY = static_cast<int>(std::ceil(apart / g.cellSize.y));
-        const int si = static_cast<int>(best % g.nx), sj = static_cast<int>(best / g.nx);
-        for (int j = std::max(0, sj - reachY); j <= std::min(g.ny - 1, sj + reachY); ++j) {
-          for (int i = std::max(0, si - reachX); i <= std::min(g.nx - 1, si + reachX); ++i) {
-            if (Atoll::length(g.position(i, j) - seed) <= apart) setAside[static_cast<std::size_t>(j) * g.nx + i] = 1;
-          }
-        }
-        setAside[best] = 1;
-      };
-      Skeleton skeleton;
+      if (best == omega->size() || !(bestValue >= type.survivalThreshold)) return std::nullopt;
+      return best;
+    };
+    bool exhausted = false;
+    for (int made = 0, tries = 0; made < settings_.spawnsPerType && tries < attempts && !exhausted;) {
+      if (!omega) omega = evaluateOnGrid(defs_.types[t].fitness, grid, g, env_.waterLevel, env_.time);
+      // The next seeds, as failures would set them aside one after the other.
+      std::vector<std::size_t> seeds;
+      std::vector<char> ahead = setAside;
+      while (seeds.size() < lanes && tries + static_cast<int>(seeds.size()) < attempts) {
+        const std::optional<std::size_t> k = bestSeed(ahead);
+        if (!k) break;
+        seeds.push_back(*k);
+        putAside(ahead, *k);
+      }
+      if (seeds.size() < lanes && tries + static_cast<int>(seeds.size()) < attempts) exhausted = true;  // no seed after these
+      if (seeds.empty()) break;
+      const FieldSampler* gammaT = nullptr;
       try {
-        skeleton = fitNew(type, seed, gammaOf(t), settings_.fitting);
-      } catch (const InputError&) {  // a seed the fitting cannot start from: the next one
-        putAside();
-        continue;
+        gammaT = &gammaOf(t);
+      } catch (const InputError&) {  // no Γ to fit on: every seed fails
       }
-      if (!isWellFormed(skeleton) || (skeleton.kind == SkeletonKind::Region && selfIntersects(skeleton))) {
-        putAside();
-        continue;
+      std::vector<std::optional<Skeleton>> fitted(seeds.size());
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, gammaT ? seeds.size() : 0, 1),
+                        [&](const tbb::blocked_range<std::size_t>& r) {
+                          for (std::size_t c = r.begin(); c != r.end(); ++c) {
+                            const Vec2 seed = g.position(static_cast<int>(seeds[c] % g.nx), static_cast<int>(seeds[c] / g.nx));
+                            try {
+                              fitted[c] = fitNew(type, seed, *gammaT, settings_.fitting);
+                            } catch (const InputError&) {  // a seed the fitting cannot start from: the next one
+                            }
+                          }
+                        });
+      for (std::size_t c = 0; c < seeds.size(); ++c) {
+        ++tries;
+        if (!fitted[c] || !isWellFormed(*fitted[c]) || (fitted[c]->kind == SkeletonKind::Region && selfIntersects(*fitted[c]))) {
+          putAside(setAside, seeds[c]);
+          continue;
+        }
+        EnvironmentalObject obj;
+        obj.id = 0;  // numbered when the iteration is kept
+        obj.type = static_cast<int>(t);
+        obj.skeleton = std::move(*fitted[c]);
+        objects.push_back(std::move(obj));
+        const std::vector<Vec2> points = evaluationPoints(objects.back().skeleton);
+        SampledVariables at = detail::sampleAt(grid, g, points);
+        ownTypeWithout(at, points, objects, objects.size() - 1, t, far);
+        const double nearest = *std::min_element(at.typeDistance[t].begin(), at.typeDistance[t].end());
+        std::vector<double> values(points.size());
+        defs_.types[t].fitness.evaluate(at.bind(env_.waterLevel, env_.time, 0.0), values.size(), values.data());
+        objects.back().fitness = mean(values);
+        if (nearest < apart || !(objects.back().fitness >= type.survivalThreshold)) {
+          objects.pop_back();
+          putAside(setAside, seeds[c]);
+          continue;
+        }
+        ++made;
+        ++report.spawned;
+        refreshType(t);                         // for its next spawn and for the types after it
+        gamma.assign(typeCount, std::nullopt);  // a Γ may read this type's distance
+        omega.reset();
+        exhausted = false;  // the field changed: seeds are chosen again
+        break;
       }
-      EnvironmentalObject obj;
-      obj.id = 0;  // numbered when the iteration is kept
-      obj.type = static_cast<int>(t);
-      obj.skeleton = std::move(skeleton);
-      objects.push_back(std::move(obj));
-      const std::vector<Vec2> points = evaluationPoints(objects.back().skeleton);
-      SampledVariables at = detail::sampleAt(grid, g, points);
-      ownTypeWithout(at, points, objects, objects.size() - 1, t, far);
-      const double nearest = *std::min_element(at.typeDistance[t].begin(), at.typeDistance[t].end());
-      std::vector<double> values(points.size());
-      defs_.types[t].fitness.evaluate(at.bind(env_.waterLevel, env_.time, 0.0), values.size(), values.data());
-      objects.back().fitness = mean(values);
-      if (nearest < apart || !(objects.back().fitness >= type.survivalThreshold)) {
-        objects.pop_back();
-        putAside();
-        continue;
-      }
-      ++made;
-      ++report.spawned;
-      refreshType(t);                         // for its next spawn and for the types after it
-      gamma.assign(typeCount, std::nullopt);  // a Γ may read this type's distance
-      omega.reset();
     }
     checkpoint(0.4 + 0.3 * double(t + 1) / double(std::max<std::size_t>(1, typeCount)));
   }
