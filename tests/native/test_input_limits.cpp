@@ -135,20 +135,17 @@ TEST(DocumentLimits, NumbersNoDoubleHoldsAndDuplicateKeysAreRefusedWithTheirPosi
             "island.water_level: is given twice");
   EXPECT_EQ(refusal([] { io::parseScene(R"({"island": {"rings": [{"region": "island", "region": "beach"}]}})"); }),
             "island.rings[0].region: is given twice");
-  // A list longer than any stroke is refused while it is read, before the rest is parsed: 4
-  // million points more (28 MB, a minute under the sanitizers if they were read) change nothing.
+  // A list longer than any stroke is refused while it is read, at its 100001st element: what
+  // follows is never parsed, so a syntax error after it (which a reader of the whole document
+  // would report first) goes unseen.
   std::string ring = R"({"island": {"rings": [{"region": "island", "points": [)";
   for (int k = 0; k < 100001; ++k) ring += "[1, 2],";
-  double seconds = 0.0;
-  const std::string end = "[1, 2]]}]}}";
-  EXPECT_EQ(refusal([&] { io::parseScene(ring + end); }, &seconds),
-            "island.rings[0].points: has 100001 or more elements, at most 100000 (the most points of a stroke)");
-  const double shortTail = seconds;
-  ring.reserve(ring.size() + 4000000 * 7 + end.size());
-  for (int k = 0; k < 4000000; ++k) ring += "[1, 2],";
-  EXPECT_EQ(refusal([&] { io::parseScene(ring + end); }, &seconds),
-            "island.rings[0].points: has 100001 or more elements, at most 100000 (the most points of a stroke)");
-  EXPECT_LT(seconds, 3.0 * shortTail + 1.0) << "the points after the limit were read";
+  const std::string refused = "island.rings[0].points: has 100001 or more elements, at most 100000 (the most points of a stroke)";
+  EXPECT_EQ(refusal([&] { io::parseScene(ring + "[1, 2]]}]}}"); }), refused);
+  for (int k = 0; k < 1000; ++k) ring += "[1, 2],";
+  EXPECT_EQ(refusal([&] { io::parseScene(ring + "[1, 2] @ not JSON"); }), refused);
+  EXPECT_TRUE(startsWith(refusal([&] { io::parseScene(R"({"island": {"rings": [[1, 2] @ not JSON)"); }), "scene: "))
+      << "the same error where the list is short is a syntax error";
   const std::string big(limits::kMaxDocumentBytes + 1, ' ');
   EXPECT_TRUE(startsWith(refusal([&] { io::parseScene(big); }), "scene: is 67108865 bytes long, at most 67108864"));
 }
