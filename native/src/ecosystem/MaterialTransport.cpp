@@ -106,13 +106,7 @@ class EulerScheme {
       for (int j = rows.begin(); j != rows.end(); ++j) stepRow(j);
     });
     current_.swap(next_);
-    double change = 0.0;
-    peak = 0.0;
-    for (int j = 0; j < ny_; ++j) {
-      change = std::max(change, rowChange_[static_cast<std::size_t>(j)]);
-      peak = std::max(peak, rowPeak_[static_cast<std::size_t>(j)]);
-    }
-    return change / dt_;
+    return rowsRate(peak);
   }
 
   // The rate max|dM/dt| that one step would make from the field as it is, and `peak` = max M,
@@ -121,13 +115,7 @@ class EulerScheme {
     tbb::parallel_for(tbb::blocked_range<int>(0, ny_, 8), [this](const tbb::blocked_range<int>& rows) {
       for (int j = rows.begin(); j != rows.end(); ++j) rateRow(j);
     });
-    double change = 0.0;
-    peak = 0.0;
-    for (int j = 0; j < ny_; ++j) {
-      change = std::max(change, rowChange_[static_cast<std::size_t>(j)]);
-      peak = std::max(peak, rowPeak_[static_cast<std::size_t>(j)]);
-    }
-    return change / dt_;
+    return rowsRate(peak);
   }
 
   // One red-black sweep of projected successive over-relaxation on the steady state, the fixed
@@ -167,25 +155,21 @@ class EulerScheme {
              sourceStep_.data() + row, rowChange_[static_cast<std::size_t>(j)], rowPeak_[static_cast<std::size_t>(j)]);
   }
 
+  // max|dM/dt| over the rows' changes, and `peak` = the largest of their peaks.
+  double rowsRate(double& peak) const {
+    double change = 0.0;
+    peak = 0.0;
+    for (int j = 0; j < ny_; ++j) {
+      change = std::max(change, rowChange_[static_cast<std::size_t>(j)]);
+      peak = std::max(peak, rowPeak_[static_cast<std::size_t>(j)]);
+    }
+    return change / dt_;
+  }
+
   void rateRow(int j) {
     const std::ptrdiff_t row = static_cast<std::ptrdiff_t>(j) * nx_;
-    const double* m = current_.data() + interior(j);
-    const double *cx = courantX_.data() + row, *cy = courantY_.data() + row, *s = sourceStep_.data() + row;
-    const std::ptrdiff_t up = stride_;
-    const double centre = centre_, dX = diffusionX_, dY = diffusionY_;
-    std::int64_t change = 0, peak = 0;
-    for (int i = 0; i < nx_; ++i) {
-      const double ax = cx[i], ay = cy[i], here = m[i];
-      const double bx = std::abs(ax), by = std::abs(ay);
-      double v = here * (centre - bx - by) + m[i - 1] * (dX + 0.5 * (bx + ax)) + m[i + 1] * (dX + 0.5 * (bx - ax)) +
-                 m[i - up] * (dY + 0.5 * (by + ay)) + m[i + up] * (dY + 0.5 * (by - ay)) + s[i];
-      v = 0.5 * (v + std::abs(v));
-      const std::int64_t d = std::bit_cast<std::int64_t>(std::abs(v - here)), h = std::bit_cast<std::int64_t>(here);
-      change = change > d ? change : d;
-      peak = peak > h ? peak : h;
-    }
-    rowChange_[static_cast<std::size_t>(j)] = std::bit_cast<double>(change);
-    rowPeak_[static_cast<std::size_t>(j)] = std::bit_cast<double>(peak);
+    stepLine<false>(current_.data() + interior(j), nullptr, courantX_.data() + row, courantY_.data() + row,
+                    sourceStep_.data() + row, rowChange_[static_cast<std::size_t>(j)], rowPeak_[static_cast<std::size_t>(j)]);
   }
 
   void relaxRow(int j, int colour, double omega) {
@@ -206,6 +190,8 @@ class EulerScheme {
   }
 
   // One row of cells: plain locals and unaliased pointers, so that the compiler vectorises it.
+  // Write false: only the row's change and peak (the rate of a step not taken; `out` unused).
+  template <bool Write = true>
   void stepLine(const double* __restrict m, double* __restrict out, const double* __restrict cx, const double* __restrict cy,
                 const double* __restrict s, double& rowChange, double& rowPeak) const {
     const int n = nx_;
@@ -221,7 +207,7 @@ class EulerScheme {
       double v = here * (centre - bx - by) + m[i - 1] * (dX + 0.5 * (bx + ax)) + m[i + 1] * (dX + 0.5 * (bx - ax)) +
                  m[i - up] * (dY + 0.5 * (by + ay)) + m[i + up] * (dY + 0.5 * (by - ay)) + s[i];
       v = 0.5 * (v + std::abs(v));  // absorption takes only what is there
-      out[i] = v;
+      if constexpr (Write) out[i] = v;
       const std::int64_t d = std::bit_cast<std::int64_t>(std::abs(v - here)), h = std::bit_cast<std::int64_t>(here);
       change = change > d ? change : d;
       peak = peak > h ? peak : h;
