@@ -203,6 +203,61 @@ TEST(SkeletonField, AcceleratedFieldEqualsBruteForceOnRandomSkeletons) {
   }
 }
 
+// markNear() marks exactly the samples where the field of the skeletons gives distance < reach
+// or inside > 0 (the spacing the spawner keeps), one skeleton at a time, at reaches between a
+// fraction of a cell and many cells, with skeletons partly off the grid.
+TEST(MarkNear, MarksWhereTheFieldIsCloserThanTheReachOrInside) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> ux(-8.0, 62.0), uy(-6.0, 50.0), step(-6.0, 6.0), radius(0.5, 7.0);
+  GridGeometry g;
+  g.nx = 103;
+  g.ny = 71;
+  g.origin = {-2.0, 1.0};
+  g.cellSize = {0.6, 0.7};
+  int marked = 0, checked = 0;
+  for (int trial = 0; trial < 24; ++trial) {
+    std::vector<Skeleton> owned;
+    for (int k = 0; k < 1 + trial % 5; ++k) {
+      const Vec2 start{ux(rng), uy(rng)};
+      if ((trial + k) % 3 == 0) {
+        owned.push_back(point(start));
+      } else if ((trial + k) % 3 == 1) {
+        Skeleton s{SkeletonKind::Curve, {start}};
+        for (int m = 0; m < 5; ++m) s.points.push_back(s.points.back() + Vec2{step(rng) + 0.01, step(rng)});
+        owned.push_back(s);
+      } else {
+        owned.push_back(circle(start, radius(rng), 5 + k % 6));
+      }
+    }
+    std::vector<const Skeleton*> skeletons;
+    for (const Skeleton& s : owned) skeletons.push_back(&s);
+    const SkeletonField f = skeletonField(g, skeletons);
+    // Reaches that fall on sample distances too: a sample at exactly `reach` is not marked.
+    const double reach = trial % 4 == 0 ? f.distance(g.nx / 2, g.ny / 2) : 0.2 + 0.7 * (trial % 9);
+    if (!(reach > 0.0)) continue;
+    std::vector<char> mask(g.count(), 0);
+    for (const Skeleton& s : owned) markNear(mask, g, s, reach);
+    for (std::size_t k = 0; k < g.count(); ++k) {
+      const bool near = f.distance.values()[k] < reach || f.inside.values()[k] > 0.0;
+      ASSERT_EQ(mask[k] != 0, near) << "trial " << trial << " sample " << k << " distance " << f.distance.values()[k];
+      marked += near, ++checked;
+    }
+  }
+  EXPECT_GT(marked, checked / 50);  // the cases are not all empty
+  EXPECT_LT(marked, checked / 2);   // nor all full
+}
+
+TEST(MarkNear, BadInputsNameTheField) {
+  const GridGeometry g = testGrid();
+  std::vector<char> mask(g.count(), 0);
+  const Skeleton ok = point({1, 3});
+  EXPECT_EQ(fieldOf([&] { markNear(mask, g, ok, 0.0); }), "reach");
+  EXPECT_EQ(fieldOf([&] { markNear(mask, g, ok, NAN); }), "reach");
+  EXPECT_EQ(fieldOf([&] { markNear(mask, g, Skeleton{SkeletonKind::Curve, {{1, 1}}}, 1.0); }), "skeleton");
+  std::vector<char> short_(3, 0);
+  EXPECT_EQ(fieldOf([&] { markNear(short_, g, ok, 1.0); }), "mask");
+}
+
 TEST(SkeletonField, NoSkeletonGivesTheDocumentedFarDistance) {
   const GridGeometry g = testGrid();
   const SkeletonField f = skeletonField(g, {});

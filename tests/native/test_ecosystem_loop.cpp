@@ -238,4 +238,51 @@ TEST(EcosystemLoop, ObjectsRefittedSideBySideDoNotStackOnOneMaximum) {
   EXPECT_LT(Atoll::length(eco.objects()[0].skeleton.points[0] - kCentre), 1.0);  // the first reached the top
 }
 
+// An iteration starts from the skeleton fields the last one ended with, and computes only the
+// fields an expression reads; editing an object (here: reshaping it into the same skeleton)
+// makes the next iteration compute them all afresh. Both ways give the same objects and
+// materials, to the bit, with types that read their own, another point type's, a curve's and
+// a region's fields.
+TEST(EcosystemLoop, FieldsCarriedOverGiveWhatFieldsComputedAfreshGive) {
+  Definitions d = corals(2.0);
+  d.types[0].fitness = "gauss(depth, 10, 3) * smoothstep(0, 60, distance_coral) * (1 - 0.5 * inside_lagoon)";
+  ObjectTypeDefinition rock;
+  rock.name = "rock";
+  rock.fitness = "gauss(depth, 4, 3) * (0.5 + 0.5 * smoothstep(0, 80, distance_reef))";
+  rock.targetSize = 10.0;
+  rock.deposition.push_back({"sand", 1.0});
+  ObjectTypeDefinition reef;
+  reef.name = "reef";
+  reef.skeleton = SkeletonKind::Curve;
+  reef.fitness = "gauss(depth, 6, 4)";
+  reef.fitting = "gauss(depth, 6, 4) - 0.002 * distance_rock";
+  reef.targetSize = 150.0;
+  ObjectTypeDefinition lagoon;
+  lagoon.name = "lagoon";
+  lagoon.skeleton = SkeletonKind::Region;
+  lagoon.fitness = "gauss(depth, 14, 4)";
+  lagoon.targetSize = 4000.0;
+  for (const ObjectTypeDefinition& t : {rock, reef, lagoon}) d.types.push_back(t);
+  const CompiledDefinitions defs = compileDefinitions(d);
+  Ecosystem carried(defs, cone(), 20.0, quiet(2)), afresh(defs, cone(), 20.0, quiet(2));
+  for (int k = 0; k < 5; ++k) {
+    carried.iterate();
+    if (!afresh.objects().empty()) {
+      const EnvironmentalObject& first = afresh.objects().front();
+      ASSERT_TRUE(afresh.reshapeObject(first.id, first.skeleton));
+    }
+    afresh.iterate();
+    ASSERT_EQ(carried.objects().size(), afresh.objects().size()) << "iteration " << k;
+    for (std::size_t o = 0; o < carried.objects().size(); ++o) {
+      EXPECT_EQ(carried.objects()[o].type, afresh.objects()[o].type);
+      EXPECT_EQ(carried.objects()[o].skeleton.points, afresh.objects()[o].skeleton.points) << "iteration " << k;
+      EXPECT_EQ(carried.objects()[o].fitness, afresh.objects()[o].fitness);
+    }
+    EXPECT_EQ(carried.environment().materials[0].values(), afresh.environment().materials[0].values());
+  }
+  std::vector<int> perType(4, 0);
+  for (const EnvironmentalObject& o : carried.objects()) ++perType[static_cast<std::size_t>(o.type)];
+  for (int t = 0; t < 4; ++t) EXPECT_GT(perType[static_cast<std::size_t>(t)], 0) << "type " << t << " never grew";
+}
+
 }  // namespace

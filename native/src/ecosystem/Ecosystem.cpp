@@ -161,6 +161,27 @@ double separation(const Skeleton& a, const Skeleton& b) {
   return d;
 }
 
+// The bounding box of a skeleton's points, and the gap between two boxes [m] (0 when they
+// overlap): separation() is never below the gap, whose points and closest points lie in the boxes.
+struct Box {
+  Vec2 lo, hi;
+};
+
+Box boxOf(const Skeleton& s) {
+  Box b{s.points.front(), s.points.front()};
+  for (const Vec2& p : s.points) {
+    b.lo = {std::min(b.lo.x, p.x), std::min(b.lo.y, p.y)};
+    b.hi = {std::max(b.hi.x, p.x), std::max(b.hi.y, p.y)};
+  }
+  return b;
+}
+
+double boxGap(const Box& a, const Box& b) {
+  const double dx = std::max({0.0, b.lo.x - a.hi.x, a.lo.x - b.hi.x});
+  const double dy = std::max({0.0, b.lo.y - a.hi.y, a.lo.y - b.hi.y});
+  return std::sqrt(dx * dx + dy * dy);
+}
+
 // Refits an existing object's skeleton on Γ with `steps` fitting steps.
 void refit(const ObjectTypeDefinition& t, Skeleton& s, const FieldSampler& gamma, FitSettings fit, int steps) {
   fit.iterations = steps;
@@ -191,6 +212,19 @@ Ecosystem::Ecosystem(CompiledDefinitions definitions, Grid<float> heights, doubl
   checkSettings(settings_, heights.geometry());
   initialWaterLevel_ = waterLevel;
   initialHeights_ = std::move(heights);
+  const std::size_t materialCount = defs_.definitions.materials.size(), typeCount = defs_.types.size();
+  fieldRead_.assign(typeCount, 0);
+  fitnessReads_.assign(typeCount * typeCount, 0);
+  fittingReads_.assign(typeCount * typeCount, 0);
+  const std::size_t firstField = typeDistanceVariable(materialCount, 0);
+  for (std::size_t u = 0; u < typeCount; ++u) {
+    for (std::size_t v : defs_.types[u].fitness.usedVariables()) {
+      if (v >= firstField) fitnessReads_[u * typeCount + (v - firstField) / 3] = fieldRead_[(v - firstField) / 3] = 1;
+    }
+    for (std::size_t v : defs_.types[u].fitting.usedVariables()) {
+      if (v >= firstField) fittingReads_[u * typeCount + (v - firstField) / 3] = fieldRead_[(v - firstField) / 3] = 1;
+    }
+  }
   env_.time = settings_.startTime;
   applyEventsNow();
   for (std::size_t m = 0; m < defs_.definitions.materials.size(); ++m)
@@ -271,6 +305,7 @@ std::uint64_t Ecosystem::addObject(int type, Skeleton skeleton, bool forced, dou
   o.skeleton = std::move(skeleton);
   o.forced = forced;
   objects_.push_back(std::move(o));
+  fields_.clear();
   return objects_.back().id;
 }
 
@@ -278,6 +313,7 @@ bool Ecosystem::removeObject(std::uint64_t id) {
   const auto it = std::find_if(objects_.begin(), objects_.end(), [&](const EnvironmentalObject& o) { return o.id == id; });
   if (it == objects_.end()) return false;
   objects_.erase(it);
+  fields_.clear();
   return true;
 }
 
@@ -286,6 +322,7 @@ bool Ecosystem::reshapeObject(std::uint64_t id, Skeleton skeleton) {
   if (it == objects_.end()) return false;
   checkSkeleton(defs_, it->type, skeleton);
   it->skeleton = std::move(skeleton);
+  fields_.clear();
   return true;
 }
 
@@ -293,8 +330,7 @@ Grid<double> Ecosystem::fitnessMap(int type) const {
   if (type < 0 || type >= static_cast<int>(defs_.types.size()))
     throw InputError("type", "no object type " + std::to_string(type));
   const GridGeometry& g = env_.heights.geometry();
-  const SampledVariables vars =
-      detail::sampleGrid(env_, detail::typeFields(g, defs_.types.size(), objects_), settings_.temperatureLapse);
+  const SampledVariables vars = detail::sampleGrid(env_, detail::typeFields(g, fieldRead_, objects_), settings_.temperatureLapse);
   return evaluateOnGrid(defs_.types[static_cast<std::size_t>(type)].fitness, vars, g, env_.waterLevel, env_.time);
 }
 
@@ -326,7 +362,11 @@ IterationReport Ecosystem::iterateOn(JobControl* job) {
   };
   checkpoint(0.0);
 
-  std::vector<SkeletonField> fields = detail::typeFields(g, typeCount, objects);
+  // The fields the last iteration ended with, unless the objects were edited since. Taken, not
+  // copied: an iteration that fails leaves none, and the next one computes them.
+  std::vector<SkeletonField> fields =
+      fields_.size() == typeCount ? std::move(fields_) : detail::typeFields(g, fieldRead_, objects);
+  fields_.clear();
   SampledVariables grid = detail::sampleGrid(env_, fields, settings_.temperatureLapse);
   std::vector<std::optional<FieldSampler>> gamma(typeCount);
   auto gammaOf = [&](std::size_t t) -> const FieldSampler& {
@@ -342,7 +382,7 @@ IterationReport Ecosystem::iterateOn(JobControl* job) {
     const std::size_t t = static_cast<std::size_t>(obj.type);
     const std::vector<Vec2> points = evaluationPoints(obj.skeleton);
     SampledVariables at = detail::sampleAt(grid, g, points);
-    ownTypeWithout(at, points, objects, o, t, far);
+    if (fitnessReads_[t * typeCount + t]) ownTypeWithout(at, points, objects, o, t, far);
     std::vector<double> values(points.size());
     defs_.types[t].fitness.evaluate(at.bind(env_.waterLevel, env_.time, obj.age), values.size(), values.data());
     obj.fitness = mean(values);
@@ -381,13 +421,17 @@ IterationReport Ecosystem::iterateOn(JobControl* job) {
   });
   // Refits run side by side: one that climbed onto an object of its type refitted before it (in
   // order) goes back to where it was.
+  std::vector<Box> boxes(objects.size());
+  for (std::size_t o = 0; o < objects.size(); ++o) boxes[o] = boxOf(objects[o].skeleton);
   for (std::size_t o = 0; o < objects.size(); ++o) {
     EnvironmentalObject& obj = objects[o];
     if (obj.forced || obj.skeleton.points == before[o]) continue;
     const double apart = spacing(types[static_cast<std::size_t>(obj.type)], cell);
     for (std::size_t e = 0; e < o; ++e) {
-      if (objects[e].type == obj.type && separation(objects[e].skeleton, obj.skeleton) < apart) {
+      if (objects[e].type != obj.type || !(boxGap(boxes[e], boxes[o]) < apart * (1.0 + 1e-9))) continue;
+      if (separation(objects[e].skeleton, obj.skeleton) < apart) {
         obj.skeleton.points = before[o];
+        boxes[o] = boxOf(obj.skeleton);
         break;
       }
     }
@@ -395,25 +439,24 @@ IterationReport Ecosystem::iterateOn(JobControl* job) {
   for (std::size_t o = 0; o < objects.size(); ++o) {
     if (objects[o].skeleton.points != before[o]) changed[static_cast<std::size_t>(objects[o].type)] = 1;
   }
-  // A type's distance, direction and inside fields follow its skeletons; nothing else sampled
-  // has changed since the start of the iteration.
+  // Type t's objects changed: its distance, direction and inside fields follow (when an
+  // expression reads them), and so does every Γ that reads them; nothing else sampled has changed
+  // since the start of the iteration.
   auto refreshType = [&](std::size_t t) {
+    if (!fieldRead_[t]) return;  // no expression reads it
+    for (std::size_t u = 0; u < typeCount; ++u) {
+      if (fittingReads_[u * typeCount + t]) gamma[u].reset();
+    }
     std::vector<const Skeleton*> own;
     for (const EnvironmentalObject& o : objects) {
       if (o.type == static_cast<int>(t)) own.push_back(&o.skeleton);
     }
     fields[t] = skeletonField(g, own);
-    grid.typeDistance[t] = fields[t].distance.values();
-    grid.typeInside[t] = fields[t].inside.values();
-    for (std::size_t k = 0; k < grid.count; ++k) {
-      const Vec2 d = fields[t].direction.values()[k];
-      grid.typeDirection[t][k] = {d.x, d.y, 0.0};
-    }
+    detail::sampleTypeField(grid, t, fields[t]);
   };
   for (std::size_t t = 0; t < typeCount; ++t) {
     if (changed[t]) refreshType(t);
   }
-  gamma.assign(typeCount, std::nullopt);
   checkpoint(0.4);
 
   // 3. Spawning: each type at its best place, away from its own objects. A seed whose fitted
@@ -428,6 +471,11 @@ IterationReport Ecosystem::iterateOn(JobControl* job) {
     const ObjectTypeDefinition& type = types[t];
     const double apart = spacing(type, cell);
     std::vector<char> setAside(g.count(), 0);
+    // The samples within `apart` of an object of the type, or inside one: no seed there.
+    std::vector<char> occupied(g.count(), 0);
+    for (const EnvironmentalObject& o : objects) {
+      if (o.type == static_cast<int>(t)) markNear(occupied, g, o.skeleton, apart);
+    }
     std::optional<Grid<double>> omega;
     const int attempts = 4 * settings_.spawnsPerType + 4;
     // Every sample within `apart` of sample k, and k itself, into `aside`.
@@ -450,8 +498,7 @@ IterationReport Ecosystem::iterateOn(JobControl* job) {
       double bestValue = -std::numeric_limits<double>::infinity();
       for (std::size_t k = 0; k < omega->size(); ++k) {
         const double w = omega->values()[k] * (settings_.mask.size() ? settings_.mask.values()[k] : 1.0);
-        if (!(w > bestValue) || !std::isfinite(w) || aside[k]) continue;
-        if (fields[t].distance.values()[k] < apart || fields[t].inside.values()[k] > 0.0) continue;
+        if (!(w > bestValue) || !std::isfinite(w) || aside[k] || occupied[k]) continue;
         best = k;
         bestValue = w;
       }
@@ -460,7 +507,15 @@ IterationReport Ecosystem::iterateOn(JobControl* job) {
     };
     bool exhausted = false;
     for (int made = 0, tries = 0; made < settings_.spawnsPerType && tries < attempts && !exhausted;) {
-      if (!omega) omega = evaluateOnGrid(defs_.types[t].fitness, grid, g, env_.waterLevel, env_.time);
+      if (!omega) {
+        omega = evaluateOnGrid(defs_.types[t].fitness, grid, g, env_.waterLevel, env_.time);
+        if (!gamma[t] && type.fitting.empty()) {  // Γ is ω: the same values
+          try {
+            gamma[t].emplace(detail::finiteField(*omega));
+          } catch (const InputError&) {  // gammaOf() says so below
+          }
+        }
+      }
       // The next seeds, as failures would set them aside one after the other.
       std::vector<std::size_t> seeds;
       std::vector<char> ahead = setAside;
@@ -513,9 +568,9 @@ IterationReport Ecosystem::iterateOn(JobControl* job) {
         }
         ++made;
         ++report.spawned;
-        refreshType(t);                         // for its next spawn and for the types after it
-        gamma.assign(typeCount, std::nullopt);  // a Γ may read this type's distance
-        omega.reset();
+        markNear(occupied, g, objects.back().skeleton, apart);
+        refreshType(t);  // for its next spawn and for the types after it
+        if (fitnessReads_[t * typeCount + t]) omega.reset();
         exhausted = false;  // the field changed: seeds are chosen again
         break;
       }
@@ -543,6 +598,7 @@ IterationReport Ecosystem::iterateOn(JobControl* job) {
   }
   env_.time += settings_.iterationTime;
   report.alive = static_cast<int>(objects_.size());
+  fields_ = std::move(fields);
   return report;
 }
 

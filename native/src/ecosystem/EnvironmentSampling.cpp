@@ -1,5 +1,8 @@
 #include "EnvironmentSampling.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -21,6 +24,14 @@ Vec2 gradientAt(const Grid<T>& g, int i, int j) {
 }
 
 Vec3 planar(Vec2 v) { return {v.x, v.y, 0.0}; }
+
+// f(j) for every row j of a grid, rows shared among the threads (each row written by one).
+template <class F>
+void forEachRow(int rows, const F& f) {
+  tbb::parallel_for(tbb::blocked_range<int>(0, rows, 8), [&](const tbb::blocked_range<int>& r) {
+    for (int j = r.begin(); j != r.end(); ++j) f(j);
+  });
+}
 
 // Bilinear weights of a world point on a grid: the four samples and their weights.
 struct Stencil {
@@ -97,7 +108,13 @@ SampledVariables sampleGrid(const Environment& env, const std::vector<SkeletonFi
   s.surfaceTemperature = env.temperature;
   s.temperatureLapse = temperatureLapse;
   const bool currents = env.currents.size() == n;
-  for (int j = 0; j < g.ny; ++j) {
+  s.materials.resize(env.materials.size());
+  s.materialGradients.resize(env.materials.size());
+  for (std::size_t m = 0; m < env.materials.size(); ++m) {
+    s.materials[m] = env.materials[m].values();
+    s.materialGradients[m].resize(n);
+  }
+  forEachRow(g.ny, [&](int j) {
     for (int i = 0; i < g.nx; ++i) {
       const std::size_t k = static_cast<std::size_t>(j) * g.nx + i;
       const Vec2 at = g.position(i, j);
@@ -116,23 +133,28 @@ SampledVariables sampleGrid(const Environment& env, const std::vector<SkeletonFi
       s.current[k] = planar(w);
       s.speed[k] = Atoll::length(w);
     }
-  }
-  for (const Grid<double>& m : env.materials) {
-    s.materials.push_back(m.values());
-    std::vector<Vec3> grads(n);
-    for (int j = 0; j < g.ny; ++j) {
-      for (int i = 0; i < g.nx; ++i) grads[static_cast<std::size_t>(j) * g.nx + i] = planar(gradientAt(m, i, j));
+    for (std::size_t m = 0; m < env.materials.size(); ++m) {
+      for (int i = 0; i < g.nx; ++i)
+        s.materialGradients[m][static_cast<std::size_t>(j) * g.nx + i] = planar(gradientAt(env.materials[m], i, j));
     }
-    s.materialGradients.push_back(std::move(grads));
-  }
-  for (const SkeletonField& f : fields) {
-    s.typeDistance.push_back(f.distance.values());
-    s.typeInside.push_back(f.inside.values());
-    std::vector<Vec3> dirs(n);
-    for (std::size_t k = 0; k < n; ++k) dirs[k] = planar(f.direction.values()[k]);
-    s.typeDirection.push_back(std::move(dirs));
-  }
+  });
+  s.typeDistance.resize(fields.size());
+  s.typeInside.resize(fields.size());
+  s.typeDirection.resize(fields.size());
+  for (std::size_t t = 0; t < fields.size(); ++t) sampleTypeField(s, t, fields[t]);
   return s;
+}
+
+void sampleTypeField(SampledVariables& s, std::size_t type, const SkeletonField& field) {
+  const GridGeometry& g = field.distance.geometry();
+  s.typeDistance[type] = field.distance.values();
+  s.typeInside[type] = field.inside.values();
+  std::vector<Vec3>& dirs = s.typeDirection[type];
+  dirs.resize(field.direction.size());
+  forEachRow(g.ny, [&](int j) {
+    const std::size_t first = static_cast<std::size_t>(j) * g.nx;
+    for (std::size_t k = first; k < first + static_cast<std::size_t>(g.nx); ++k) dirs[k] = planar(field.direction.values()[k]);
+  });
 }
 
 SampledVariables sampleAt(const SampledVariables& grid, const GridGeometry& geometry, const std::vector<Vec2>& points) {
@@ -176,6 +198,12 @@ SampledVariables sampleAt(const SampledVariables& grid, const GridGeometry& geom
   s.typeInside.resize(grid.typeDistance.size());
   s.typeDirection.resize(grid.typeDistance.size());
   for (std::size_t t = 0; t < grid.typeDistance.size(); ++t) {
+    if (grid.typeDistance[t].empty()) {  // a field no expression reads: zeros, for ownTypeWithout to fill
+      s.typeDistance[t].assign(points.size(), 0.0);
+      s.typeInside[t].assign(points.size(), 0.0);
+      s.typeDirection[t].assign(points.size(), Vec3(0.0));
+      continue;
+    }
     each(grid.typeDistance[t], s.typeDistance[t]);
     each(grid.typeInside[t], s.typeInside[t]);
     each(grid.typeDirection[t], s.typeDirection[t]);
@@ -187,13 +215,14 @@ SampledVariables sampleAt(const SampledVariables& grid, const GridGeometry& geom
   return s;
 }
 
-std::vector<SkeletonField> typeFields(const GridGeometry& geometry, std::size_t typeCount,
+std::vector<SkeletonField> typeFields(const GridGeometry& geometry, const std::vector<char>& read,
                                       const std::vector<EnvironmentalObject>& objects) {
-  std::vector<std::vector<const Skeleton*>> byType(typeCount);
+  std::vector<std::vector<const Skeleton*>> byType(read.size());
   for (const EnvironmentalObject& o : objects) byType[static_cast<std::size_t>(o.type)].push_back(&o.skeleton);
-  std::vector<SkeletonField> fields;
-  fields.reserve(typeCount);
-  for (const auto& skeletons : byType) fields.push_back(skeletonField(geometry, skeletons));
+  std::vector<SkeletonField> fields(read.size());
+  for (std::size_t t = 0; t < read.size(); ++t) {
+    if (read[t]) fields[t] = skeletonField(geometry, byType[t]);
+  }
   return fields;
 }
 

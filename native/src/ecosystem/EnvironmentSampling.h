@@ -33,12 +33,17 @@ struct SampledVariables {
 /// depth [°C/m] than env.temperature.
 SampledVariables sampleGrid(const Environment& env, const std::vector<SkeletonField>& typeFields, double temperatureLapse);
 
+/// @brief Replaces type `type`'s distance, inside and direction arrays of grid samples `s` by
+/// those of `field` (the type's objects changed).
+void sampleTypeField(SampledVariables& s, std::size_t type, const SkeletonField& field);
+
 /// @brief The variables at `points` [m], interpolated bilinearly from `grid` (sampled on `geometry`);
-/// the temperature from the interpolated depth.
+/// the temperature from the interpolated depth; zeros for a type whose grid arrays are empty.
 SampledVariables sampleAt(const SampledVariables& grid, const GridGeometry& geometry, const std::vector<Vec2>& points);
 
-/// @brief The skeleton fields of every type for `objects` (skipping the object `except`, if any).
-std::vector<SkeletonField> typeFields(const GridGeometry& geometry, std::size_t typeCount,
+/// @brief The skeleton fields of every type t for `objects`, computed where read[t] is set (an
+/// expression reads them) and left empty elsewhere.
+std::vector<SkeletonField> typeFields(const GridGeometry& geometry, const std::vector<char>& read,
                                       const std::vector<EnvironmentalObject>& objects);
 
 /// @brief A grid of expression values safe to fit on: NaN and -inf become the lowest finite value

@@ -1,5 +1,8 @@
 /// @file FieldSampler.cpp
 /// @brief Bilinear reading of a sampled skeleton fitting function Γ and of its gradient.
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 
@@ -37,14 +40,16 @@ FieldSampler::FieldSampler(Grid<double> field) : field_(std::move(field)) {
   lower_ = g.origin;
   upper_ = g.position(g.nx - 1, g.ny - 1);
   gradient_ = Grid<Vec2>(g);
-  for (int j = 0; j < g.ny; ++j) {
-    for (int i = 0; i < g.nx; ++i) {
-      const int i0 = std::max(i - 1, 0), i1 = std::min(i + 1, g.nx - 1);
-      const int j0 = std::max(j - 1, 0), j1 = std::min(j + 1, g.ny - 1);
-      gradient_(i, j) = {(field_(i1, j) - field_(i0, j)) / ((i1 - i0) * g.cellSize.x),
-                         (field_(i, j1) - field_(i, j0)) / ((j1 - j0) * g.cellSize.y)};
+  tbb::parallel_for(tbb::blocked_range<int>(0, g.ny, 8), [&](const tbb::blocked_range<int>& rows) {
+    for (int j = rows.begin(); j != rows.end(); ++j) {
+      for (int i = 0; i < g.nx; ++i) {
+        const int i0 = std::max(i - 1, 0), i1 = std::min(i + 1, g.nx - 1);
+        const int j0 = std::max(j - 1, 0), j1 = std::min(j + 1, g.ny - 1);
+        gradient_(i, j) = {(field_(i1, j) - field_(i0, j)) / ((i1 - i0) * g.cellSize.x),
+                           (field_(i, j1) - field_(i, j0)) / ((j1 - j0) * g.cellSize.y)};
+      }
     }
-  }
+  });
 }
 
 Vec2 FieldSampler::clamp(Vec2 p) const { return {std::clamp(p.x, lower_.x, upper_.x), std::clamp(p.y, lower_.y, upper_.y)}; }

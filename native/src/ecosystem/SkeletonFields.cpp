@@ -266,6 +266,43 @@ SkeletonField skeletonField(const GridGeometry& geometry, const std::vector<cons
   return field;
 }
 
+void markNear(std::vector<char>& mask, const GridGeometry& g, const Skeleton& skeleton, double reach) {
+  checkGeometry(g);
+  checkSkeleton(&skeleton, "skeleton");
+  if (!std::isfinite(reach) || !(reach > 0.0)) throw InputError("reach", "must be finite and > 0, got " + valueText(reach));
+  if (mask.size() != g.count()) throw InputError("mask", "must have one entry per sample of the grid");
+  // Sample index ranges one wider than [v − reach, v + reach] (the test at each sample decides).
+  auto range = [](double lo, double hi, double origin, double cell, int n, int& first, int& last) {
+    first = static_cast<int>(std::clamp(std::floor((lo - origin) / cell) - 1.0, 0.0, static_cast<double>(n - 1)));
+    last = static_cast<int>(std::clamp(std::ceil((hi - origin) / cell) + 1.0, 0.0, static_cast<double>(n - 1)));
+  };
+  std::vector<Segment> segments;
+  appendSegments(skeleton, segments);
+  for (const Segment& s : segments) {
+    const Vec2 a = s.a, b = s.a + s.ab;
+    int i0, i1, j0, j1;
+    range(std::min(a.x, b.x) - reach, std::max(a.x, b.x) + reach, g.origin.x, g.cellSize.x, g.nx, i0, i1);
+    range(std::min(a.y, b.y) - reach, std::max(a.y, b.y) + reach, g.origin.y, g.cellSize.y, g.ny, j0, j1);
+    for (int j = j0; j <= j1; ++j) {
+      for (int i = i0; i <= i1; ++i) {
+        Vec2 q;
+        // skeletonField's distance is the square root of the smallest squared distance, and the
+        // square root is monotone: below `reach` there exactly when it is for one segment.
+        if (std::sqrt(distance2(s, g.position(i, j), q)) < reach) mask[static_cast<std::size_t>(j) * g.nx + i] = 1;
+      }
+    }
+  }
+  if (skeleton.kind == SkeletonKind::Region) {
+    double lo = kInf, hi = -kInf;
+    for (const Vec2& v : skeleton.points) lo = std::min(lo, v.y), hi = std::max(hi, v.y);
+    int j0, j1;
+    range(lo, hi, g.origin.y, g.cellSize.y, g.ny, j0, j1);
+    std::vector<double> xs;
+    for (int j = j0; j <= j1; ++j)
+      forInsideSamples(skeleton, g, j, 0, g.nx - 1, xs, [&](int i) { mask[static_cast<std::size_t>(j) * g.nx + i] = 1; });
+  }
+}
+
 double addDepositionWeights(Grid<double>& weights, const Skeleton& skeleton, double sigma, double amount) {
   const GridGeometry& g = weights.geometry();
   checkGeometry(g);

@@ -29,6 +29,12 @@
 ///     the start of the iteration until the next one applies them at the new time.
 /// Deterministic: the same definitions, terrain, settings and seed give the same objects and
 /// fields bit for bit, whatever the thread count.
+///
+/// Work saved without changing a bit: a type's distance, direction and inside fields are computed
+/// only when an expression reads them (the spacing of new objects from their type's objects uses
+/// markNear(), which visits only the samples around each object), an iteration starts from the
+/// fields the last one ended with (unless the artist added, removed or reshaped an object since),
+/// and after a type's objects change only the ω and Γ that read its fields are evaluated again.
 #include <cstdint>
 #include <vector>
 
@@ -38,6 +44,7 @@
 #include "atoll/ecosystem/Events.h"
 #include "atoll/ecosystem/MaterialTransport.h"
 #include "atoll/ecosystem/Skeleton.h"
+#include "atoll/ecosystem/SkeletonFields.h"
 #include "atoll/ecosystem/SkeletonFitting.h"
 #include "atoll/flow/TerrainWind.h"
 
@@ -171,6 +178,15 @@ class Ecosystem {
   double simulatedLevel_ = 0.0;
   Environment env_;
   std::vector<EnvironmentalObject> objects_;
+  // The skeleton fields of each type for objects_ as the last iteration left them (empty when the
+  // artist added, removed or reshaped an object since): the next iteration starts from them.
+  std::vector<SkeletonField> fields_;
+  // Per type: 1 when an expression reads its distance, direction or inside field (only those
+  // fields are computed; the others stay empty).
+  std::vector<char> fieldRead_;
+  // fitnessReads_[u * types + t], fittingReads_[u * types + t]: 1 when ω, Γ of type u read a
+  // field of type t (they change when type t's objects do).
+  std::vector<char> fitnessReads_, fittingReads_;
   std::uint64_t nextId_ = 1;
 };
 

@@ -50,6 +50,15 @@ double noObjectDistance(const GridGeometry& geometry);
 /// Parallel over blocks with tbb, identical results for any thread count.
 SkeletonField skeletonField(const GridGeometry& geometry, const std::vector<const Skeleton*>& skeletons);
 
+/// @brief Sets mask[k] to 1 at every sample k of `geometry` (row-major) whose distance to
+/// `skeleton` is below `reach` [m] or that lies inside it (a region): where skeletonField() of a
+/// set holding the skeleton would give distance < reach or inside > 0, to the bit. Only the
+/// samples near the skeleton are visited, so the spacing of new objects from a type's objects
+/// costs no distance field.
+/// @throws InputError "grid.*" as skeletonField(), "skeleton" (not well formed), "reach" (not
+///   finite and > 0), "mask" (not one entry per sample).
+void markNear(std::vector<char>& mask, const GridGeometry& geometry, const Skeleton& skeleton, double reach);
+
 /// @brief The Gaussian weights [1/m^2] with which one object deposits (or absorbs) material
 /// (thesis §3.5.1, "the Gaussian kernel distance computation from the skeleton"), times `amount`,
 /// added to `weights`.
