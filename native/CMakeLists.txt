@@ -64,6 +64,10 @@ atoll_layer(mesh USES core PRIVATE_LIBS OpenVDB::openvdb)  # mesh/IsoSurface.cpp
 atoll_layer(island USES core)
 atoll_layer(erosion USES core terrain flow mesh)
 atoll_layer(ecosystem USES core flow)
+# The expression's elementwise loops (Expression.cpp) vectorise only when the compiler may
+# evaluate both sides of a select: floating-point exceptions are assumed not to trap. The values
+# are the same IEEE operations either way; Atoll never reads the exception flags.
+set_source_files_properties(src/ecosystem/Expression.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
 atoll_layer(io USES core terrain flow mesh island erosion ecosystem
   PUBLIC_LIBS nlohmann_json::nlohmann_json
   PRIVATE_LIBS OpenVDB::openvdb OpenEXR::OpenEXR PNG::PNG ZLIB::ZLIB  # ZLIB: Vdb.cpp inflates ZIP chunks to check them

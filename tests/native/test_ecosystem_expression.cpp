@@ -202,6 +202,60 @@ TEST(Expression, NoiseIsValueNoiseOnAGrid) {
   EXPECT_TRUE(std::isnan(out[0]));
 }
 
+// noise over arrays where far, infinite and NaN points sit among ordinary ones in the same block
+// (the block is cut into runs of points in one cell): each point gets valueNoise's value.
+TEST(Expression, NoiseOfFarAndNaNPointsAmongOthersInOneBlock) {
+  const std::size_t n = 700;
+  std::vector<Vec3> p(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    p[k] = Vec3(0.11 * static_cast<double>(k), -3.0 + 0.05 * static_cast<double>(k % 40), 0.0);
+    if (k % 37 == 5) p[k].x = 1e25;
+    if (k % 53 == 9) p[k].y = -INFINITY;
+    if (k % 61 == 13) p[k].x = NAN;
+  }
+  Bindings bindings(5);
+  bindings.vectors(3, p.data());
+  bindings.constant(2, 0.8);
+  const Expression e = Expression::compile("noise(u, c)", kVariables, "f", 3);
+  std::vector<double> out(n);
+  e.evaluate(bindings, n, out.data());
+  for (std::size_t k = 0; k < n; ++k) expectNear(out[k], noise01(p[k].x, p[k].y, 0.8, 3), "point " + std::to_string(k));
+}
+
+// exp() is evaluated without branches so that its loop vectorises: within 2 units in the last
+// place of std::exp over the whole range, the subnormal results included, and the same limits.
+TEST(Expression, ExpIsWithinTwoUlpOfTheLibraryOverItsWholeRange) {
+  std::mt19937_64 g(23);
+  std::uniform_real_distribution<double> wide(-760.0, 720.0), narrow(-2.0, 2.0), low(-745.2, -708.0);
+  std::vector<double> x;
+  for (int k = 0; k < 40000; ++k) x.push_back(k % 3 == 0 ? wide(g) : k % 3 == 1 ? narrow(g) : low(g));
+  for (double v : {0.0, -0.0, 1.0, -1.0, 709.78, 709.79, -745.13, -745.14, 1e-300, -1e-300, 1e300, -1e300}) x.push_back(v);
+  const std::size_t n = x.size();
+  Bindings bindings(5);
+  bindings.scalars(0, x.data());
+  std::vector<double> out(n);
+  Expression::compile("exp(a)", kVariables, "f").evaluate(bindings, n, out.data());
+  double worst = 0.0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double want = std::exp(x[k]);
+    if (want == 0.0 || std::isinf(want)) {
+      ASSERT_EQ(out[k], want) << x[k];
+      continue;
+    }
+    const double ulp = std::nextafter(want, INFINITY) - want;
+    worst = std::max(worst, std::abs(out[k] - want) / ulp);
+    ASSERT_LE(std::abs(out[k] - want), 2.0 * ulp) << "exp(" << x[k] << ")";
+  }
+  EXPECT_GT(worst, 0.0);  // not the library itself
+  const double specials[] = {NAN, INFINITY, -INFINITY};
+  bindings.scalars(0, specials);
+  double got[3];
+  Expression::compile("exp(a)", kVariables, "f").evaluate(bindings, 3, got);
+  EXPECT_TRUE(std::isnan(got[0]));
+  EXPECT_EQ(got[1], INFINITY);
+  EXPECT_EQ(got[2], 0.0);
+}
+
 TEST(Expression, GaussAndSmoothstepClosedForms) {
   const Inputs in(1);
   EXPECT_EQ(run("gauss(5, 5, 3)", in)[0], 1.0);

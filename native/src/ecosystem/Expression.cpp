@@ -7,13 +7,26 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cmath>
 #include <memory>
 
+#include "BlockExp.h"
 #include "ExpressionProgram.h"
 #include "atoll/core/Noise.h"
 #include "atoll/core/Random.h"
+
+// The elementwise loops twice: for AVX2 (four doubles an instruction) and for the baseline
+// (two), the one the processor runs chosen when the library loads. AVX2 without FMA: the same
+// IEEE operations in the same order, so the same bits on every machine.
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)) && !defined(__AVX2__)
+#define ATOLL_BLOCK_LOOPS __attribute__((target_clones("avx2", "default")))
+#define ATOLL_INLINE __attribute__((always_inline)) inline
+#else
+#define ATOLL_BLOCK_LOOPS
+#define ATOLL_INLINE inline
+#endif
 
 namespace Atoll::ecosystem {
 
@@ -53,53 +66,60 @@ double positionHash(double x, double y, double z, std::uint64_t seed) {
 }
 
 /// @brief noise(p, scale) over a block: Atoll::valueNoise(x / scale, y / scale, seed) mapped to
-/// [0, 1], the same formula, with the four lattice values of a cell kept while consecutive points
-/// stay in it (neighbouring grid points mostly share a cell, and hashing is most of the cost).
-void noiseBlock(double* __restrict d, const double* __restrict px, const double* __restrict py, const double* __restrict scale,
-                std::size_t n, std::uint64_t seed) {
+/// [0, 1], the same formula, arranged so that the arithmetic vectorises: first the cells and
+/// fade weights of every point, then run by run of consecutive points in the same cell (grid
+/// points mostly share one with their neighbours, and hashing is most of the cost) the four
+/// lattice values once and the interpolation over the run.
+ATOLL_BLOCK_LOOPS void noiseBlock(double* __restrict d, const double* __restrict px, const double* __restrict py,
+                                  const double* __restrict scale, std::size_t n, std::uint64_t seed) {
   auto lattice = [seed](std::int64_t i, std::int64_t j) {
     const std::uint64_t h =
         mix64(seed ^ mix64(static_cast<std::uint64_t>(i) * 0x9E3779B97F4A7C15ULL ^ mix64(static_cast<std::uint64_t>(j))));
     return static_cast<double>(h >> 11) * 0x1.0p-52 - 1.0;
   };
   auto fade = [](double t) { return t * t * t * (t * (t * 6.0 - 15.0) + 10.0); };
-  bool cached = false;
-  std::int64_t ci = 0, cj = 0;
-  double a = 0, b = 0, c = 0, e = 0;
+  alignas(32) double x[kBlockSize], y[kBlockSize], fx[kBlockSize], fy[kBlockSize], u[kBlockSize], v[kBlockSize];
   for (std::size_t k = 0; k < n; ++k) {
-    const double x = px[k] / scale[k], y = py[k] / scale[k];
-    const double fx = std::floor(x), fy = std::floor(y);
-    if (!(std::fabs(fx) < 9.0e18 && std::fabs(fy) < 9.0e18)) {  // far, infinite or nan: the plain function
-      d[k] = 0.5 * valueNoise(x, y, seed) + 0.5;
+    x[k] = px[k] / scale[k], y[k] = py[k] / scale[k];
+    fx[k] = std::floor(x[k]), fy[k] = std::floor(y[k]);
+    u[k] = fade(x[k] - fx[k]), v[k] = fade(y[k] - fy[k]);
+  }
+  for (std::size_t k = 0; k < n;) {
+    if (!(std::fabs(fx[k]) < 9.0e18 && std::fabs(fy[k]) < 9.0e18)) {  // far, infinite or nan: the plain function
+      d[k] = 0.5 * valueNoise(x[k], y[k], seed) + 0.5;
+      ++k;
       continue;
     }
-    const auto ix = static_cast<std::int64_t>(fx), iy = static_cast<std::int64_t>(fy);
-    if (!cached || ix != ci || iy != cj) {
-      a = lattice(ix, iy), b = lattice(ix + 1, iy), c = lattice(ix, iy + 1), e = lattice(ix + 1, iy + 1);
-      ci = ix, cj = iy, cached = true;
-    }
-    const double u = fade(x - fx), v = fade(y - fy);
-    d[k] = 0.5 * ((a + (b - a) * u) + ((c + (e - c) * u) - (a + (b - a) * u)) * v) + 0.5;
+    const double cx = fx[k], cy = fy[k];
+    std::size_t end = k + 1;
+    while (end < n && fx[end] == cx && fy[end] == cy) ++end;
+    const auto ix = static_cast<std::int64_t>(cx), iy = static_cast<std::int64_t>(cy);
+    const double a = lattice(ix, iy), b = lattice(ix + 1, iy), c = lattice(ix, iy + 1), e = lattice(ix + 1, iy + 1);
+    for (std::size_t q = k; q < end; ++q)
+      d[q] = 0.5 * ((a + (b - a) * u[q]) + ((c + (e - c) * u[q]) - (a + (b - a) * u[q])) * v[q]) + 0.5;
+    k = end;
   }
 }
 
+// Inlined into runInstruction, so that each of its copies compiles the loops for its processor.
 template <class F>
-void unary(double* __restrict d, const double* __restrict a, std::size_t n, F f) {
+ATOLL_INLINE void unary(double* __restrict d, const double* __restrict a, std::size_t n, F f) {
   for (std::size_t i = 0; i < n; ++i) d[i] = f(a[i]);
 }
 template <class F>
-void binary(double* __restrict d, const double* __restrict a, const double* __restrict b, std::size_t n, F f) {
+ATOLL_INLINE void binary(double* __restrict d, const double* __restrict a, const double* __restrict b, std::size_t n, F f) {
   for (std::size_t i = 0; i < n; ++i) d[i] = f(a[i], b[i]);
 }
 template <class F>
-void ternary(double* __restrict d, const double* __restrict a, const double* __restrict b, const double* __restrict c,
-             std::size_t n, F f) {
+ATOLL_INLINE void ternary(double* __restrict d, const double* __restrict a, const double* __restrict b,
+                          const double* __restrict c, std::size_t n, F f) {
   for (std::size_t i = 0; i < n; ++i) d[i] = f(a[i], b[i], c[i]);
 }
 
 }  // namespace
 
-void runInstruction(const Instruction& ins, const double* const* in, double* const* out, std::size_t n, std::uint64_t seed) {
+ATOLL_BLOCK_LOOPS void runInstruction(const Instruction& ins, const double* const* in, double* const* out, std::size_t n,
+                                      std::uint64_t seed) {
   double* d = out[ins.dst];
   const double* a = in[ins.a];
   const double* b = in[ins.b];
@@ -118,7 +138,7 @@ void runInstruction(const Instruction& ins, const double* const* in, double* con
       unary(d, a, n, [](double x) { return std::sqrt(x); });
       break;
     case Op::Exp:
-      unary(d, a, n, [](double x) { return std::exp(x); });
+      unary(d, a, n, [](double x) { return blockExp(x); });
       break;
     case Op::Log:
       unary(d, a, n, [](double x) { return std::log(x); });
@@ -183,7 +203,7 @@ void runInstruction(const Instruction& ins, const double* const* in, double* con
     case Op::Gauss:
       ternary(d, a, b, c, n, [](double x, double centre, double width) {
         const double t = (x - centre) / width;
-        return std::exp(-(t * t) * 0.5);
+        return blockExp(-(t * t) * 0.5);
       });
       break;
     case Op::Smoothstep:
@@ -296,45 +316,101 @@ class Workspace {
       const Bindings::Slot& slot = bindings.slot(input.variable);
       if (input.component < 0 && !slot.scalars) std::fill_n(out_[input.reg], kBlockSize, slot.scalar);
       if (input.component >= 0 && !slot.vectors) std::fill_n(out_[input.reg], kBlockSize, slot.vector[input.component]);
+      if (input.component >= 0 && slot.vectors) {  // loaded by variable: one pass reads x, y, z together
+        auto same = [&](const VectorLoad& l) { return l.variable == input.variable; };
+        auto found = std::find_if(loads_.begin(), loads_.end(), same);
+        if (found == loads_.end()) found = loads_.insert(loads_.end(), VectorLoad{input.variable, slot.vectors, {}});
+        found->to[input.component] = out_[input.reg];
+      }
     }
   }
 
-  /// @brief Runs the program on points [first, first + n); the result registers then hold it.
-  void run(std::size_t first, std::size_t n) {
+  /// @brief Runs the program on points [first, first + n); the result registers then hold it,
+  /// unless it was written to `direct` (then true; `direct` may be null).
+  bool run(std::size_t first, std::size_t n, double* direct) {
     for (const auto& input : p_.inputs) {
       const Bindings::Slot& slot = bindings_.slot(input.variable);
-      if (input.component < 0) {
-        if (slot.scalars) in_[input.reg] = slot.scalars + first;
-      } else if (slot.vectors) {
-        double* d = out_[input.reg];
-        const Vec3* v = slot.vectors + first;
-        const int c = input.component;
-        for (std::size_t i = 0; i < n; ++i) d[i] = v[i][c];
+      if (input.component < 0 && slot.scalars) in_[input.reg] = slot.scalars + first;
+    }
+    for (const VectorLoad& l : loads_) {
+      const Vec3* v = l.from + first;
+      double *x = l.to[0], *y = l.to[1], *z = l.to[2];
+      switch ((x ? 1 : 0) | (y ? 2 : 0) | (z ? 4 : 0)) {
+        case 1:
+          deinterleave<true, false, false>(v, n, x, y, z);
+          break;
+        case 2:
+          deinterleave<false, true, false>(v, n, x, y, z);
+          break;
+        case 3:
+          deinterleave<true, true, false>(v, n, x, y, z);
+          break;
+        case 4:
+          deinterleave<false, false, true>(v, n, x, y, z);
+          break;
+        case 5:
+          deinterleave<true, false, true>(v, n, x, y, z);
+          break;
+        case 6:
+          deinterleave<false, true, true>(v, n, x, y, z);
+          break;
+        default:
+          deinterleave<true, true, true>(v, n, x, y, z);
+          break;
       }
     }
-    for (const auto& ins : p_.code) detail::runInstruction(ins, in_.data(), out_.data(), n, p_.seed);
+    // The last instruction writes straight into `direct` when it makes the scalar result.
+    const bool straight = direct && !p_.code.empty() && p_.code.back().dst == p_.result[0];
+    const std::size_t through = p_.code.size() - (straight ? 1 : 0);
+    for (std::size_t k = 0; k < through; ++k) detail::runInstruction(p_.code[k], in_.data(), out_.data(), n, p_.seed);
+    if (straight) {
+      double* const keep = out_[p_.code.back().dst];
+      out_[p_.code.back().dst] = direct;
+      detail::runInstruction(p_.code.back(), in_.data(), out_.data(), n, p_.seed);
+      out_[p_.code.back().dst] = keep;
+    }
+    return straight;
   }
 
   const double* result(int component) const { return in_[p_.result[component]]; }
 
  private:
+  // The components of one vector variable that the program reads, and their registers (null
+  // for a component it does not read).
+  struct VectorLoad {
+    std::size_t variable;
+    const Vec3* from;
+    std::array<double*, 3> to;
+  };
+
+  template <bool X, bool Y, bool Z>
+  static void deinterleave(const Vec3* __restrict v, std::size_t n, double* __restrict x, double* __restrict y,
+                           double* __restrict z) {
+    for (std::size_t i = 0; i < n; ++i) {
+      if constexpr (X) x[i] = v[i].x;
+      if constexpr (Y) y[i] = v[i].y;
+      if constexpr (Z) z[i] = v[i].z;
+    }
+  }
+
   const ProgramData& p_;
   const Bindings& bindings_;
   std::vector<double> storage_;
   std::vector<const double*> in_;
   std::vector<double*> out_;
+  std::vector<VectorLoad> loads_;
 };
 
-/// @brief Runs `store(workspace, first, n)` after each block, blocks in parallel.
+/// @brief Runs `store(workspace, first, n)` after each block whose result was not written to
+/// `direct` + first (a scalar output array, or null), blocks in parallel.
 template <class Store>
-void forEachBlock(const ProgramData& p, const Bindings& bindings, std::size_t count, Store store) {
+void forEachBlock(const ProgramData& p, const Bindings& bindings, std::size_t count, double* direct, Store store) {
   const std::size_t blocks = (count + kBlockSize - 1) / kBlockSize;
   auto range = [&](std::size_t b0, std::size_t b1) {
     Workspace workspace(p, bindings);
     for (std::size_t b = b0; b < b1; ++b) {
       const std::size_t first = b * kBlockSize, n = std::min(kBlockSize, count - first);
-      workspace.run(first, n);
-      store(workspace, first, n);
+      if (!workspace.run(first, n, direct ? direct + first : nullptr)) store(workspace, first, n);
     }
   };
   if (blocks <= 1) {
@@ -365,7 +441,7 @@ void Expression::evaluate(const Bindings& bindings, std::size_t count, double* o
   checkBindings(p, bindings, count);
   if (count == 0) return;
   if (!out) throw InputError(p.field, "no output array");
-  forEachBlock(p, bindings, count,
+  forEachBlock(p, bindings, count, out,
                [out](const Workspace& w, std::size_t first, std::size_t n) { std::copy_n(w.result(0), n, out + first); });
 }
 
@@ -375,7 +451,7 @@ void Expression::evaluate(const Bindings& bindings, std::size_t count, Vec3* out
   checkBindings(p, bindings, count);
   if (count == 0) return;
   if (!out) throw InputError(p.field, "no output array");
-  forEachBlock(p, bindings, count, [out](const Workspace& w, std::size_t first, std::size_t n) {
+  forEachBlock(p, bindings, count, nullptr, [out](const Workspace& w, std::size_t first, std::size_t n) {
     const double *x = w.result(0), *y = w.result(1), *z = w.result(2);
     for (std::size_t i = 0; i < n; ++i) out[first + i] = Vec3(x[i], y[i], z[i]);
   });

@@ -494,6 +494,7 @@ class CodeGenerator {
 
   void finish(const Value& result) {
     p_.result = result.reg;
+    pruneDeadCode();
     std::sort(p_.usedVariables.begin(), p_.usedVariables.end());
     p_.usedVariables.erase(std::unique(p_.usedVariables.begin(), p_.usedVariables.end()), p_.usedVariables.end());
   }
@@ -738,6 +739,25 @@ class CodeGenerator {
   std::vector<std::uint16_t> freeList_;
   std::map<std::uint64_t, std::uint16_t> constants_;
   std::map<std::pair<std::size_t, int>, std::uint16_t> inputs_;
+
+  /// @brief Drops the instructions whose value nothing reads and the inputs no instruction reads
+  /// (a vector variable is loaded by component: noise(p, s) reads p.x and p.y, not p.z). One pass
+  /// backwards with the registers still to be computed; a register reused for a later value is
+  /// live again only once that value is read.
+  void pruneDeadCode() {
+    std::vector<char> live(p_.registerCount, 0);
+    for (std::uint16_t r : p_.result) live[r] = 1;
+    std::vector<Instruction> kept;
+    for (auto it = p_.code.rbegin(); it != p_.code.rend(); ++it) {
+      if (!live[it->dst]) continue;
+      live[it->dst] = 0;
+      const std::uint16_t operands[3] = {it->a, it->b, it->c};
+      for (int k = 0; k < operandCount(it->op); ++k) live[operands[k]] = 1;
+      kept.push_back(*it);
+    }
+    p_.code.assign(kept.rbegin(), kept.rend());
+    std::erase_if(p_.inputs, [&](const InputRegister& in) { return !live[in.reg]; });
+  }
 };
 
 }  // namespace
