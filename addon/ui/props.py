@@ -77,16 +77,60 @@ def scene_defaults(scene=None):
     return values
 
 
-def _depth(name, description, default, options):
+#: The engine's limits of a length and of a coordinate [m] (native/include/atoll/core/Limits.h).
+MAX_LENGTH = 2.0e7
+WORLD_EXTENT = 1.0e7
+#: The reef's depths, which the engine requires within the photic depth (corals grow only there).
+REEF_DEPTHS = ("crest_depth", "back_reef_depth", "lagoon_depth")
+#: The engine's largest photic depth [m] (island.coral.photic_depth in [0, 1e4]).
+MAX_PHOTIC_DEPTH = 1.0e4
+
+
+_linking = []  # non-empty while one of the two callbacks below sets the other side
+
+
+def _linked(set_values):
+    """Runs *set_values* unless a linked update is already under way (the values it sets would call
+    back the other callback halfway, with the depths not yet all moved)."""
+    if _linking:
+        return
+    _linking.append(True)
+    try:
+        set_values()
+    finally:
+        _linking.pop()
+
+
+def _deepen_photic_zone(self, context):
+    """A reef depth set deeper than the photic zone takes the photic depth down with it."""
+    deepest = max(getattr(self, name) for name in REEF_DEPTHS)
+    if self.photic_depth < deepest:
+        _linked(lambda: setattr(self, "photic_depth", deepest))
+
+
+def _keep_reef_in_photic_zone(self, context):
+    """A photic depth set shallower than a reef depth brings that depth up with it."""
+
+    def raise_depths():
+        for name in REEF_DEPTHS:
+            if getattr(self, name) > self.photic_depth:
+                setattr(self, name, self.photic_depth)
+
+    _linked(raise_depths)
+
+
+def _depth(name, description, default, options, update):
     return FloatProperty(
         name=name,
         description=description + " (metres below the water level)",
         default=default,
         min=0.0,
+        max=MAX_PHOTIC_DEPTH,
         soft_max=200.0,
         subtype="DISTANCE",
         precision=2,
         options=options,
+        update=update,
     )
 
 
@@ -113,6 +157,7 @@ def island_parameters(for_operator=False):
             description="Side of the square terrain (m); 0 fits the abyss ring with a margin",
             default=d["size"],
             min=0.0,
+            max=MAX_LENGTH,
             subtype="DISTANCE",
             options=options,
         ),
@@ -120,6 +165,8 @@ def island_parameters(for_operator=False):
             name="Water Level",
             description="Height of the sea surface (m)",
             default=d["water_level"],
+            min=-WORLD_EXTENT,
+            max=WORLD_EXTENT,
             subtype="DISTANCE",
             options=options,
         ),
@@ -138,24 +185,44 @@ def island_parameters(for_operator=False):
             default=d["use_corals"],
             options=options,
         ),
-        "lagoon_depth": _depth("Lagoon Depth", "Depth of the lagoon floor", d["lagoon_depth"], options),
-        "back_reef_depth": _depth("Back Reef Depth", "Depth of the back reef", d["back_reef_depth"], options),
-        "crest_depth": _depth("Crest Depth", "Depth of the reef crest", d["crest_depth"], options),
-        "photic_depth": _depth("Photic Depth", "Deepest water where corals grow", d["photic_depth"], options),
+        # The reef's depths stay within the photic depth: moving one past it moves the other.
+        "lagoon_depth": _depth(
+            "Lagoon Depth", "Depth of the lagoon floor, within the photic depth", d["lagoon_depth"], options, _deepen_photic_zone
+        ),
+        "back_reef_depth": _depth(
+            "Back Reef Depth",
+            "Depth of the back reef, within the photic depth",
+            d["back_reef_depth"],
+            options,
+            _deepen_photic_zone,
+        ),
+        "crest_depth": _depth(
+            "Crest Depth", "Depth of the reef crest, within the photic depth", d["crest_depth"], options, _deepen_photic_zone
+        ),
+        "photic_depth": _depth(
+            "Photic Depth",
+            "Deepest water where corals grow; the reef's depths stay within it",
+            d["photic_depth"],
+            options,
+            _keep_reef_in_photic_zone,
+        ),
+        # The engine's ranges: the crest starts strictly inside the reef band, and the blends have
+        # a positive smoothness.
         "crest_start": FloatProperty(
             name="Crest Start",
-            description="Fraction of the reef band where the crest begins",
+            description="Fraction of the reef band where the crest begins, strictly between 0 and 1",
             default=d["crest_start"],
-            min=0.0,
-            max=1.0,
+            min=0.01,
+            max=0.99,
             subtype="FACTOR",
             options=options,
         ),
         "smoothness": FloatProperty(
             name="Smoothness (1/m)",
-            description="Smoothness k of the coral blends, in 1/m",
+            description="Smoothness k of the coral blends, in 1/m, more than 0",
             default=d["smoothness"],
-            min=0.0,
+            min=0.001,
+            max=1.0e6,
             soft_max=10.0,
             precision=3,
             options=options,
@@ -165,6 +232,7 @@ def island_parameters(for_operator=False):
             description="Displacement (m) of the terrain on every wind stroke",
             default=d["wind_strength"],
             min=0.0,
+            max=MAX_LENGTH,
             soft_max=500.0,
             subtype="DISTANCE",
             options=options,
@@ -173,7 +241,8 @@ def island_parameters(for_operator=False):
             name="Wind Width",
             description="Width σ (m) of the band each wind stroke affects",
             default=d["wind_width"],
-            min=0.01,
+            min=1.0,  # the engine samples a stroke every width / 4: 0.01 m on a 4 km stroke is too fine
+            max=MAX_LENGTH,
             soft_max=2000.0,
             subtype="DISTANCE",
             options=options,

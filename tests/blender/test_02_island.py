@@ -263,3 +263,46 @@ def test_export_writes_the_terrain_files(sketch_object, tmp_path):
     assert bpy.ops.atoll.export_island(directory=str(tmp_path), stem="demo") == {"FINISHED"}
     for extension in ("exr", "png", "ply"):
         assert (tmp_path / f"demo.{extension}").exists()
+
+
+def _float_limits():
+    """(name, hard min, hard max) of every float island parameter of the sidebar."""
+    rna = bpy.context.scene.atoll.bl_rna.properties
+    return [(n, rna[n].hard_min, rna[n].hard_max) for n in props.PARAMETER_NAMES if rna[n].type == "FLOAT"]
+
+
+def test_every_value_the_sidebar_offers_is_one_the_engine_takes(sketch_object):
+    """The sidebar's ranges are the engine's: each float parameter at either end of its range
+    (the others at their defaults) gives an island, none a refusal."""
+    for name, low, high in _float_limits():
+        for value in (low, high):
+            kwargs = {name: value}
+            if name in props.REEF_DEPTHS:  # within the photic depth, as the sidebar keeps it
+                kwargs["photic_depth"] = max(value, props.ISLAND_DEFAULTS["photic_depth"])
+            assert bpy.ops.atoll.island_from_sketch(resolution=24, **kwargs) == {"FINISHED"}, (name, value)
+
+
+def test_ranges_refuse_what_the_engine_refuses():
+    """The values the engine refuses lie outside the sidebar's ranges."""
+    limits = {name: (low, high) for name, low, high in _float_limits()}
+    assert limits["crest_start"][0] > 0.0 and limits["crest_start"][1] < 1.0  # strictly inside the reef band
+    assert limits["smoothness"][0] > 0.0
+    assert limits["photic_depth"][1] == 1.0e4
+
+
+def test_the_reef_depths_stay_within_the_photic_depth(sketch_object):
+    """Moving a reef depth past the photic depth moves the photic depth with it, and the other
+    way round, so that no combination the sidebar shows is refused."""
+    settings = bpy.context.scene.atoll
+    settings.lagoon_depth = 45.0
+    assert settings.photic_depth == 45.0
+    settings.photic_depth = 2.0
+    assert (settings.lagoon_depth, settings.back_reef_depth, settings.crest_depth) == (2.0, 2.0, 0.5)
+    settings.photic_depth = 0.0
+    assert (settings.lagoon_depth, settings.back_reef_depth, settings.crest_depth) == (0.0, 0.0, 0.0)
+    assert bpy.ops.atoll.island_from_sketch(resolution=24) == {"FINISHED"}
+    # In the redo panel's operator too: a lagoon at 80 m deepens the photic zone to 80 m.
+    assert bpy.ops.atoll.island_from_sketch(resolution=24, lagoon_depth=80.0) == {"FINISHED"}
+    stored = json.loads(bpy.data.objects[scene_build.ISLAND_NAME][scene_build.SCENE_PROPERTY])
+    coral = stored["island"]["coral"]
+    assert coral["lagoon_depth"] == 80.0 and coral["photic_depth"] >= 80.0

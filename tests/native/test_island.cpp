@@ -323,6 +323,16 @@ TEST(IslandErrors, NameTheFieldAndTheProblem) {
   s.subsidence = 1.5;
   EXPECT_NE(errorOf(s).find("island.subsidence: must be in [0, 1]"), std::string::npos);
 
+  // A reef depth beyond the photic depth: the message names both, either may be the one changed.
+  s = circularSketch(16);
+  s.coral.photicDepth = 0.0;
+  EXPECT_NE(errorOf(s).find("island.coral.crest_depth: must be in [0, 0], the island.coral.photic_depth"), std::string::npos)
+      << errorOf(s);
+  s = circularSketch(16);
+  s.coral.lagoonDepth = 45.0;
+  EXPECT_NE(errorOf(s).find("island.coral.lagoon_depth: must be in [0, 30], the island.coral.photic_depth"), std::string::npos)
+      << errorOf(s);
+
   s = circularSketch(16);
   s.rings[0].points.clear();
   EXPECT_NE(errorOf(s).find("island.rings[0].points: ring 'island' needs"), std::string::npos) << errorOf(s);

@@ -164,9 +164,16 @@ void validateSketch(const IslandSketch& s) {
     requireRange(s.resistance[b], 0.0, 1.0, "island.resistance." + std::string(kResistanceBands[b]));
   const CoralParams& c = s.coral;
   requireRange(c.photicDepth, 0.0, 1e4, "island.coral.photic_depth");
-  requireRange(c.crestDepth, 0.0, c.photicDepth, "island.coral.crest_depth");
-  requireRange(c.backReefDepth, 0.0, c.photicDepth, "island.coral.back_reef_depth");
-  requireRange(c.lagoonDepth, 0.0, c.photicDepth, "island.coral.lagoon_depth");
+  // The reef's depths lie within the photic zone, where corals grow: the message names both
+  // fields, since either may be the one that was changed.
+  for (const auto& [depth, field] : {std::pair{c.crestDepth, "island.coral.crest_depth"},
+                                     {c.backReefDepth, "island.coral.back_reef_depth"},
+                                     {c.lagoonDepth, "island.coral.lagoon_depth"}}) {
+    requireFinite(depth, field);
+    if (depth < 0.0 || depth > c.photicDepth)
+      throw InputError(field, "must be in [0, " + valueText(c.photicDepth) + "], the island.coral.photic_depth (corals grow " +
+                                  "only in the photic zone), got " + valueText(depth));
+  }
   requireRange(c.crestStart, 0.0, 1.0, "island.coral.crest_start");
   if (c.crestStart <= 0.0 || c.crestStart >= 1.0)
     throw InputError("island.coral.crest_start", "must be strictly between 0 and 1, got " + valueText(c.crestStart));
