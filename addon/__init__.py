@@ -8,7 +8,7 @@ the engine's libraries load when a job first runs.
 
 import bpy
 
-from . import engine
+from . import engine, erosion_build
 from .ui import ops, panel, pref, props
 
 bl_info = {
@@ -29,14 +29,24 @@ def _classes():
     return [cls for module in _MODULES for cls in module.CLASSES]
 
 
+@bpy.app.handlers.persistent
+def _keep_volumes_with_the_file(filepath, *_):
+    """save_pre: the eroded volumes of an unsaved file go next to the .blend it is saved as."""
+    erosion_build.keep_volumes_with_the_file(filepath, pref.export_directory())
+
+
 def register():
     for cls in _classes():
         bpy.utils.register_class(cls)
     props.register_scene_properties()
+    if _keep_volumes_with_the_file not in bpy.app.handlers.save_pre:
+        bpy.app.handlers.save_pre.append(_keep_volumes_with_the_file)
 
 
 def unregister():
     engine.cancel_jobs()  # a job still running belongs to an operator that is going away
+    if _keep_volumes_with_the_file in bpy.app.handlers.save_pre:
+        bpy.app.handlers.save_pre.remove(_keep_volumes_with_the_file)
     props.unregister_scene_properties()
     for cls in reversed(_classes()):
         if getattr(cls, "is_registered", True):

@@ -22,6 +22,7 @@ See docs/erosion-addon.md for the choices made here.
 
 import json
 import os
+import shutil
 import tempfile
 from dataclasses import dataclass, field
 
@@ -198,13 +199,54 @@ class ErosionPlan:
     warnings: list = field(default_factory=list)  # found before the run (the particle radius)
 
 
+def unsaved_folder():
+    """Where volumetric results wait while the .blend is unsaved; saving moves them next to it
+    (keep_volumes_with_the_file)."""
+    return os.path.join(tempfile.gettempdir(), "atoll_erosion")
+
+
 def output_folder(context, preferred):
     """Folder for the files of a volumetric result: the export folder of the preferences;
-    for a '//' folder while the .blend is unsaved, the system's temporary folder."""
+    for a '//' folder while the .blend is unsaved, unsaved_folder()."""
     preferred = preferred or "//atoll_export"
     if preferred.startswith("//") and not bpy.data.filepath:
-        return os.path.join(tempfile.gettempdir(), "atoll_erosion")
+        return unsaved_folder()
     return os.path.join(bpy.path.abspath(preferred), "erosion")
+
+
+def _inside(path, folder):
+    path, folder = os.path.normcase(os.path.abspath(path)), os.path.normcase(os.path.abspath(folder))
+    return os.path.commonpath([path, folder]) == folder
+
+
+def keep_volumes_with_the_file(filepath, export_folder="//atoll_export"):
+    """Before a .blend is saved to *filepath*: each Volume whose VDB file still waits in
+    unsaved_folder() gets a copy in the export folder next to the new .blend and a path relative
+    to it ('//atoll_export/erosion/<name>.vdb'), so the file and its results travel together. A file
+    that cannot be copied keeps its path (the save goes on)."""
+    if not filepath:
+        return
+    waiting = unsaved_folder()
+    preferred = export_folder or "//atoll_export"
+    base = os.path.dirname(os.path.abspath(filepath))
+    folder = os.path.join(base, preferred[2:] if preferred.startswith("//") else preferred, "erosion")
+    for volume in bpy.data.volumes:
+        source = bpy.path.abspath(volume.filepath)
+        if not volume.filepath or not _inside(source, waiting) or not os.path.isfile(source):
+            continue
+        try:
+            os.makedirs(folder, exist_ok=True)
+            stem, n = os.path.splitext(os.path.basename(source))[0], 1
+            target = os.path.join(folder, stem + ".vdb")
+            while os.path.exists(target):
+                n += 1
+                target = os.path.join(folder, f"{stem}_{n}.vdb")
+            shutil.copy2(source, target)
+        except OSError:
+            continue
+        _LOADED_VDB_PATHS.add(os.path.normpath(target))
+        relative = os.path.relpath(target, base)
+        volume.filepath = "//" + relative.replace(os.sep, "/") if not os.path.isabs(relative) else target
 
 
 # VDB files a Volume has loaded in this session: Blender keeps their grids cached by file path even
@@ -504,7 +546,8 @@ def apply_erosion(context, plan, prepared):
         if prepared.vdb_path:
             volume = bpy.data.volumes.new(plan.source_name + _SUFFIX["VOLUME"])
             made.append(volume)
-            volume.filepath = prepared.vdb_path
+            # Relative to a saved .blend, as Blender's own paths are by default.
+            volume.filepath = bpy.path.relpath(prepared.vdb_path) if bpy.data.filepath else prepared.vdb_path
             _LOADED_VDB_PATHS.add(os.path.normpath(bpy.path.abspath(prepared.vdb_path)))
             if not volume.grids.load():
                 raise ValueError(f"Blender cannot read '{prepared.vdb_path}': {volume.grids.error_message}")

@@ -95,6 +95,35 @@ def test_operator_and_api_give_the_same_arrays(island, atoll):
     assert bpy.context.scene.atoll_erosion.last_balance.startswith("Eroded ")
 
 
+def test_volumes_go_next_to_the_saved_blend_with_relative_paths(small_island, tmp_path):
+    """Eroded while the file is unsaved, the VDB waits in the temporary folder; saving the .blend
+    copies it next to the file and makes the Volume's path relative; reopened, the volume reads it.
+    Eroded in a saved file, it goes there at once, relative."""
+    assert not bpy.data.filepath
+    assert bpy.ops.atoll.erode(result_mode="NEW", **COASTAL) == {"FINISHED"}
+    volume = bpy.data.objects[f"{small_island.name} Volume"].data
+    waiting = bpy.path.abspath(volume.filepath)
+    assert waiting.startswith(erosion_build.unsaved_folder())
+    blend = tmp_path / "reef" / "island.blend"
+    blend.parent.mkdir()
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend))
+    assert volume.filepath.startswith("//atoll_export/erosion/"), volume.filepath
+    moved = tmp_path / "reef" / volume.filepath[2:]
+    assert moved.is_file() and moved.read_bytes() == open(waiting, "rb").read()
+
+    bpy.ops.wm.open_mainfile(filepath=str(blend))
+    volume = bpy.data.objects[f"{scene_build.ISLAND_NAME} Volume"].data
+    assert volume.filepath.startswith("//atoll_export/erosion/")
+    assert volume.grids.load(), volume.grids.error_message
+    assert "density" in {g.name for g in volume.grids}
+
+    _activate(bpy.data.objects[scene_build.ISLAND_NAME])
+    assert bpy.ops.atoll.erode(result_mode="NEW", **COASTAL) == {"FINISHED"}
+    again = bpy.data.objects[f"{scene_build.ISLAND_NAME} Volume"].data
+    assert again.filepath.startswith("//atoll_export/erosion/"), again.filepath
+    assert (tmp_path / "reef" / again.filepath[2:]).is_file()
+
+
 def test_voxel_preset_makes_a_volume_and_a_mesh(small_island):
     counts = _counts()
     assert bpy.ops.atoll.erode(result_mode="NEW", **COASTAL) == {"FINISHED"}
