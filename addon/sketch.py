@@ -148,6 +148,18 @@ def read_layers(obj, names, frame_number=None):
     return {name: value for name, value in strokes.items() if value is not None}
 
 
+def sketch_bounds(obj, frame_number=None):
+    """World bounds ``(low, high)`` (x, y, z) [m] of every point of every layer of a sketch; the
+    origin's point for a sketch without any."""
+    strokes = read_layers(obj, [layer.name for layer in obj.data.layers], frame_number)
+    points = [p for layer in strokes.values() for p, _ in layer if len(p)]
+    if not points:
+        origin = tuple(obj.matrix_world.translation)
+        return origin, origin
+    every = np.concatenate(points)
+    return tuple(float(v) for v in every.min(axis=0)), tuple(float(v) for v in every.max(axis=0))
+
+
 def read_sketch(obj, frame_number=None):
     """The island an Atoll sketch draws, as plain data (``atoll.sketch.sketch_data``). Raises
     SketchError (a ValueError) naming the problem."""

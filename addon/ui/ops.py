@@ -18,7 +18,7 @@ import bpy
 from bpy.props import EnumProperty, StringProperty
 from mathutils import Vector
 
-from .. import ecosystem_build, ecosystem_inputs, engine, erosion_build, scene_build, sketch
+from .. import ecosystem_build, ecosystem_inputs, engine, erosion_build, scene_build, sketch, view_fit
 from .layout import ATOLL_UL_ecosystem_events, draw_ecosystem_parameters, draw_erosion_parameters, draw_parameters
 from .pref import export_directory, use_worker_process
 from .props import (
@@ -135,6 +135,11 @@ class ATOLL_OT_new_island_sketch(bpy.types.Operator):
                 other.select_set(False)
             context.view_layer.objects.active = obj
             obj.select_set(True)
+            # The sketch is kilometres wide: the viewports and the camera must see all of it.
+            low, high = sketch.sketch_bounds(obj)
+            view_fit.fit_views(
+                context, tuple(0.5 * (a + b) for a, b in zip(low, high, strict=True)), max(high[0] - low[0], high[1] - low[1])
+            )
         except Exception as err:
             traceback.print_exc()
             self.report({"ERROR"}, f"Cannot create the sketch: {type(err).__name__}: {err}")

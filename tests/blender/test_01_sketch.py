@@ -202,3 +202,39 @@ def test_the_frame_shown_is_read_and_an_earlier_frame_falls_back(sketch_object):
     np.testing.assert_allclose(at_10, points[:, :2], atol=1e-3)
     at_0 = sketch.read_sketch(sketch_object, frame_number=0)["rings"][0]["points"]
     np.testing.assert_allclose(at_0, positions(sketch_object, "island")[:, :2], atol=1e-3)
+
+
+def _view_spaces():
+    return [
+        space
+        for screen in bpy.data.screens
+        for area in screen.areas
+        if area.type == "VIEW_3D"
+        for space in area.spaces
+        if space.type == "VIEW_3D"
+    ]
+
+
+def test_new_sketch_fits_the_viewports_and_the_camera_to_the_island():
+    """Blender's 1 000 m viewport clip and 100 m camera clip cut a 5 km sketch off: after New
+    Island Sketch every viewport and the scene camera hold ten times its extent, with a near clip
+    no more than 10^5 times closer, and the viewports look at its centre from 1.5 extents."""
+    camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    bpy.context.scene.collection.objects.link(camera)
+    bpy.context.scene.camera = camera
+    camera.data.clip_end = 100.0  # the default startup file's camera
+    assert _view_spaces()[0].clip_end == 1000.0
+    assert bpy.ops.atoll.new_island_sketch() == {"FINISHED"}
+    every = np.concatenate([positions(bpy.data.objects["Atoll Sketch"], name) for name in LAYERS])
+    extent = float(max(np.ptp(every[:, 0]), np.ptp(every[:, 1])))
+    centre = 0.5 * (every.min(axis=0) + every.max(axis=0))
+    assert extent > 4000.0  # the default island is kilometres wide
+    spaces = _view_spaces()
+    assert spaces
+    for space in spaces:
+        assert space.clip_end >= 10.0 * extent * (1 - 1e-6)
+        assert space.clip_end / space.clip_start <= 1.0e5 * (1 + 1e-6)
+        assert space.region_3d.view_distance == pytest.approx(1.5 * extent, rel=1e-5)
+        np.testing.assert_allclose(np.array(space.region_3d.view_location), centre, rtol=0, atol=1e-2)
+    assert camera.data.clip_end >= 10.0 * extent * (1 - 1e-6)
+    assert camera.data.clip_end / camera.data.clip_start <= 1.0e5 * (1 + 1e-6)
