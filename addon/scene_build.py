@@ -5,9 +5,11 @@ The engine lays an island out for display (``atoll.island_surface``, checked, no
 ``height``, ``region``, ``coral``, ``xtilde``, its Cycles material (colours along ``xtilde``),
 and the "Atoll Water" plane at the water level (a Solidify modifier makes it a slab down to
 below the deepest ground, for the water's absorbing volume), all in the "Atoll" collection.
-Re-running reuses the objects, swaps in new meshes and removes the old ones if orphaned.
+Re-running reuses the objects (the ones the sketch made last, even renamed), swaps in new
+meshes, removes the old ones if orphaned, and keeps the artist's names, modifiers and materials.
 """
 
+import hashlib
 import json
 
 import bpy
@@ -71,23 +73,41 @@ def ensure_collection(scene):
     return collection
 
 
-def _put_mesh(scene, collection, name, mesh):
-    """Give object *name* the new *mesh*; reuse the object, drop the old mesh if orphaned."""
+def target_object(name, known=None):
+    """The object a re-run updates: *known* (the one the sketch made last, whatever the artist
+    renamed it to) while it is a mesh in the file, else the mesh object called *name*, else None."""
+    if known is not None and known.name in bpy.data.objects and known.type == "MESH":
+        return known
     obj = bpy.data.objects.get(name)
-    if obj is not None and obj.type != "MESH":
-        obj.name = name + " (old)"
-        obj = None
+    return obj if obj is not None and obj.type == "MESH" else None
+
+
+def _put_mesh(scene, collection, name, mesh, obj=None):
+    """Give *obj* (or a new object *name*) the new *mesh*; drop the old mesh if orphaned. The
+    object keeps its name, transform, modifiers and object-level materials."""
     if obj is None:
+        blocking = bpy.data.objects.get(name)
+        if blocking is not None:  # another kind of object holds the name
+            blocking.name = name + " (old)"
         obj = bpy.data.objects.new(name, mesh)
     else:
         old = obj.data
         obj.data = mesh
         if old is not None and old.users == 0:
             bpy.data.meshes.remove(old)
-    mesh.name = name
+    mesh.name = obj.name
     if scene.objects.get(obj.name) is None and collection.objects.get(obj.name) is None:
         collection.objects.link(obj)
     return obj
+
+
+def _materials_for(obj, atoll_material):
+    """The material list of *obj*'s next mesh: its present mesh's (an artist's own materials stay,
+    the Atoll material among them is the refreshed one), or the Atoll material for a new object."""
+    old = list(obj.data.materials) if obj is not None and obj.data is not None else []
+    if not old:
+        return [atoll_material]
+    return [atoll_material if m is not None and m.name == atoll_material.name else m for m in old]
 
 
 # --------------------------------------------------------------------------------------
@@ -117,6 +137,60 @@ def _fresh_node_tree(name):
     tree = material.node_tree
     tree.nodes.clear()
     return material, tree
+
+
+SIGNATURE_PROPERTY = "atoll_signature"  # the node tree's signature when Atoll built it
+
+
+def _value(v):
+    if isinstance(v, float):
+        return round(v, 6)
+    if hasattr(v, "__len__") and not isinstance(v, str):
+        return [_value(x) for x in v]
+    return v if isinstance(v, (int, str, bool)) or v is None else str(v)
+
+
+def node_signature(tree):
+    """A digest of a node tree: its nodes (type, name, settings, unlinked input values, colour ramp
+    stops) and links. It changes when an artist edits the material, not when Blender redraws it."""
+    nodes = []
+    for node in sorted(tree.nodes, key=lambda n: n.name):
+        entry = [node.bl_idname, node.name, node.label]
+        for attribute in (
+            "operation",
+            "blend_type",
+            "data_type",
+            "attribute_name",
+            "attribute_type",
+            "interpolation_type",
+            "clamp",
+        ):
+            if hasattr(node, attribute):
+                entry.append([attribute, _value(getattr(node, attribute))])
+        for socket in node.inputs:
+            if not socket.is_linked and hasattr(socket, "default_value"):
+                entry.append([socket.identifier, _value(socket.default_value)])
+        ramp = getattr(node, "color_ramp", None)
+        if ramp is not None:
+            entry.append([[_value(e.position), _value(e.color)] for e in ramp.elements])
+        nodes.append(entry)
+    links = sorted(
+        [link.from_node.name, link.from_socket.identifier, link.to_node.name, link.to_socket.identifier] for link in tree.links
+    )
+    return hashlib.sha256(json.dumps([nodes, links]).encode()).hexdigest()
+
+
+def stamp_material(material):
+    """Records that Atoll made *material*'s node tree as it is now."""
+    material[SIGNATURE_PROPERTY] = node_signature(material.node_tree)
+
+
+def edited_by_artist(name):
+    """The material *name* exists with a node tree changed since Atoll built it: Atoll keeps it."""
+    material = bpy.data.materials.get(name)
+    if material is None or material.node_tree is None or SIGNATURE_PROPERTY not in material:
+        return None
+    return material if node_signature(material.node_tree) != material[SIGNATURE_PROPERTY] else None
 
 
 def _attribute_node(tree, name, location):
@@ -340,6 +414,7 @@ def build_island_material(region_names, region_colours, water_level, photic_dept
     abyss = region_colours.get("abyss", (0.04, 0.10, 0.25))
     colour = _mix(tree, (300, 300), "Deep water", fade, colour, [0.6 * c for c in abyss[:3]])
     links.new(colour, bsdf.inputs["Base Color"])
+    stamp_material(material)
     return material
 
 
@@ -461,6 +536,7 @@ def build_water_material(vertical_scale=1.0, water_level=0.0, thickness=1.0):
     links.new(volume.outputs["Shader"], output.inputs["Volume"])
     set_water_vertical_scale(material, vertical_scale)
     material.diffuse_color = (0.3, 0.6, 0.8, 0.4)
+    stamp_material(material)
     return material
 
 
@@ -480,14 +556,21 @@ def _water_slab(water, prepared):
     return modifier
 
 
-def build(scene, prepared, region_names, region_colours, island_scene):
+def build(scene, prepared, region_names, region_colours, island_scene, island_object=None, water_object=None):
     """Write *prepared* (an ``atoll.island_surface.IslandSurface``) into bpy.data and *scene*,
     storing *island_scene* (the scene dict it was made from) on the island object; returns
     ``(island_object, water_object)``.
 
+    A re-run updates *island_object* and *water_object* (the ones the sketch made last) or the
+    objects called "Atoll Island" and "Atoll Water": they keep their names, transforms,
+    modifiers and the materials an artist gave them. The Atoll materials are rebuilt with the new
+    values, unless the artist edited their nodes (then they are kept as they are).
+
     New data-blocks come first; if any of them fails, those made here are removed
     before re-raising, and the objects are only switched over once all exist.
     """
+    island_target = target_object(ISLAND_NAME, island_object)
+    water_target = target_object(WATER_NAME, water_object)
     new_meshes = []
     new_materials = []
     try:
@@ -498,17 +581,21 @@ def build(scene, prepared, region_names, region_colours, island_scene):
         for name in (ISLAND_MATERIAL_NAME, WATER_MATERIAL_NAME):
             if bpy.data.materials.get(name) is None:
                 new_materials.append(bpy.data.materials.new(name))
-        island_mesh.materials.append(
-            build_island_material(
-                region_names,
-                region_colours,
-                prepared.water_level,
-                prepared.photic_depth,
-                crest_start=prepared.crest_start,
-                peak=prepared.peak,
-            )
+        island_material = edited_by_artist(ISLAND_MATERIAL_NAME) or build_island_material(
+            region_names,
+            region_colours,
+            prepared.water_level,
+            prepared.photic_depth,
+            crest_start=prepared.crest_start,
+            peak=prepared.peak,
         )
-        water_mesh.materials.append(build_water_material(water_level=prepared.water_level, thickness=prepared.water_depth))
+        water_material = edited_by_artist(WATER_MATERIAL_NAME) or build_water_material(
+            water_level=prepared.water_level, thickness=prepared.water_depth
+        )
+        for material in _materials_for(island_target, island_material):
+            island_mesh.materials.append(material)
+        for material in _materials_for(water_target, water_material):
+            water_mesh.materials.append(material)
     except Exception:
         for mesh in new_meshes:
             bpy.data.meshes.remove(mesh)
@@ -516,8 +603,8 @@ def build(scene, prepared, region_names, region_colours, island_scene):
             bpy.data.materials.remove(material)
         raise
     collection = ensure_collection(scene)
-    island = _put_mesh(scene, collection, ISLAND_NAME, island_mesh)
-    water = _put_mesh(scene, collection, WATER_NAME, water_mesh)
+    island = _put_mesh(scene, collection, ISLAND_NAME, island_mesh, island_target)
+    water = _put_mesh(scene, collection, WATER_NAME, water_mesh, water_target)
     _water_slab(water, prepared)
     # Shadow rays pass the surface (transparent for them) and are absorbed by the column.
     water.visible_shadow = True

@@ -48,6 +48,7 @@ class IslandPlan:
     scene: dict
     prepared: object  # atoll.island_surface.IslandSurface
     engine_ms: float
+    sketch_name: str = ""  # the sketch it was read from (which remembers the objects it made)
 
 
 def load_engine():
@@ -87,13 +88,30 @@ def plan_island(context, values, sketch_object=None, use_worker=False):
         if not use_worker:
             raise
         raise AtollInputError(f"The Atoll engine process failed: {err}") from err
-    return IslandPlan(scene=scene, prepared=prepared, engine_ms=engine_ms)
+    return IslandPlan(scene=scene, prepared=prepared, engine_ms=engine_ms, sketch_name=obj.name)
+
+
+#: Custom properties of a sketch pointing at the island and water objects it made last.
+ISLAND_POINTER, WATER_POINTER = "atoll_island", "atoll_water"
 
 
 def apply_plan(context, plan):
-    """Write a plan into the file: island and water objects. Returns the island object."""
+    """Write a plan into the file: island and water objects (the sketch's own, from the last run,
+    even renamed). Returns the island object."""
     atoll = engine.get()
-    island, _water = scene_build.build(context.scene, plan.prepared, atoll.REGIONS, atoll.REGION_COLOURS, plan.scene)
+    drawn_by = bpy.data.objects.get(plan.sketch_name) if plan.sketch_name else None
+    known = (drawn_by.get(ISLAND_POINTER), drawn_by.get(WATER_POINTER)) if drawn_by is not None else (None, None)
+    island, water = scene_build.build(
+        context.scene,
+        plan.prepared,
+        atoll.REGIONS,
+        atoll.REGION_COLOURS,
+        plan.scene,
+        island_object=known[0],
+        water_object=known[1],
+    )
+    if drawn_by is not None:
+        drawn_by[ISLAND_POINTER], drawn_by[WATER_POINTER] = island, water
     return island
 
 

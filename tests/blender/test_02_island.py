@@ -4,6 +4,7 @@ import json
 
 import bpy
 import numpy as np
+import pytest
 from gp_tools import mesh_attribute, world_vertices
 
 from addon import scene_build, sketch
@@ -306,3 +307,51 @@ def test_the_reef_depths_stay_within_the_photic_depth(sketch_object):
     stored = json.loads(bpy.data.objects[scene_build.ISLAND_NAME][scene_build.SCENE_PROPERTY])
     coral = stored["island"]["coral"]
     assert coral["lagoon_depth"] == 80.0 and coral["photic_depth"] >= 80.0
+
+
+def _depth_fade(material):
+    """The photic depth the island material's "Depth fade" node maps to [m]."""
+    node = next(n for n in material.node_tree.nodes if n.label == "Depth fade")
+    return node.inputs["From Max"].default_value
+
+
+def test_a_rerun_keeps_the_artists_object_modifiers_and_materials(sketch_object):
+    """A re-run updates the island in place: the artist's name, modifier and own material stay,
+    and the sketch's island is found again under its new name (no duplicate)."""
+    island = _run()
+    island.name = "My Reef"
+    island.modifiers.new("Subdivide", "SUBSURF")
+    mine = bpy.data.materials.new("Artist Rock")
+    island.data.materials[0] = mine
+    island.data.materials.append(bpy.data.materials[scene_build.ISLAND_MATERIAL_NAME])
+    islands_before = {o.name for o in bpy.data.objects if o.type == "MESH"}
+    assert bpy.ops.atoll.island_from_sketch(resolution=RES, water_level=2.0) == {"FINISHED"}
+    again = bpy.data.objects["My Reef"]
+    assert again == island and bpy.data.objects.get(scene_build.ISLAND_NAME) is None
+    assert {o.name for o in bpy.data.objects if o.type == "MESH"} == islands_before  # nothing new
+    assert again.modifiers.keys() == ["Subdivide"]
+    assert [m.name for m in again.data.materials] == ["Artist Rock", scene_build.ISLAND_MATERIAL_NAME]
+    assert json.loads(again[scene_build.SCENE_PROPERTY])["island"]["water_level"] == 2.0
+    # the water plane too: renamed, it is still the one updated
+    water = bpy.data.objects[scene_build.WATER_NAME]
+    water.name = "My Sea"
+    assert bpy.ops.atoll.island_from_sketch(resolution=RES, water_level=3.0) == {"FINISHED"}
+    assert bpy.data.objects.get(scene_build.WATER_NAME) is None
+    assert bpy.data.objects["My Sea"].data.vertices[0].co.z == 3.0
+
+
+def test_the_atoll_material_follows_the_values_unless_the_artist_edited_it(sketch_object):
+    """Unedited, the Atoll material is rebuilt with the new values (the photic depth it fades to);
+    once the artist changed one of its nodes, a re-run keeps it exactly as they left it."""
+    island = _run(photic_depth=30.0)
+    material = island.data.materials[0]
+    assert _depth_fade(material) == 30.0
+    _run(photic_depth=40.0)
+    assert _depth_fade(material) == 40.0
+    bsdf = next(n for n in material.node_tree.nodes if n.type == "BSDF_PRINCIPLED")
+    bsdf.inputs["Roughness"].default_value = 0.123
+    nodes = len(material.node_tree.nodes)
+    _run(photic_depth=50.0)
+    assert island.data.materials[0] == material
+    assert bsdf.inputs["Roughness"].default_value == pytest.approx(0.123)
+    assert len(material.node_tree.nodes) == nodes and _depth_fade(material) == 40.0
