@@ -612,6 +612,25 @@ def build(scene, prepared, region_names, region_colours, island_scene, island_ob
     return island, water
 
 
+def mesh_grid_heights(obj, island):
+    """The heights [m] (ny, nx) float32 of *obj*'s mesh when it is still *island*'s grid: one vertex
+    per sample, in the grid's order, at the sample's x and y (to a thousandth of a cell) in the
+    mesh's own coordinates; their z is what an Erode or the artist's sculpting left. None when the
+    mesh no longer is that grid (a resampled or volumetric result)."""
+    mesh = obj.data if obj is not None and obj.type == "MESH" else None
+    ny, nx = island.height.shape
+    if mesh is None or len(mesh.vertices) != nx * ny:
+        return None
+    co = np.empty(nx * ny * 3, dtype=np.float32)
+    mesh.attributes["position"].data.foreach_get("vector", co)
+    co = co.reshape(ny, nx, 3)
+    xs, ys = island.positions()
+    tolerance = 1e-3 * min(island.cell_size)
+    if np.abs(co[..., 0] - xs).max() > tolerance or np.abs(co[..., 1] - ys).max() > tolerance:
+        return None
+    return np.ascontiguousarray(co[..., 2])
+
+
 def stored_scene(obj):
     """The scene dict stored on an island object by ``build()``, or None."""
     text = obj.get(SCENE_PROPERTY) if obj is not None else None

@@ -15,6 +15,7 @@ import traceback
 from dataclasses import dataclass
 
 import bpy
+import numpy as np
 from bpy.props import EnumProperty, StringProperty
 from mathutils import Vector
 
@@ -95,6 +96,35 @@ def plan_island(context, values, sketch_object=None, use_worker=False):
 ISLAND_POINTER, WATER_POINTER = "atoll_island", "atoll_water"
 
 
+def confirm(context, operator, event, title, message, confirm_text):
+    """Asks before *operator* runs (a dialog; background Blender confirms at once)."""
+    return context.window_manager.invoke_confirm(
+        operator, event, title=title, message=message, confirm_text=confirm_text, icon="WARNING"
+    )
+
+
+def _sketch_island(context, sketch_object=None):
+    """The island object the sketch's next run updates (its own, even renamed), or None."""
+    obj = sketch_object if sketch_object is not None else sketch.find_sketch(context)
+    known = obj.get(ISLAND_POINTER) if obj is not None else None
+    return scene_build.target_object(scene_build.ISLAND_NAME, known)
+
+
+def eroded_island(context, sketch_object=None):
+    """That island when an Erode replaced its terrain (the run is recorded on it), else None."""
+    island = _sketch_island(context, sketch_object)
+    return island if island is not None and erosion_build.EROSION_PROPERTY in island else None
+
+
+def erosion_summary(island):
+    """ "preset rain, 200 × 2" for the erosion recorded on an island."""
+    try:
+        section = json.loads(island[erosion_build.EROSION_PROPERTY]).get("erosion", {})
+    except (TypeError, ValueError, AttributeError):
+        return "an erosion"
+    return f"preset {section.get('preset', '?')}, {section.get('particles', '?')} × {section.get('iterations', '?')}"
+
+
 def apply_plan(context, plan):
     """Write a plan into the file: island and water objects (the sketch's own, from the last run,
     even renamed). Returns the island object."""
@@ -112,6 +142,10 @@ def apply_plan(context, plan):
     )
     if drawn_by is not None:
         drawn_by[ISLAND_POINTER], drawn_by[WATER_POINTER] = island, water
+    # The terrain is the sketch's again: no erosion is recorded on it any more.
+    for key in (erosion_build.EROSION_PROPERTY, erosion_build.REPORT_PROPERTY, erosion_build.WARNINGS_PROPERTY):
+        if key in island:
+            del island[key]
     return island
 
 
@@ -196,12 +230,25 @@ class ATOLL_OT_island_from_sketch(bpy.types.Operator):
 
     def invoke(self, context, event):
         self._sync_from_scene(context)
+        eroded = eroded_island(context)
+        if eroded is not None:
+            return confirm(
+                context,
+                self,
+                event,
+                "Discard the erosion?",
+                f"'{eroded.name}' was eroded ({erosion_summary(eroded)}). Rebuilding it from the sketch "
+                "discards that erosion (Undo brings it back).",
+                "Rebuild",
+            )
         return self.execute(context)
 
     def execute(self, context):
         try:
             self._sync_from_scene(context)
             start = time.perf_counter()
+            eroded = eroded_island(context)
+            discarded = erosion_summary(eroded) if eroded is not None else None
             plan = plan_island(context, parameter_values(self), use_worker=use_worker_process(context))
         except AtollInputError as err:
             self.report({"ERROR"}, str(err))
@@ -221,7 +268,15 @@ class ATOLL_OT_island_from_sketch(bpy.types.Operator):
         settings = getattr(context.scene, "atoll", None)
         if settings is not None:
             settings.last_stats = stats
-        self.report({"INFO"}, f"Atoll island {stats}")
+            # The sidebar takes the values this island was made with: a tweak in the redo panel
+            # is what the next button press starts from.
+            for name in PARAMETER_NAMES:
+                if getattr(settings, name) != getattr(self, name):
+                    setattr(settings, name, getattr(self, name))
+        if discarded is not None:
+            self.report({"WARNING"}, f"Rebuilt from the sketch: the erosion ({discarded}) was discarded; Undo brings it back")
+        else:
+            self.report({"INFO"}, f"Atoll island {stats}")
         return {"FINISHED"}
 
     def draw(self, context):
@@ -271,6 +326,20 @@ class ATOLL_OT_export_island(bpy.types.Operator):
             scene = json.loads(obj[scene_build.SCENE_PROPERTY])
             directory = bpy.path.abspath(self.directory or export_directory(context))
             island = atoll.jobs.IslandJob(scene, worker=use_worker_process(context)).run().result
+            # What is in the scene: the mesh's own heights (an Erode or sculpting changed them),
+            # on the island's grid, with its regions, coral and x~.
+            heights = scene_build.mesh_grid_heights(obj, island)
+            if heights is not None and not np.array_equal(heights, island.height):
+                island = atoll.Island(
+                    heights,
+                    np.array(island.regions),
+                    np.array(island.coral),
+                    np.array(island.xtilde),
+                    island.origin,
+                    island.cell_size,
+                    island.water_level,
+                    island.center,
+                )
             paths = atoll.write_outputs(island, directory, stem=self.stem or "island")
         except Exception as err:
             self.report({"ERROR"}, f"Export failed: {type(err).__name__}: {err}")

@@ -1,13 +1,14 @@
 """Island from Sketch: the mesh, its attributes, materials and water, compared with the API."""
 
 import json
+import types
 
 import bpy
 import numpy as np
 import pytest
-from gp_tools import mesh_attribute, world_vertices
+from gp_tools import activate, mesh_attribute, world_vertices
 
-from addon import scene_build, sketch
+from addon import erosion_build, scene_build, sketch
 from addon.ui import ops, props
 
 RES = 64
@@ -266,6 +267,38 @@ def test_export_writes_the_terrain_files(sketch_object, tmp_path):
         assert (tmp_path / f"demo.{extension}").exists()
 
 
+def _ply_heights(path):
+    """The z of every vertex of a binary little-endian PLY written by Atoll, read by its header."""
+    data = path.read_bytes()
+    end = data.index(b"end_header\n") + len(b"end_header\n")
+    lines = data[:end].decode().splitlines()
+    start = next(k for k, line in enumerate(lines) if line.startswith("element vertex"))
+    count = int(lines[start].split()[2])
+    sizes = {"float": "<f4", "uchar": "u1", "int": "<i4", "uint": "<u4"}
+    fields = []
+    for line in lines[start + 1 :]:
+        if not line.startswith("property "):
+            break
+        _, kind, name = line.split()
+        fields.append((name, sizes[kind]))
+    return np.frombuffer(data, dtype=np.dtype(fields), count=count, offset=end)["z"]
+
+
+def test_export_writes_what_the_scene_holds_after_an_erode(sketch_object, tmp_path):
+    """Export after Erode writes the eroded heights (the mesh's own), not the island regenerated
+    from its sketch; unchanged, it writes the engine's island as before."""
+    island = _run()
+    assert bpy.ops.atoll.export_island(directory=str(tmp_path), stem="before") == {"FINISHED"}
+    generated = _ply_heights(tmp_path / "before.ply")
+    np.testing.assert_array_equal(generated, mesh_attribute(island.data, "height", np.float32))
+    activate(island)
+    assert bpy.ops.atoll.erode(preset="rain", particles=200, iterations=2) == {"FINISHED"}
+    eroded = world_vertices(island)[:, 2]
+    assert np.abs(eroded - generated).max() > 0.1  # the erosion changed the terrain
+    assert bpy.ops.atoll.export_island(directory=str(tmp_path), stem="after") == {"FINISHED"}
+    np.testing.assert_allclose(_ply_heights(tmp_path / "after.ply"), eroded, rtol=0, atol=1e-4)
+
+
 def _float_limits():
     """(name, hard min, hard max) of every float island parameter of the sidebar."""
     rna = bpy.context.scene.atoll.bl_rna.properties
@@ -355,3 +388,49 @@ def test_the_atoll_material_follows_the_values_unless_the_artist_edited_it(sketc
     assert island.data.materials[0] == material
     assert bsdf.inputs["Roughness"].default_value == pytest.approx(0.123)
     assert len(material.node_tree.nodes) == nodes and _depth_fade(material) == 40.0
+
+
+def test_a_redo_panel_tweak_is_what_the_next_button_press_starts_from(sketch_object):
+    """The redo panel sets the operator's own values; the sidebar takes them on success, so the
+    next press of the button (which starts from the sidebar) keeps the tweak."""
+    _run()
+    assert bpy.ops.atoll.island_from_sketch(resolution=RES, lagoon_depth=9.0, subsidence=0.45) == {"FINISHED"}  # a redo
+    settings = bpy.context.scene.atoll
+    assert (settings.lagoon_depth, settings.subsidence) == pytest.approx((9.0, 0.45))
+    assert bpy.ops.atoll.island_from_sketch() == {"FINISHED"}  # a button press: no value set
+    stored = json.loads(bpy.data.objects[scene_build.ISLAND_NAME][scene_build.SCENE_PROPERTY])["island"]
+    assert stored["coral"]["lagoon_depth"] == 9.0 and stored["subsidence"] == pytest.approx(0.45)
+    assert stored["grid"]["resolution"] == [RES, RES]
+
+
+def test_rebuilding_an_eroded_island_asks_first_and_forgets_the_erosion(sketch_object, monkeypatch):
+    """An Erode replaced the island's terrain: the button asks before rebuilding it from the
+    sketch (invoke shows a confirmation naming the erosion; declined, nothing changes); run
+    directly, it rebuilds and the island no longer says it was eroded."""
+    island = _run()
+    activate(island)
+    assert bpy.ops.atoll.erode(preset="rain", particles=200, iterations=2) == {"FINISHED"}
+    assert erosion_build.EROSION_PROPERTY in island
+    eroded = world_vertices(island)[:, 2].copy()
+    activate(sketch_object)
+    assert ops.eroded_island(bpy.context) == island
+    assert "rain" in ops.erosion_summary(island)
+    asked = []
+
+    def decline(context, operator, event, title, message, confirm_text):
+        asked.append(message)
+        return {"CANCELLED"}
+
+    # Background Blender runs operators without invoke: the button's invoke is called as Blender
+    # would, on a stand-in that records whether it went on to execute.
+    monkeypatch.setattr(ops, "confirm", decline)
+    ran = []
+    button = types.SimpleNamespace(_sync_from_scene=lambda context: None, execute=lambda context: ran.append(1) or {"FINISHED"})
+    assert ops.ATOLL_OT_island_from_sketch.invoke(button, bpy.context, None) == {"CANCELLED"}
+    assert len(asked) == 1 and island.name in asked[0] and "rain" in asked[0] and not ran
+    np.testing.assert_array_equal(world_vertices(island)[:, 2], eroded)  # declined: nothing changed
+    assert bpy.ops.atoll.island_from_sketch(resolution=RES) == {"FINISHED"}
+    assert erosion_build.EROSION_PROPERTY not in island and erosion_build.REPORT_PROPERTY not in island
+    assert ops.eroded_island(bpy.context) is None
+    assert not np.array_equal(world_vertices(island)[:, 2], eroded)
+    assert ops.ATOLL_OT_island_from_sketch.invoke(button, bpy.context, None) == {"FINISHED"} and ran  # nothing to ask
