@@ -464,7 +464,7 @@ def erosion_parameters(for_operator=False):
             options=options,
         ),
         "particle_density": FloatProperty(
-            name="Particle Density",
+            name="Particle Density (kg/m³)",
             description="Density of a particle (kg/m³): water 1000; lighter than the " "medium floats, heavier sinks",
             default=d["particle_density"],
             min=0.0,
@@ -533,6 +533,7 @@ def erosion_parameters(for_operator=False):
             name="Stroke Speed",
             description="Flow speed on a sketched stroke, along its drawing direction (m/s)",
             default=5.0,
+            unit="VELOCITY",
             soft_min=-50.0,
             soft_max=50.0,
             options=options,
@@ -695,6 +696,7 @@ def ecosystem_parameters(for_operator=False):
             name="Iteration Time",
             description="Simulated time of one iteration (s): ages, growth and events advance by it",
             default=d["iteration_time"],
+            subtype="TIME_ABSOLUTE",
             min=1e-6,
             soft_max=1000.0,
             options=options,
@@ -729,6 +731,7 @@ def ecosystem_parameters(for_operator=False):
             name="Stroke Speed",
             description="Speed of the water on a current stroke (m/s), along its drawing direction",
             default=d["current_speed"],
+            unit="VELOCITY",
             soft_min=-10.0,
             soft_max=10.0,
             options=options,
@@ -781,12 +784,18 @@ class AtollEcosystemEvent(bpy.types.PropertyGroup):
             default="WATER_LEVEL",
         ),
         "start": FloatProperty(
-            name="Start", description="Simulated time the event begins (s)", default=0.0, min=0.0, soft_max=1000.0
+            name="Start",
+            description="Simulated time the event begins (s)",
+            default=0.0,
+            min=0.0,
+            soft_max=1000.0,
+            subtype="TIME_ABSOLUTE",
         ),
         "end": FloatProperty(
             name="End",
             description="Simulated time the event is complete (s); the same as the start: a sudden change",
             default=0.0,
+            subtype="TIME_ABSOLUTE",
             min=0.0,
             soft_max=1000.0,
         ),
@@ -798,7 +807,7 @@ class AtollEcosystemEvent(bpy.types.PropertyGroup):
             soft_max=100.0,
         ),
         "centre": FloatVectorProperty(
-            name="Centre", description="World X and Y of the event's centre (m)", size=2, default=(0.0, 0.0), subtype="XYZ"
+            name="Centre", description="World X and Y of the event's centre (m)", size=2, default=(0.0, 0.0), subtype="XYZ_LENGTH"
         ),
         "sigma": FloatProperty(
             name="Width σ",
@@ -809,7 +818,11 @@ class AtollEcosystemEvent(bpy.types.PropertyGroup):
             subtype="DISTANCE",
         ),
         "wind": FloatVectorProperty(
-            name="Wind", description="The storm's current at its centre, X and Y (m/s)", size=2, default=(0.0, 2.0)
+            name="Wind",
+            description="The storm's current at its centre, X and Y (m/s)",
+            size=2,
+            default=(0.0, 2.0),
+            unit="VELOCITY",
         ),
     }
 

@@ -192,3 +192,29 @@ def test_the_worker_process_reports_bad_input(sketch_object):
     values["resolution"] = 32
     with pytest.raises(ops.AtollInputError, match="Layer 'beach'"):
         ops.plan_island(bpy.context, values, use_worker=True)
+
+
+def test_every_quantity_in_the_sidebar_shows_its_unit():
+    """A float whose description gives a unit shows it: through Blender's units (lengths, speeds,
+    times), in its name, or in the label the panel draws it with."""
+    import re
+
+    from addon.ui import layout
+
+    shown_by = {"DISTANCE": "m", "XYZ_LENGTH": "m", "TIME_ABSOLUTE": "s"}
+    missing = []
+    scene = bpy.context.scene
+    event = scene.atoll_ecosystem.events.add()
+    for group in (scene.atoll, scene.atoll_erosion, scene.atoll_ecosystem, event):
+        for prop in group.bl_rna.properties:
+            if prop.type != "FLOAT":
+                continue
+            units = re.findall(r"\((m|s|kg/m³|°C|m/s|1/m)\)", prop.description)
+            if not units:
+                continue
+            labels = layout.EVENT_FIELD_LABELS.get(prop.identifier, "")
+            labels = " ".join(labels.values()) if isinstance(labels, dict) else labels
+            shown = prop.unit != "NONE" or prop.subtype in shown_by or "(" in prop.name or "(" in labels
+            if not shown:
+                missing.append(f"{type(group).__name__}.{prop.identifier} ({units[0]})")
+    assert not missing, missing
