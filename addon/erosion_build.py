@@ -20,6 +20,7 @@ Two halves, so that the Erode operator can fail or be cancelled without touching
 See docs/erosion-addon.md for the choices made here.
 """
 
+import copy
 import json
 import os
 import shutil
@@ -278,6 +279,25 @@ def _grid_bounds(grid):
     return low, high
 
 
+def source_position(context, values):
+    """World (x, y, z) [m] of the source the artist placed (the 3D cursor, or an object's origin),
+    or None to keep the preset's. Raises ErosionInputError for a missing object."""
+    place = values.get("source_at", "PRESET")
+    if place == "CURSOR":
+        return tuple(context.scene.cursor.location)
+    if place == "OBJECT":
+        name = values.get("source_object", "")
+        obj = bpy.data.objects.get(name) if name else None
+        if obj is None:
+            raise ErosionInputError(
+                f"Source Object '{name}' does not exist: pick the Empty (or any object) whose origin is the source"
+                if name
+                else "Source: Object needs a Source Object (an Empty, say, placed where the particles start)"
+            )
+        return tuple(obj.matrix_world.translation)
+    return None
+
+
 def _radius_of(resolved):
     particle = (resolved.get("erosion") or {}).get("particle") or {}
     return max(float(particle.get("radius", 1.0)), float(particle.get("radius_max", 0.0)))
@@ -313,12 +333,24 @@ def plan_erosion(context, obj, values, export_folder="//atoll_export"):
     if not np.isfinite(water_level):
         raise ErosionInputError(f"Water level {water_level}: must be a finite height (m)")
     flow, note = flow_overrides(context, values)
+    overrides = spec.parse_overrides(values.get("overrides", ""))
+    position = source_position(context, values)
+    if position is not None:
+        emitter = copy.deepcopy((scaled.section if scaled is not None else preset).get("emitter") or {})
+        if emitter.get("kind") != "source":
+            raise ErosionInputError(
+                f"The preset '{preset_name}' releases its particles as {emitter.get('kind', 'nothing')}, from no single "
+                "source: Source at the 3D cursor or an object needs a preset with a source "
+                "(river, tunnel, karst, meanders, volcano)"
+            )
+        emitter["position"] = [float(c) for c in position]
+        overrides = {**overrides, "emitter": {**emitter, **(overrides.get("emitter") or {})}}
     scene = spec.erosion_scene(
         values,
         preset,
         water_level,
         flow=flow,
-        overrides=spec.parse_overrides(values.get("overrides", "")),
+        overrides=overrides,
         scaled=scaled.section if scaled is not None else None,
     )
     folder = output_folder(context, export_folder)

@@ -33,6 +33,10 @@ def draw_erosion_parameters(layout, owner, sections=("main", "particle", "water"
         column = layout.column(align=True)
         for name in ("preset", "scale_to_terrain", "particles", "iterations", "seed"):
             column.prop(owner, name)
+        row = layout.row(align=True)
+        row.prop(owner, "source_at")
+        if owner.source_at == "OBJECT":
+            layout.prop_search(owner, "source_object", bpy.data, "objects", text="Object")
     if "particle" in sections:
         column = layout.column(align=True, heading="Particle")
         for name, text in (

@@ -320,6 +320,11 @@ FLOW_SOURCES = (
     ),
     ("VDB", "VDB File", "A velocity grid from an OpenVDB file, for the air or the water"),
 )
+SOURCE_PLACES = (
+    ("PRESET", "Preset", "Where the preset puts its source, scaled to the terrain"),
+    ("CURSOR", "3D Cursor", "At the 3D cursor"),
+    ("OBJECT", "Object", "At the origin of the Source Object (an Empty, say)"),
+)
 RESULT_MODES = (
     ("REPLACE", "Replace", "Replace the mesh data of the selected object with the eroded terrain (undo restores it)"),
     ("NEW", "New Object", "Put the eroded terrain into a new object '<name> Eroded' (reused on the next run)"),
@@ -612,6 +617,19 @@ def erosion_parameters(for_operator=False):
             options=options,
         ),
         "seed": IntProperty(name="Seed", description="Seed of the erosion's random draws", default=0, min=0, options=options),
+        "source_at": EnumProperty(
+            name="Source",
+            description="Where a preset with a source (river, tunnel, karst, meanders, volcano) releases its particles",
+            items=SOURCE_PLACES,
+            default="PRESET",
+            options=options,
+        ),
+        "source_object": StringProperty(
+            name="Source Object",
+            description="The object (an Empty, say) whose origin is the source, for Source: Object",
+            default="",
+            options=options,
+        ),
         "overrides": StringProperty(
             name="Overrides",
             description="Advanced: extra keys of the scene's erosion section as JSON, merged "

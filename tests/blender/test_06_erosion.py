@@ -766,3 +766,53 @@ def test_mesh_surface_refuses_an_inside_out_mesh(atoll):
     with pytest.raises(RuntimeError, match="inside out"):
         bpy.ops.atoll.erode(terrain="MESH", preset="rain", particles=20, iterations=1)
     assert _snapshot() == before
+
+
+def test_a_source_placed_at_the_cursor_or_an_empty_releases_the_particles_there(island, atoll):
+    """River on the island with its source at the 3D cursor: the run's emitter is there and the
+    erosion gathers around it, not around where the scaled preset puts its source; an Empty does
+    the same; a preset without a source refuses the option, naming why."""
+    grid = _api_inputs(island, atoll)
+    ny, nx = grid.height.shape
+    xs = grid.origin[0] + np.arange(nx) * grid.cell_size[0]
+    ys = grid.origin[1] + np.arange(ny) * grid.cell_size[1]
+    # a point on the land, on the side away from the preset's source (x = 8 % of the terrain)
+    j, i = np.unravel_index(np.argmax(np.where(xs[None, :] > np.median(xs), grid.height, -np.inf)), grid.height.shape)
+    target = (float(xs[i]), float(ys[j]), float(grid.height[j, i]))
+    bpy.context.scene.cursor.location = target
+    assert bpy.ops.atoll.erode(preset="river", particles=30, iterations=2, source_at="CURSOR", result_mode="NEW") == {"FINISHED"}
+    eroded = bpy.data.objects[f"{island.name} Eroded"]
+    emitter = json.loads(eroded[erosion_build.EROSION_PROPERTY])["erosion"]["emitter"]
+    assert emitter["kind"] == "source" and emitter["position"] == pytest.approx(list(target), abs=1e-3)
+    change = mesh_attribute(eroded.data, "erosion", np.float32) + mesh_attribute(eroded.data, "deposition", np.float32)
+    points = world_vertices(eroded)
+    centre = (points[:, :2] * change[:, None]).sum(axis=0) / change.sum()
+    preset_source = np.array(
+        atoll.erosion_scale.scale_preset(atoll.erosion_preset("river"), *_bounds(grid), grid_terrain=True).section["emitter"][
+            "position"
+        ][:2]
+    )
+    assert np.linalg.norm(centre - target[:2]) < 0.5 * np.linalg.norm(preset_source - np.array(target[:2]))
+
+    empty = bpy.data.objects.new("Spring", None)
+    bpy.context.scene.collection.objects.link(empty)
+    empty.location = target
+    _activate(island)
+    assert bpy.ops.atoll.erode(
+        preset="river", particles=30, iterations=1, source_at="OBJECT", source_object="Spring", result_mode="NEW"
+    ) == {"FINISHED"}
+    emitter = json.loads(bpy.data.objects[f"{island.name} Eroded"][erosion_build.EROSION_PROPERTY])["erosion"]["emitter"]
+    assert emitter["position"] == pytest.approx(list(target), abs=1e-3)
+
+    _activate(island)
+    with pytest.raises(RuntimeError, match="from no single source"):
+        bpy.ops.atoll.erode(preset="rain", particles=30, iterations=1, source_at="CURSOR")
+    with pytest.raises(RuntimeError, match="Source Object 'Nowhere' does not exist"):
+        bpy.ops.atoll.erode(preset="river", particles=30, iterations=1, source_at="OBJECT", source_object="Nowhere")
+
+
+def _bounds(grid):
+    ny, nx = grid.height.shape
+    low = (grid.origin[0], grid.origin[1], float(grid.height.min()))
+    high = (low[0] + (nx - 1) * grid.cell_size[0], low[1] + (ny - 1) * grid.cell_size[1], float(grid.height.max()))
+    return low, high
