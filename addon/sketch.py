@@ -130,21 +130,26 @@ def read_drawing_strokes(drawing):
     return [(points[offsets[k] : offsets[k + 1]], bool(cyclic[k])) for k in range(n_strokes)]
 
 
-def read_layer_strokes(obj, layer_name, frame_number=None):
+def read_layer_strokes(obj, layer_name, frame_number=None, placement=None):
     """World-space strokes of one layer: a list of ``(points (n, 3), cyclic)``, or None if the
-    layer is missing. Raises ``atoll.sketch.SketchError`` for a non-finite coordinate."""
+    layer is missing; moved by the 4x4 *placement* after the layer's own transform when given
+    (``atoll.sketch.sketch_placement``). Raises ``atoll.sketch.SketchError`` for a non-finite
+    coordinate."""
     layer = obj.data.layers.get(layer_name)
     if layer is None:
         return None
     drawing = _layer_drawing(layer, frame_number)
     if drawing is None:
         return []
-    return layers().world_strokes(layer_name, read_drawing_strokes(drawing), _layer_to_world(obj, layer))
+    to_world = _layer_to_world(obj, layer)
+    if placement is not None:
+        to_world = np.asarray(placement, dtype=np.float64) @ to_world
+    return layers().world_strokes(layer_name, read_drawing_strokes(drawing), to_world)
 
 
-def read_layers(obj, names, frame_number=None):
+def read_layers(obj, names, frame_number=None, placement=None):
     """``{layer name: world-space strokes}`` of the layers *names* that *obj* has."""
-    strokes = {name: read_layer_strokes(obj, name, frame_number) for name in names}
+    strokes = {name: read_layer_strokes(obj, name, frame_number, placement) for name in names}
     return {name: value for name, value in strokes.items() if value is not None}
 
 
@@ -169,7 +174,21 @@ def read_sketch(obj, frame_number=None):
             "select the Atoll Sketch or create one with New Island Sketch"
         )
     rules = layers()
-    return rules.sketch_data(read_layers(obj, rules.SKETCH_LAYERS, frame_number))
+    to_world = np.array(obj.matrix_world, dtype=np.float64)
+    placement, direction = rules.sketch_placement(to_world)
+    try:  # in the sketch's own top and front views, whatever its rotation
+        return rules.sketch_data(read_layers(obj, rules.SKETCH_LAYERS, frame_number, placement), direction)
+    except rules.EdgeOnSketchError as edge_on:
+        if np.array_equal(placement, np.eye(4)):
+            raise
+        # Strokes drawn after the object was turned lie in the world's views: read them there.
+        try:
+            return rules.sketch_data(read_layers(obj, rules.SKETCH_LAYERS, frame_number))
+        except rules.SketchError:
+            raise rules.EdgeOnSketchError(
+                f"{edge_on} (the sketch object is {rules.describe_rotation(to_world)}; "
+                "neither its own views nor the world's show the sketch)"
+            ) from None
 
 
 def scene_from_sketch(obj, values, base_scene, frame_number=None):

@@ -5,9 +5,14 @@ A sketch is a dict ``{layer name: [(points (n, 3) world [m], closed), ...]}`` (d
 
 * ring layers ``island``, ``beach``, ``lagoon``, ``reef``, ``abyss``: the first stroke, world XY,
   ``closed`` becomes the ring's ``closed``;
-* ``profile``: the first stroke, world X becomes the profile coordinate ``s = x - x_start`` and
-  world Z the height ``z``, starting from the end nearer the island centre (the engine measures
-  the profile from its first point);
+* ``profile``: the first stroke, its position along the sketch's front-view direction (world X
+  for a sketch that is not turned) becomes the profile coordinate ``s`` and world Z the height
+  ``z``, starting from the end nearer the island centre (the engine measures the profile from its
+  first point);
+
+The addon reads an island sketch through ``sketch_placement``: whatever the sketch object's
+rotation, rings are read in its own top view and the profile in its own front view; only its turn
+about the vertical turns the island.
 * ``wind``: every stroke, world XY (the layer may be missing or empty: no wind);
 * the flow layers of erosion, ``wind`` (air) and ``currents`` (water): every stroke, as a 3D
   polyline from its first point to its last.
@@ -61,6 +66,70 @@ def world_strokes(layer, strokes, to_world):
     return out
 
 
+class EdgeOnSketchError(SketchError):
+    """The rings or the profile are seen edge-on in the plane they are read in."""
+
+
+def sketch_placement(object_to_world):
+    """The 4x4 matrix that takes an island sketch's world points to where Atoll reads them.
+
+    The rings are read in the sketch's own top view and the profile in its own front view,
+    whatever the sketch object's rotation: its tilt about X and Y is undone about the object's
+    origin, and only its heading (the turn of its X axis about the vertical) is kept, so that
+    turning the sketch about Z turns the island. Location, scale and the layers' own transforms
+    stay as they are. Returns ``(placement 4x4, front-view direction [dx, dy])``, the direction
+    being the sketch's X axis once placed (the identity and world X for an object that is not
+    rotated; the identity alone for one only turned about Z), for ``sketch_data``'s *profile_direction*.
+    """
+    matrix = np.asarray(object_to_world, dtype=np.float64).reshape(4, 4)
+    linear, origin = matrix[:3, :3], matrix[:3, 3]
+    u, _, vt = np.linalg.svd(linear)
+    if np.linalg.det(u @ vt) < 0.0:  # a mirrored object: keep the mirror in the scale
+        u[:, 2] = -u[:, 2]
+    rotation = u @ vt
+    heading = _heading(rotation)
+    c, s = np.cos(heading), np.sin(heading)
+    turn = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    correction = turn @ rotation.T
+    if np.allclose(correction, np.eye(3), rtol=0.0, atol=1e-12):
+        return np.eye(4), [float(c), float(s)]
+    placement = np.eye(4)
+    placement[:3, :3] = correction
+    placement[:3, 3] = origin - correction @ origin
+    return placement, [float(c), float(s)]
+
+
+def _heading(rotation):
+    """Angle [rad] about world Z of a rotation's X axis (of its Y axis, less 90 degrees, when
+    the X axis points nearly straight up or down)."""
+    x_axis, y_axis = rotation[:, 0], rotation[:, 1]
+    if np.hypot(x_axis[0], x_axis[1]) > 0.1:
+        return float(np.arctan2(x_axis[1], x_axis[0]))
+    return float(np.arctan2(y_axis[1], y_axis[0]) - np.pi / 2.0)
+
+
+def describe_rotation(object_to_world):
+    """The rotation of an object, in words: "rotated 90° about X and 30° about Z" (XYZ Euler
+    angles of its world matrix, whole degrees), or "not rotated"."""
+    matrix = np.asarray(object_to_world, dtype=np.float64).reshape(4, 4)
+    u, _, vt = np.linalg.svd(matrix[:3, :3])
+    r = u @ vt
+    if np.linalg.det(r) < 0.0:
+        r = -r
+    # XYZ Euler (R = Rz @ Ry @ Rx), as Blender's rotation_euler in its default mode.
+    y = np.arcsin(-np.clip(r[2, 0], -1.0, 1.0))
+    if abs(r[2, 0]) < 1.0 - 1e-9:
+        x, z = np.arctan2(r[2, 1], r[2, 2]), np.arctan2(r[1, 0], r[0, 0])
+    else:
+        x, z = np.arctan2(-r[1, 2], r[1, 1]), 0.0
+    turns = [
+        f"{round(np.degrees(a)):g}° about {axis}" for a, axis in zip((x, y, z), "XYZ", strict=True) if round(np.degrees(a)) % 360
+    ]
+    if not turns:
+        return "not rotated"
+    return "rotated " + (turns[0] if len(turns) == 1 else ", ".join(turns[:-1]) + " and " + turns[-1])
+
+
 def _first_stroke(layers, name, min_points, what):
     if name not in layers:
         raise SketchError(f"Layer '{name}' is missing (an Atoll sketch needs the layers {', '.join(SKETCH_LAYERS)})")
@@ -76,22 +145,65 @@ def _first_stroke(layers, name, min_points, what):
     return points, bool(closed)
 
 
-def sketch_data(layers):
+#: A ring is edge-on when it encloses less than this share of the square of its extent; a
+#: profile when its horizontal extent is less than this share of the rings' extent.
+EDGE_ON_RING_AREA = 1e-4
+EDGE_ON_PROFILE_SPAN = 1e-3
+
+
+def _ring_edge_on(name, points_xy):
+    extent = float(np.ptp(points_xy, axis=0).max())
+    x, y = points_xy[:, 0], points_xy[:, 1]
+    area = abs(float((x * np.roll(y, -1) - np.roll(x, -1) * y).sum())) / 2.0
+    if extent == 0.0:
+        return f"Layer '{name}': the ring has all its points at one place in the top view"
+    if area < EDGE_ON_RING_AREA * extent * extent:
+        return (
+            f"Layer '{name}': the ring is seen edge-on in the top view: it encloses {area:.3g} m² "
+            f"across {extent:.4g} m; draw the rings in the Top view (the sketch's X-Y plane)"
+        )
+    return None
+
+
+def sketch_data(layers, profile_direction=(1.0, 0.0)):
     """The island a sketch draws, as plain lists (world coordinates, metres):
     ``{"rings": [{"region", "points": [[x, y], ...], "closed"}, ...] (RING_LAYERS order),
-    "profile": [[x, z], ...], "wind": [[[x, y], ...], ...]}``. Raises SketchError."""
+    "profile": [[t, z], ...], "profile_direction": [dx, dy], "wind": [[[x, y], ...], ...]}``.
+
+    The rings and the wind are read from the top (world X, Y); the profile in the vertical plane
+    along *profile_direction* (a horizontal unit vector, world X by default): ``t`` is a point's
+    position along it and ``z`` its height. Raises SketchError; EdgeOnSketchError when a ring or
+    the profile is seen edge-on, nearly flat for its size."""
     rings = []
     for name in RING_LAYERS:
         points, closed = _first_stroke(layers, name, 3, f"a closed '{name}' ring")
+        problem = _ring_edge_on(name, points[:, :2])
+        if problem:
+            raise EdgeOnSketchError(problem)
         rings.append({"region": name, "points": points[:, :2].tolist(), "closed": closed})
     profile, _ = _first_stroke(layers, PROFILE_LAYER, 2, "the front-view profile")
+    direction = np.asarray(profile_direction, dtype=np.float64)[:2]
+    direction = direction / np.linalg.norm(direction)
+    along = profile[:, :2] @ direction
+    ring_extent = max(float(np.ptp(np.asarray(r["points"]), axis=0).max()) for r in rings)
+    span = float(np.ptp(along))
+    if span < EDGE_ON_PROFILE_SPAN * ring_extent:
+        raise EdgeOnSketchError(
+            f"Layer '{PROFILE_LAYER}': the profile is seen edge-on in the front view: it spans {span:.3g} m "
+            f"across against rings {ring_extent:.4g} m across; draw it in the Front view (the sketch's X-Z plane)"
+        )
     wind = []
     for index, (points, _) in enumerate(layers.get(WIND_LAYER, [])):
         points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
         if len(points) < 2:
             raise SketchError(f"Layer '{WIND_LAYER}': stroke {index} has {_points(len(points))}, a wind stroke needs at least 2")
         wind.append(points[:, :2].tolist())
-    return {"rings": rings, "profile": profile[:, [0, 2]].tolist(), "wind": wind}
+    return {
+        "rings": rings,
+        "profile": np.column_stack([along, profile[:, 2]]).tolist(),
+        "profile_direction": direction.tolist(),
+        "wind": wind,
+    }
 
 
 def flow_strokes(layer, strokes):
@@ -197,9 +309,10 @@ def scene_parameters(scene, grid=True):
 def orient_profile(profile_xz, centre_x):
     """The profile as ``[[s, z], ...]`` starting at the end drawn nearer the island centre.
 
-    ``s = x - x_start``: the engine measures the profile from its first point (the centre)
-    outwards, in either direction; a stroke drawn from the abyss inwards is reversed here so
-    that it still starts at the centre.
+    *profile_xz* is ``[[t, z], ...]`` with ``t`` the position along the profile's direction, and
+    *centre_x* the centre's position along it. ``s = x - x_start``: the engine measures the
+    profile from its first point (the centre) outwards, in either direction; a stroke drawn from
+    the abyss inwards is reversed here so that it still starts at the centre.
     """
     p = np.asarray(profile_xz, dtype=np.float64)
     if abs(p[-1, 0] - centre_x) < abs(p[0, 0] - centre_x):
@@ -213,8 +326,10 @@ def scene_from_sketch(data, values, base_scene):
     scene = copy.deepcopy(base_scene)
     island = scene["island"]
     island["rings"] = copy.deepcopy(data["rings"])
-    centre_x = island["center"][0] if island.get("center") is not None else polygon_centroid(data["rings"][0]["points"])[0]
-    island["profile"] = {"points": orient_profile(data["profile"], centre_x)}
+    centre = island["center"] if island.get("center") is not None else polygon_centroid(data["rings"][0]["points"])
+    direction = data.get("profile_direction", (1.0, 0.0))
+    centre_along = float(centre[0]) * direction[0] + float(centre[1]) * direction[1]
+    island["profile"] = {"points": orient_profile(data["profile"], centre_along)}
     default_wind = (base_scene["island"].get("wind") or [{}])[0]
     island["wind"] = [
         {
