@@ -229,6 +229,34 @@ def write_layer_strokes(drawing, strokes, radius, material_index):
     drawing.tag_positions_changed()
 
 
+def _stroke_radius(strokes):
+    abyss = np.asarray(strokes[layers().RING_LAYERS[-1]][0][0])
+    return 0.0025 * float(max(np.ptp(abyss[:, 0]), np.ptp(abyss[:, 1]), 1.0))
+
+
+def _layer_colours(region_colours):
+    rules = layers()
+    colours = {layer: region_colours.get(_RING_COLOUR_REGION[layer], (0.5, 0.5, 0.5)) for layer in rules.RING_LAYERS}
+    colours[rules.PROFILE_LAYER] = _PROFILE_COLOUR
+    colours[rules.WIND_LAYER] = _WIND_COLOUR
+    return colours
+
+
+def _ensure_sketch_layer(data, layer_name, colour, frame_number):
+    """The drawing of *layer_name* shown at *frame_number*, the layer (with its stroke material)
+    and its frame made when missing; returns ``(drawing, material index)``."""
+    material = _sketch_material(f"Atoll Sketch {layer_name}", colour)
+    index = next((k for k, m in enumerate(data.materials) if m == material), None)
+    if index is None:
+        data.materials.append(material)
+        index = len(data.materials) - 1
+    layer = data.layers.get(layer_name) or data.layers.new(layer_name)
+    drawing = _layer_drawing(layer, frame_number)
+    if drawing is None:
+        drawing = layer.frames.new(frame_number).drawing
+    return drawing, index
+
+
 def create_sketch(scene, region_colours, collection, name=SKETCH_NAME, frame_number=1):
     """Create a grease-pencil object drawing *scene* (a scene dict) and link it to *collection*.
 
@@ -237,23 +265,55 @@ def create_sketch(scene, region_colours, collection, name=SKETCH_NAME, frame_num
     """
     rules = layers()
     strokes = rules.sketch_strokes(scene)
-    abyss = np.asarray(strokes[rules.RING_LAYERS[-1]][0][0])
-    extent = float(max(np.ptp(abyss[:, 0]), np.ptp(abyss[:, 1]), 1.0))
-    radius = 0.0025 * extent
-
+    radius = _stroke_radius(strokes)
     data = grease_pencil_collection().new(name)
     obj = bpy.data.objects.new(name, data)
     collection.objects.link(obj)
-    colours = {layer: region_colours.get(_RING_COLOUR_REGION[layer], (0.5, 0.5, 0.5)) for layer in rules.RING_LAYERS}
-    colours[rules.PROFILE_LAYER] = _PROFILE_COLOUR
-    colours[rules.WIND_LAYER] = _WIND_COLOUR
-    for index, layer_name in enumerate(rules.SKETCH_LAYERS):
-        data.materials.append(_sketch_material(f"Atoll Sketch {layer_name}", colours[layer_name]))
-        layer = data.layers.new(layer_name)
-        drawing = layer.frames.new(frame_number).drawing
+    colours = _layer_colours(region_colours)
+    for layer_name in rules.SKETCH_LAYERS:
+        drawing, index = _ensure_sketch_layer(data, layer_name, colours[layer_name], frame_number)
         write_layer_strokes(drawing, strokes.get(layer_name, []), radius, index)
     data.layers.active = data.layers[rules.RING_LAYERS[0]]
     return obj
+
+
+def write_sketch(obj, scene, region_colours, frame_number):
+    """Redraw every island layer of the sketch *obj* with *scene*'s strokes, in the sketch's own
+    space: the scene's point (x, y, z) lands where the object places its local point (x, y, z)
+    (``read_sketch_local`` gives it back). Layers missing from the sketch are added; the
+    drawings shown at *frame_number* are replaced. Raises SketchError, before any change, when
+    the object or a layer transform is singular."""
+    rules = layers()
+    strokes = rules.sketch_strokes(scene)
+    object_to_world = np.array(obj.matrix_world, dtype=np.float64)
+    to_drawing = {}
+    for layer_name in rules.SKETCH_LAYERS:
+        layer = obj.data.layers.get(layer_name)
+        layer_to_world = _layer_to_world(obj, layer) if layer is not None else object_to_world
+        try:
+            to_drawing[layer_name] = np.linalg.inv(layer_to_world) @ object_to_world
+        except np.linalg.LinAlgError:
+            raise rules.SketchError(
+                f"Layer '{layer_name}': its transform (or the object's) has a zero scale; cannot draw into it"
+            ) from None
+    radius = _stroke_radius(strokes)
+    colours = _layer_colours(region_colours)
+    for layer_name in rules.SKETCH_LAYERS:
+        drawing, index = _ensure_sketch_layer(obj.data, layer_name, colours[layer_name], frame_number)
+        matrix = to_drawing[layer_name]
+        moved = [(points @ matrix[:3, :3].T + matrix[:3, 3], cyclic) for points, cyclic in strokes.get(layer_name, [])]
+        write_layer_strokes(drawing, moved, radius, index)
+
+
+def read_sketch_local(obj, frame_number=None):
+    """The island *obj* draws, as ``read_sketch`` gives it but in the object's own space
+    (its location, rotation and scale left out; the layers' own transforms kept)."""
+    rules = layers()
+    try:
+        to_local = np.linalg.inv(np.array(obj.matrix_world, dtype=np.float64))
+    except np.linalg.LinAlgError:
+        raise rules.SketchError(f"'{obj.name}' has a zero scale") from None
+    return rules.sketch_data(read_layers(obj, rules.SKETCH_LAYERS, frame_number, to_local))
 
 
 def layer_point_counts(obj):

@@ -5,6 +5,7 @@ import textwrap
 import bpy
 
 from .. import ecosystem_build, ecosystem_inputs, engine, sketch
+from .island_presets import draw_presets
 from .layout import draw_ecosystem_events, draw_ecosystem_parameters, draw_erosion_parameters, draw_parameters
 
 
@@ -27,6 +28,7 @@ class ATOLL_PT_island(bpy.types.Panel):
                 box.label(text=line)
             box.label(text="Reinstall the Atoll extension for this platform")
         layout.operator("atoll.new_island_sketch", icon="GREASEPENCIL")
+        draw_presets(layout)
 
         settings = getattr(context.scene, "atoll", None)
         if settings is not None:

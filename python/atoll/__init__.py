@@ -60,6 +60,7 @@ _MODULES = (
     "erosion_spec",
     "files",
     "island",
+    "island_presets",
     "island_surface",
     "jobs",
     "mesh_grid",

@@ -90,6 +90,13 @@ class LayoutRecorder:
         assert hasattr(getattr(bpy.ops, module), name), idname
         self.log.append(("operator", idname))
 
+    def operator_menu_enum(self, idname, property, text=None, icon="NONE"):
+        self._icon(icon)
+        module, name = idname.split(".")
+        operator = getattr(getattr(bpy.ops, module), name)
+        assert property in operator.get_rna_type().properties, (idname, property)
+        self.log.append(("operator", idname))
+
     def prop(self, owner, name, text=None):
         assert name in owner.bl_rna.properties, name
         self.log.append(("prop", name))
