@@ -166,8 +166,15 @@ def sketch_bounds(obj, frame_number=None):
 
 
 def read_sketch(obj, frame_number=None):
-    """The island an Atoll sketch draws, as plain data (``atoll.sketch.sketch_data``). Raises
-    SketchError (a ValueError) naming the problem."""
+    """The island an Atoll sketch draws, as plain data (``atoll.sketch.sketch_data``, with each
+    wind stroke's own strength and width in ``wind_parameters``). Raises SketchError (a
+    ValueError) naming the problem."""
+    data = _read_sketch_data(obj, frame_number)
+    data["wind_parameters"] = read_wind_parameters(obj, frame_number)
+    return data
+
+
+def _read_sketch_data(obj, frame_number):
     if not is_sketch_candidate(obj):
         raise SketchError(
             f"'{getattr(obj, 'name', obj)}' is not a grease-pencil object; "
@@ -189,6 +196,75 @@ def read_sketch(obj, frame_number=None):
                 f"{edge_on} (the sketch object is {rules.describe_rotation(to_world)}; "
                 "neither its own views nor the world's show the sketch)"
             ) from None
+
+
+# --------------------------------------------------------------------------------------
+# Per-stroke wind: a wind stroke's own strength and width, as stroke (CURVE) attributes
+# --------------------------------------------------------------------------------------
+
+#: Stroke attributes of the wind layer: whether the stroke has its own values (strokes drawn
+#: later get False: they take the sidebar's), its strength [m] and its width sigma [m].
+WIND_OWN, WIND_STRENGTH, WIND_WIDTH = "atoll_wind_own", "atoll_wind_strength", "atoll_wind_width"
+
+
+def _curve_values(drawing, name, dtype):
+    attribute = drawing.attributes.get(name)
+    n = drawing.attributes.domain_size("CURVE")
+    if attribute is None or attribute.domain != "CURVE" or n <= 0:
+        return None
+    values = np.zeros(n, dtype=dtype)
+    attribute.data.foreach_get("value", values)
+    return values
+
+
+def wind_drawing(obj, frame_number=None):
+    """The wind layer's drawing shown at *frame_number*, or None."""
+    layer = obj.data.layers.get(layers().WIND_LAYER)
+    return None if layer is None else _layer_drawing(layer, frame_number)
+
+
+def read_wind_parameters(obj, frame_number=None):
+    """Per wind stroke, in drawing order: ``{"strength", "width"}`` [m] for a stroke with its own
+    values, None for one that takes the sidebar's."""
+    drawing = wind_drawing(obj, frame_number)
+    if drawing is None:
+        return []
+    n = drawing.attributes.domain_size("CURVE")
+    own = _curve_values(drawing, WIND_OWN, bool)
+    strength = _curve_values(drawing, WIND_STRENGTH, np.float32)
+    width = _curve_values(drawing, WIND_WIDTH, np.float32)
+    if own is None or strength is None or width is None:
+        return [None] * max(n, 0)
+    return [{"strength": float(strength[k]), "width": float(width[k])} if own[k] else None for k in range(n)]
+
+
+def write_wind_parameters(drawing, parameters):
+    """Set the wind strokes' own values: *parameters* is ``{stroke index: {"strength", "width"}
+    or None}`` (None: the stroke takes the sidebar's values again). Raises SketchError, before
+    any change, for a stroke index the drawing does not have or a value out of range."""
+    n = drawing.attributes.domain_size("CURVE")
+    for index, values in parameters.items():
+        if not 0 <= index < n:
+            raise layers().SketchError(f"Layer 'wind' has {n} strokes: there is no stroke {index}")
+        if values is not None and not (values["strength"] >= 0.0 and values["width"] >= 1.0):
+            raise layers().SketchError(f"Layer 'wind', stroke {index}: the strength must be ≥ 0 m and the width ≥ 1 m")
+    kinds = ((WIND_OWN, "BOOLEAN", bool), (WIND_STRENGTH, "FLOAT", np.float32), (WIND_WIDTH, "FLOAT", np.float32))
+    for name, kind, _ in kinds:  # all made first: adding an attribute invalidates the others' references
+        attribute = drawing.attributes.get(name)
+        if attribute is not None and (attribute.domain != "CURVE" or attribute.data_type != kind):
+            drawing.attributes.remove(attribute)
+            attribute = None
+        if attribute is None:
+            drawing.attributes.new(name, kind, "CURVE")
+    for name, _, dtype in kinds:
+        values = np.zeros(n, dtype=dtype)
+        drawing.attributes[name].data.foreach_get("value", values)
+        for index, own in parameters.items():
+            if name == WIND_OWN:
+                values[index] = own is not None
+            elif own is not None:
+                values[index] = own["strength"] if name == WIND_STRENGTH else own["width"]
+        drawing.attributes[name].data.foreach_set("value", values)
 
 
 def scene_from_sketch(obj, values, base_scene, frame_number=None):
@@ -303,6 +379,20 @@ def write_sketch(obj, scene, region_colours, frame_number):
         matrix = to_drawing[layer_name]
         moved = [(points @ matrix[:3, :3].T + matrix[:3, 3], cyclic) for points, cyclic in strokes.get(layer_name, [])]
         write_layer_strokes(drawing, moved, radius, index)
+        if layer_name == rules.WIND_LAYER and moved:
+            write_wind_parameters(drawing, _own_wind(scene["island"].get("wind") or []))
+
+
+def _own_wind(wind):
+    """``{stroke: values}`` for write_wind_parameters: a stroke whose strength or width differs
+    from the first stroke's (which the sidebar takes) keeps its own."""
+    first = wind[0]
+    own = {}
+    for index, stroke in enumerate(wind):
+        values = {"strength": float(stroke.get("strength", 0.0)), "width": float(stroke.get("width", 1.0))}
+        same = values["strength"] == first.get("strength") and values["width"] == first.get("width")
+        own[index] = None if same else values
+    return own
 
 
 def read_sketch_local(obj, frame_number=None):
@@ -313,7 +403,9 @@ def read_sketch_local(obj, frame_number=None):
         to_local = np.linalg.inv(np.array(obj.matrix_world, dtype=np.float64))
     except np.linalg.LinAlgError:
         raise rules.SketchError(f"'{obj.name}' has a zero scale") from None
-    return rules.sketch_data(read_layers(obj, rules.SKETCH_LAYERS, frame_number, to_local))
+    data = rules.sketch_data(read_layers(obj, rules.SKETCH_LAYERS, frame_number, to_local))
+    data["wind_parameters"] = read_wind_parameters(obj, frame_number)
+    return data
 
 
 def layer_point_counts(obj):

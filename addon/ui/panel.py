@@ -7,6 +7,7 @@ import bpy
 from .. import ecosystem_build, ecosystem_inputs, engine, sketch
 from .island_presets import draw_presets
 from .layout import draw_ecosystem_events, draw_ecosystem_parameters, draw_erosion_parameters, draw_parameters
+from .wind_strokes import draw_wind_strokes
 
 
 class ATOLL_PT_island(bpy.types.Panel):
@@ -76,11 +77,15 @@ class ATOLL_PT_coral(_SubPanel, bpy.types.Panel):
 
 
 class ATOLL_PT_wind(_SubPanel, bpy.types.Panel):
-    """Wind parameters applied to every wind stroke."""
+    """Wind parameters of the strokes without their own, and each stroke's."""
 
     bl_label = "Wind"
     bl_idname = "ATOLL_PT_wind"
     section = "wind"
+
+    def draw(self, context):
+        _SubPanel.draw(self, context)
+        draw_wind_strokes(self.layout, context)
 
 
 class ATOLL_PT_resistance(_SubPanel, bpy.types.Panel):

@@ -322,7 +322,9 @@ def orient_profile(profile_xz, centre_x):
 
 def scene_from_sketch(data, values, base_scene):
     """Scene dict from ``sketch_data``, flat parameter values and a base scene (the engine's
-    ``atoll.default_scene()``); the island centre stays what the base scene says."""
+    ``atoll.default_scene()``); the island centre stays what the base scene says. A wind stroke
+    with its own values (``data["wind_parameters"][k]``: ``{"strength", "width"}`` or None) keeps
+    them; the others take ``wind_strength`` and ``wind_width``."""
     scene = copy.deepcopy(base_scene)
     island = scene["island"]
     island["rings"] = copy.deepcopy(data["rings"])
@@ -339,7 +341,12 @@ def scene_from_sketch(data, values, base_scene):
         }
         for points in data["wind"]
     ]
-    return apply_parameters(scene, values)
+    apply_parameters(scene, values)
+    # A stroke's own strength and width win over the flat values (which are every other stroke's).
+    for stroke, own in zip(island["wind"], data.get("wind_parameters") or [], strict=False):
+        if own:
+            stroke["strength"], stroke["width"] = float(own["strength"]), float(own["width"])
+    return scene
 
 
 _RING_PATH = re.compile(r"^island\.rings\[(\d+)\](?: \('(\w+)'\))?(.*)$")

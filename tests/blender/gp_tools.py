@@ -1,5 +1,7 @@
 """Small helpers the tests use to inspect and damage grease-pencil sketches."""
 
+import types
+
 import bpy
 import numpy as np
 
@@ -89,6 +91,7 @@ class LayoutRecorder:
         module, name = idname.split(".")
         assert hasattr(getattr(bpy.ops, module), name), idname
         self.log.append(("operator", idname))
+        return types.SimpleNamespace()
 
     def operator_menu_enum(self, idname, property, text=None, icon="NONE"):
         self._icon(icon)
