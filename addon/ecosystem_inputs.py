@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import bpy
 import numpy as np
 
-from . import ecosystem_build, engine, erosion_build, sketch
+from . import ecosystem_build, engine, erosion_build, exaggeration, sketch
 
 MASK_ATTRIBUTE = ecosystem_build.MASK_ATTRIBUTE  # the fitness mask λ on the terrain: FLOAT, POINT domain, 0 ... 1
 
@@ -540,7 +540,8 @@ def fitness_mask(context, obj, grid):
     evaluated = obj.evaluated_get(context.evaluated_depsgraph_get())
     mesh = evaluated.to_mesh()
     try:
-        local, triangles = erosion_build.mesh_positions(mesh), erosion_build.mesh_triangles(mesh)
+        local = exaggeration.true_heights(obj, erosion_build.mesh_positions(mesh))
+        triangles = erosion_build.mesh_triangles(mesh)
         attribute = mesh.attributes.get(MASK_ATTRIBUTE)
         if attribute is None or attribute.domain != "POINT" or attribute.data_type != "FLOAT":
             raise EcosystemInputError(

@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 import bpy
 import numpy as np
 
-from . import engine, sketch
+from . import engine, exaggeration, sketch
 from .scene_build import attribute_type
 
 ISLAND_SCENE_PROPERTY = "atoll_scene"  # the island's scene JSON (scene_build.SCENE_PROPERTY)
@@ -81,7 +81,7 @@ def evaluated_triangles(context, obj):
     evaluated = obj.evaluated_get(context.evaluated_depsgraph_get())
     mesh = evaluated.to_mesh()
     try:
-        local, triangles = mesh_positions(mesh), mesh_triangles(mesh)
+        local, triangles = exaggeration.true_heights(obj, mesh_positions(mesh)), mesh_triangles(mesh)
     finally:
         evaluated.to_mesh_clear()
     if len(local) == 0 or len(triangles) == 0:
@@ -101,7 +101,7 @@ def read_terrain(context, obj, resolution=0):
     world = check_mesh(obj)
     resolution = int(resolution)
     if resolution == 0:
-        if not any(mod.show_viewport for mod in obj.modifiers):
+        if not exaggeration.other_modifiers(obj):
             grid = grids.grid_placement(world, obj.get(ISLAND_SCENE_PROPERTY))
             if grid is not None:
                 return grid

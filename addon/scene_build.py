@@ -139,6 +139,7 @@ def _fresh_node_tree(name):
     return material, tree
 
 
+WATER_SURFACE_PROPERTY = "atoll_water_surface"  # on the water object: its level [m]
 SIGNATURE_PROPERTY = "atoll_signature"  # the node tree's signature when Atoll built it
 
 
@@ -608,6 +609,7 @@ def build(scene, prepared, region_names, region_colours, island_scene, island_ob
     _water_slab(water, prepared)
     # Shadow rays pass the surface (transparent for them) and are absorbed by the column.
     water.visible_shadow = True
+    water[WATER_SURFACE_PROPERTY] = float(prepared.water_level)
     island[SCENE_PROPERTY] = json.dumps(island_scene)
     return island, water
 

@@ -19,7 +19,7 @@ import numpy as np
 from bpy.props import EnumProperty, StringProperty
 from mathutils import Vector
 
-from .. import ecosystem_build, ecosystem_inputs, engine, erosion_build, scene_build, sketch, view_fit
+from .. import ecosystem_build, ecosystem_inputs, engine, erosion_build, exaggeration, scene_build, sketch, view_fit
 from .layout import ATOLL_UL_ecosystem_events, draw_ecosystem_parameters, draw_erosion_parameters, draw_parameters
 from .pref import export_directory, use_worker_process
 from .props import (
@@ -142,6 +142,7 @@ def apply_plan(context, plan):
     )
     if drawn_by is not None:
         drawn_by[ISLAND_POINTER], drawn_by[WATER_POINTER] = island, water
+    exaggeration.show(context.scene)
     # The terrain is the sketch's again: no erosion is recorded on it any more.
     for key in (erosion_build.EROSION_PROPERTY, erosion_build.REPORT_PROPERTY, erosion_build.WARNINGS_PROPERTY):
         if key in island:
@@ -534,6 +535,7 @@ class ATOLL_OT_erode(bpy.types.Operator):
             return {"CANCELLED"}
         try:
             erosion_build.apply_erosion(context, plan, prepared)
+            exaggeration.show(context.scene)
         except Exception as err:
             traceback.print_exc()
             self.report({"ERROR"}, f"Atoll could not write the erosion: {type(err).__name__}: {err}")
@@ -726,6 +728,7 @@ they are now. Runs in the background; Esc cancels"""
             prepared = ecosystem_build.prepare_result(plan, outcome.result, attributes=terrain)
             show = bool(settings.show_materials) if settings is not None else False
             ecosystem_build.apply_ecosystem(context, plan, prepared, show_materials=show)
+            exaggeration.show(context.scene)
         except Exception as err:
             traceback.print_exc()
             self.report({"ERROR"}, f"Atoll could not write the ecosystem: {type(err).__name__}: {err}")

@@ -37,6 +37,7 @@ class ATOLL_PT_island(bpy.types.Panel):
             column.use_property_split = True
             column.use_property_decorate = False
             draw_parameters(column, settings, sections=("grid",))
+            column.prop(settings, "vertical_exaggeration", text="Exaggeration")
 
         layout.operator("atoll.island_from_sketch", icon="MESH_GRID")
         if settings is not None and settings.last_stats:

@@ -21,7 +21,7 @@ from bpy.props import (
     StringProperty,
 )
 
-from .. import ecosystem_build, engine
+from .. import ecosystem_build, engine, exaggeration
 from ..ecosystem_inputs import EVENT_KINDS
 
 # The values of the engine's default scene (``atoll.default_scene()``), with Blender's own 256² grid.
@@ -287,6 +287,17 @@ class AtollSettings(bpy.types.PropertyGroup):
     __annotations__ = {
         **island_parameters(),
         "last_stats": StringProperty(name="Last Result", description="Statistics of the last generated island", default=""),
+        "vertical_exaggeration": FloatProperty(
+            name="Vertical Exaggeration",
+            description="Show every Atoll terrain, its water and its objects with heights scaled by this factor about "
+            "the water level (a modifier: the meshes, Export and Erode keep the real heights)",
+            default=1.0,
+            min=0.1,
+            max=exaggeration.MAX_FACTOR,
+            soft_min=1.0,
+            soft_max=10.0,
+            update=lambda self, context: exaggeration.show(context.scene),
+        ),
     }
 
 
