@@ -1,20 +1,22 @@
 // atoll: command-line front end of the Atoll engine.
-//   atoll island [SCENE.json] [-o DIR] [--resolution N]   generate an island and write its files
+//   atoll island [SCENE.json] [-o DIR] [-r N] [--maps]    generate an island (and its terrain maps) and write its files
 //   atoll scene --default                                 print the built-in default scene
 //   atoll validate SCENE.json                             check a scene file and report the first problem
-//   atoll erode [SCENE.json] [--preset NAME] [-o DIR]     erode a terrain (preset's or the scene's) and write it
+//   atoll erode [SCENE.json] [-p NAME] [-o DIR] [--maps]  erode a terrain (preset's or the scene's) and write it
 //   atoll presets                                          list the erosion presets
 //   atoll ecosystem [SCENE.json] [-o DIR] [--stem NAME]   grow a scene's ecosystem (default scene if none) and write it
 //   atoll run SCENE.json [-o DIR] [--stem NAME]           run every section of a scene in order and write them
 #include <tbb/global_control.h>
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
@@ -27,6 +29,7 @@
 #include "atoll/io/JsonFields.h"
 #include "atoll/io/Presets.h"
 #include "atoll/io/SceneFile.h"
+#include "atoll/io/TerrainMaps.h"
 #include "atoll/io/scene/EcosystemSection.h"
 #include "atoll/island/IslandGenerator.h"
 #include "atoll/pipeline/EcosystemRun.h"
@@ -42,7 +45,16 @@ Atoll::io::Scene sceneFrom(const std::string& path) {
   return path.empty() ? Atoll::io::defaultScene() : Atoll::io::parseScene(readTextFile(path));
 }
 
-int runIsland(const std::string& scenePath, const std::string& outDir, std::optional<int> resolution, const std::string& stem) {
+// The terrain maps' paths (io/TerrainMaps.h), one a line, in file-name order, as `label` lines.
+void printMaps(const std::map<std::string, std::string>& paths, const char* label) {
+  std::vector<std::string> sorted;
+  for (const auto& [key, path] : paths) sorted.push_back(path);
+  std::sort(sorted.begin(), sorted.end());
+  for (const std::string& p : sorted) std::printf("  %s%s\n", label, p.c_str());
+}
+
+int runIsland(const std::string& scenePath, const std::string& outDir, std::optional<int> resolution, const std::string& stem,
+              bool maps) {
   Atoll::io::Scene scene = sceneFrom(scenePath);
   if (resolution) scene.island.grid.nx = scene.island.grid.ny = *resolution;
   const auto t0 = std::chrono::steady_clock::now();
@@ -55,6 +67,7 @@ int runIsland(const std::string& scenePath, const std::string& outDir, std::opti
               scenePath.empty() ? "the built-in default scene" : scenePath.c_str());
   std::printf("  fields : %s\n  preview: %s\n  mesh   : %s\n  scene  : %s\n", paths.exr.c_str(), paths.png.c_str(),
               paths.ply.c_str(), paths.scene.c_str());
+  if (maps) printMaps(Atoll::io::writeTerrainMaps({&island.height, &island.regions}, outDir, stem), "map    : ");
   return 0;
 }
 
@@ -70,7 +83,7 @@ std::string readTextFile(const std::string& path) {
 }
 
 int runErode(const std::string& scenePath, const std::optional<std::string>& preset, const std::string& outDir,
-             std::optional<int> particles, std::optional<int> iterations) {
+             std::optional<int> particles, std::optional<int> iterations, bool maps) {
   const std::string text = scenePath.empty() ? std::string("{}") : readTextFile(scenePath);
   nlohmann::json scene = Atoll::io::json_fields::parseJsonText(text);
   if (!scene.is_object()) throw Atoll::InputError("scene", std::string("must be a JSON object, got ") + scene.type_name());
@@ -84,8 +97,17 @@ int runErode(const std::string& scenePath, const std::optional<std::string>& pre
   const Atoll::erosion::ErosionOutcome o = Atoll::pipeline::runErosionScene(scene.dump());
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   printErosion(o, s);
-  const std::vector<std::string> written = Atoll::io::writeErosionFiles(o, outDir, o.preset.empty() ? "eroded" : o.preset);
+  if (maps && !o.height)
+    throw Atoll::InputError("--maps",
+                            "maps need a height field, and the '" + o.preset + "' run eroded a " + o.representation + " terrain");
+  const std::string stem = o.preset.empty() ? "eroded" : o.preset;
+  const std::vector<std::string> written = Atoll::io::writeErosionFiles(o, outDir, stem);
   for (const std::string& p : written) std::printf("  wrote %s\n", p.c_str());
+  if (maps)
+    printMaps(
+        Atoll::io::writeTerrainMaps(
+            {&*o.height, nullptr, o.erosion ? &*o.erosion : nullptr, o.deposition ? &*o.deposition : nullptr}, outDir, stem),
+        "wrote ");
   return 0;
 }
 
@@ -181,6 +203,9 @@ int main(int argc, char** argv) {
   island->add_option("--stem", stem, "Base name of the output files")->capture_default_str();
   island->add_option("-r,--resolution", resolution, "Override the grid resolution (samples per side)")
       ->check(CLI::Range(2, Atoll::limits::kMaxGridSide));
+  bool islandMaps = false;
+  island->add_flag("--maps", islandMaps,
+                   "Also write the heightmap, region masks and flow map for Gaea, World Machine and Houdini (docs/maps.md)");
 
   auto* scene = app.add_subcommand("scene", "Print a scene file");
   bool printDefault = false;
@@ -203,6 +228,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, Atoll::limits::kMaxParticlesPerIteration));
   erode->add_option("--iterations", erodeIterations, "Iterations (overrides the preset; 0: the terrain as built)")
       ->check(CLI::Range(0, Atoll::limits::kMaxIterations));
+  bool erodeMaps = false;
+  erode->add_flag("--maps", erodeMaps,
+                  "Also write the heightmap and the erosion, sediment, change and flow maps of a height-field result "
+                  "(docs/maps.md)");
   auto* presets = app.add_subcommand("presets", "List the erosion presets");
 
   std::string ecoScene, ecoOut = "output", ecoStem = "scene";
@@ -226,8 +255,8 @@ int main(int argc, char** argv) {
   std::optional<tbb::global_control> threadLimit;
   if (threads > 0) threadLimit.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
   try {
-    if (*island) return runIsland(scenePath, outDir, resolution, stem);
-    if (*erode) return runErode(erodeScene, erodePreset, erodeOut, erodeParticles, erodeIterations);
+    if (*island) return runIsland(scenePath, outDir, resolution, stem, islandMaps);
+    if (*erode) return runErode(erodeScene, erodePreset, erodeOut, erodeParticles, erodeIterations, erodeMaps);
     if (*presets) {
       for (const std::string& name : Atoll::io::erosionPresetNames()) {
         const auto preset = nlohmann::json::parse(Atoll::io::erosionPresetJson(name));

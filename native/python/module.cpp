@@ -15,6 +15,7 @@ void bindTerrain(py::module_& m);
 void bindErosionResult(py::module_& m);
 void bindErosion(py::module_& m);
 void bindEcosystem(py::module_& m);
+void bindMaps(py::module_& m);
 }  // namespace Atoll::python
 
 PYBIND11_MODULE(_atoll, m) {
@@ -69,4 +70,5 @@ PYBIND11_MODULE(_atoll, m) {
   Atoll::python::bindErosionResult(m);
   Atoll::python::bindErosion(m);
   Atoll::python::bindEcosystem(m);
+  Atoll::python::bindMaps(m);
 }

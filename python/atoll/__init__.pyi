@@ -8,8 +8,10 @@ from . import erosion_scale as erosion_scale
 from . import erosion_spec as erosion_spec
 from . import files as files
 from . import island as island
+from . import island_presets as island_presets
 from . import island_surface as island_surface
 from . import jobs as jobs
+from . import maps as maps
 from . import mesh_grid as mesh_grid
 from . import regions as regions
 from . import scene as scene
@@ -33,6 +35,9 @@ from .island import Island as Island
 from .island import generate_island as generate_island
 from .island import heightfield_mesh as heightfield_mesh
 from .island import write_outputs as write_outputs
+from .maps import write_erosion_maps as write_erosion_maps
+from .maps import write_island_maps as write_island_maps
+from .maps import write_maps as write_maps
 from .regions import REGION_COLOURS as REGION_COLOURS
 from .regions import REGION_IDS as REGION_IDS
 from .regions import REGIONS as REGIONS

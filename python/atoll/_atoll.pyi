@@ -4,7 +4,7 @@ Atoll native engine (use the `atoll` package)
 from __future__ import annotations
 import numpy
 import typing
-__all__: list[str] = ['Cancelled', 'EcosystemResult', 'ErosionResult', 'InputError', 'IoError', 'Island', 'Job', 'LIMITS', 'REGIONS', 'REGION_COLOURS', 'RESISTANCE_BANDS', 'RING_REGIONS', 'SCENE_SECTIONS', 'SCENE_VERSION', 'check_scene', 'default_ecosystem_definitions', 'default_scene_json', 'erode', 'erosion_preset_json', 'erosion_preset_names', 'generate_island', 'island_grid', 'normalize_scene_json', 'resolve_erosion_scene', 'run_ecosystem', 'sample_mesh_heights', 'sky_exposure', 'vdb_summary', 'write_density_vdb', 'write_ecosystem_files', 'write_erosion_files', 'write_height_exr', 'write_height_vdb', 'write_island_files', 'write_mesh_ply']
+__all__: list[str] = ['Cancelled', 'EcosystemResult', 'ErosionResult', 'InputError', 'IoError', 'Island', 'Job', 'LIMITS', 'REGIONS', 'REGION_COLOURS', 'RESISTANCE_BANDS', 'RING_REGIONS', 'SCENE_SECTIONS', 'SCENE_VERSION', 'check_scene', 'default_ecosystem_definitions', 'default_scene_json', 'erode', 'erosion_preset_json', 'erosion_preset_names', 'flow_accumulation', 'generate_island', 'island_grid', 'normalize_scene_json', 'resolve_erosion_scene', 'run_ecosystem', 'sample_mesh_heights', 'sky_exposure', 'vdb_summary', 'write_density_vdb', 'write_ecosystem_files', 'write_erosion_files', 'write_height_exr', 'write_height_vdb', 'write_island_files', 'write_mesh_ply', 'write_terrain_maps']
 class Cancelled(RuntimeError):
     pass
 class EcosystemResult:
@@ -318,6 +318,10 @@ def erosion_preset_names() -> list[str]:
     """
     Names of the built-in erosion presets
     """
+def flow_accumulation(height: typing.Annotated[numpy.ndarray, numpy.float32], cell_size: tuple[float, float] = (1.0, 1.0)) -> typing.Annotated[numpy.ndarray, numpy.float32]:
+    """
+    D8 flow accumulation of a (ny, nx) height grid [m]: the samples draining through each sample, itself included
+    """
 def generate_island(scene_json: str, job: Job = None) -> Island:
     """
     Generates the island of a scene; returns an Island
@@ -377,6 +381,10 @@ def write_island_files(island: Island, folder: str, stem: str) -> dict:
 def write_mesh_ply(path: str, vertices: typing.Annotated[numpy.ndarray, numpy.float32], faces: typing.Annotated[numpy.ndarray, numpy.int32], attributes: dict[str, typing.Annotated[numpy.ndarray, numpy.float32]] = {}) -> None:
     """
     Writes a triangle mesh as binary PLY, with optional per-vertex float attributes {name: (n,) array}
+    """
+def write_terrain_maps(folder: str, stem: str, height: typing.Annotated[numpy.ndarray, numpy.float32], origin: tuple[float, float], cell_size: tuple[float, float], regions: typing.Annotated[numpy.ndarray, numpy.uint8] | None = None, erosion: typing.Annotated[numpy.ndarray, numpy.float32] | None = None, deposition: typing.Annotated[numpy.ndarray, numpy.float32] | None = None) -> dict:
+    """
+    Writes <folder>/<stem>.height.exr/.height.png, mask_<region>.png, erosion/sediment/change.png, flow.png, .layers.exr and .maps.json from (ny, nx) grids [m], all or none (docs/maps.md); returns their paths by map name
     """
 LIMITS: dict = {'world_extent': 10000000.0, 'max_length': 20000000.0, 'grid_side': 8192, 'grid_samples': 67108864, 'stroke_points': 100000, 'curve_samples': 1000000, 'json_depth': 64, 'document_bytes': 67108864, 'particles_per_iteration': 1000000, 'iterations': 10000, 'particles': 10000000, 'particle_steps': 100000, 'voxels': 134217728, 'fluid_cells_per_side': 256, 'fluid_cells': 4194304, 'fluid_steps': 10000, 'mesh_triangles': 4194304}
 REGIONS: tuple = ('island', 'beach', 'lagoon', 'back_reef', 'reef_crest', 'fore_reef', 'abyss')

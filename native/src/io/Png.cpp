@@ -1,5 +1,5 @@
 /// @file Png.cpp
-/// @brief PNG writing with libpng and the shaded-relief preview.
+/// @brief PNG writing with libpng (8-bit RGB previews, 16-bit greyscale maps) and the shaded-relief preview.
 #include "atoll/io/Png.h"
 
 #include <png.h>
@@ -34,7 +34,8 @@ extern "C" void pngWarning(png_structp, png_const_charp) {}  // never print
 
 /// The libpng calls, kept in a function whose locals are all trivially destructible so that
 /// the longjmp out of an error is well defined. Returns false with state.message on error.
-bool encodePng(std::FILE* fp, int width, int height, png_bytep* rows, PngErrorState& state) {
+bool encodePng(std::FILE* fp, int width, int height, int bitDepth, int colourType, png_bytep* rows, png_textp text, int textCount,
+               PngErrorState& state) {
   png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &state, pngError, pngWarning);
   if (!png) {
     std::snprintf(state.message, sizeof(state.message), "cannot create libpng write struct");
@@ -51,13 +52,38 @@ bool encodePng(std::FILE* fp, int width, int height, png_bytep* rows, PngErrorSt
     return false;
   }
   png_init_io(png, fp);
-  png_set_IHDR(png, info, static_cast<png_uint_32>(width), static_cast<png_uint_32>(height), 8, PNG_COLOR_TYPE_RGB,
+  png_set_IHDR(png, info, static_cast<png_uint_32>(width), static_cast<png_uint_32>(height), bitDepth, colourType,
                PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  if (textCount > 0) png_set_text(png, info, text, textCount);
   png_write_info(png, info);
   png_write_image(png, rows);
   png_write_end(png, nullptr);
   png_destroy_write_struct(&png, &info);
   return true;
+}
+
+// Opens `path`, encodes the rows and closes the file, checking every step.
+void writePngRows(const std::string& path, int width, int height, int bitDepth, int colourType, png_bytep* rows,
+                  png_textp text = nullptr, int textCount = 0) {
+  std::FILE* fp = std::fopen(path.c_str(), "wb");
+  if (!fp) throw IoError("cannot write PNG file '" + path + "': " + std::strerror(errno));
+  PngErrorState state;
+  const bool ok = encodePng(fp, width, height, bitDepth, colourType, rows, text, textCount, state);
+  int err = 0;
+  if (std::fflush(fp) != 0) err = errno;
+  if (std::fclose(fp) != 0 && err == 0) err = errno;
+  if (!ok) throw IoError("cannot write PNG file '" + path + "': " + state.message);
+  if (err != 0) throw IoError("cannot write PNG file '" + path + "': " + std::strerror(err));
+}
+
+void requireImageSize(int width, int height, std::size_t given, std::size_t perPixel, const char* what) {
+  if (width <= 0) throw InputError("width", "PNG width must be positive, got " + std::to_string(width));
+  if (height <= 0) throw InputError("height", "PNG height must be positive, got " + std::to_string(height));
+  const std::size_t expected = static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * perPixel;
+  if (given != expected) {
+    throw InputError(what, "expected " + std::to_string(expected) + " values for " + std::to_string(width) + " x " +
+                               std::to_string(height) + " pixels, got " + std::to_string(given));
+  }
 }
 
 uint8_t toByte(double v) {
@@ -68,28 +94,46 @@ uint8_t toByte(double v) {
 }  // namespace
 
 void writePng(const std::string& path, int width, int height, const std::vector<uint8_t>& rgb) {
-  if (width <= 0) throw InputError("width", "PNG width must be positive, got " + std::to_string(width));
-  if (height <= 0) throw InputError("height", "PNG height must be positive, got " + std::to_string(height));
-  const std::size_t expected = static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 3;
-  if (rgb.size() != expected) {
-    throw InputError("rgb", "expected " + std::to_string(expected) + " bytes for " + std::to_string(width) + " x " +
-                                std::to_string(height) + " RGB pixels, got " + std::to_string(rgb.size()));
-  }
+  requireImageSize(width, height, rgb.size(), 3, "rgb");
   std::vector<png_bytep> rows(static_cast<std::size_t>(height));
   for (int y = 0; y < height; ++y) {
     // libpng only reads the rows; the cast drops the const it does not declare.
     rows[static_cast<std::size_t>(y)] =
         const_cast<png_bytep>(rgb.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(width) * 3);
   }
-  std::FILE* fp = std::fopen(path.c_str(), "wb");
-  if (!fp) throw IoError("cannot write PNG file '" + path + "': " + std::strerror(errno));
-  PngErrorState state;
-  const bool ok = encodePng(fp, width, height, rows.data(), state);
-  int err = 0;
-  if (std::fflush(fp) != 0) err = errno;
-  if (std::fclose(fp) != 0 && err == 0) err = errno;
-  if (!ok) throw IoError("cannot write PNG file '" + path + "': " + state.message);
-  if (err != 0) throw IoError("cannot write PNG file '" + path + "': " + std::strerror(err));
+  writePngRows(path, width, height, 8, PNG_COLOR_TYPE_RGB, rows.data());
+}
+
+void writePng16(const std::string& path, int width, int height, const std::vector<std::uint16_t>& gray,
+                const std::vector<std::pair<std::string, std::string>>& text) {
+  requireImageSize(width, height, gray.size(), 1, "gray");
+  for (const auto& [key, value] : text) {
+    const bool printable = std::all_of(key.begin(), key.end(), [](char c) {
+      const auto u = static_cast<unsigned char>(c);
+      return (u >= 32 && u <= 126) || u >= 161;
+    });
+    if (key.empty() || key.size() > 79 || !printable || key.front() == ' ' || key.back() == ' ')
+      throw InputError("text", "PNG keyword '" + key + "' must be 1 to 79 printable Latin-1 characters");
+    if (value.find('\0') != std::string::npos) throw InputError("text", "PNG text of '" + key + "' holds a NUL character");
+  }
+  // PNG stores 16-bit samples big-endian, whatever the machine's byte order.
+  std::vector<png_byte> bytes(gray.size() * 2);
+  for (std::size_t k = 0; k < gray.size(); ++k) {
+    bytes[2 * k] = static_cast<png_byte>(gray[k] >> 8);
+    bytes[2 * k + 1] = static_cast<png_byte>(gray[k] & 0xFF);
+  }
+  std::vector<png_bytep> rows(static_cast<std::size_t>(height));
+  for (int y = 0; y < height; ++y)
+    rows[static_cast<std::size_t>(y)] = bytes.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(width) * 2;
+  // libpng reads the keys and texts without changing them; its struct does not declare them const.
+  std::vector<png_text> chunks(text.size());
+  for (std::size_t k = 0; k < text.size(); ++k) {
+    chunks[k].compression = PNG_TEXT_COMPRESSION_NONE;
+    chunks[k].key = const_cast<png_charp>(text[k].first.c_str());
+    chunks[k].text = const_cast<png_charp>(text[k].second.c_str());
+    chunks[k].text_length = text[k].second.size();
+  }
+  writePngRows(path, width, height, 16, PNG_COLOR_TYPE_GRAY, rows.data(), chunks.data(), static_cast<int>(chunks.size()));
 }
 
 std::vector<uint8_t> shadedRelief(const Grid<float>& height, const Grid<uint8_t>& regions,

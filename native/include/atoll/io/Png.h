@@ -1,9 +1,10 @@
 #pragma once
 /// @file Png.h
-/// @brief 8-bit RGB PNG previews of terrains.
+/// @brief 8-bit RGB PNG previews of terrains and 16-bit greyscale PNG maps.
 #include <array>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "atoll/core/Grid.h"
@@ -14,6 +15,15 @@ namespace Atoll::io {
 /// @throws InputError if width/height are not positive or rgb has the wrong size.
 /// @throws IoError if the file cannot be written (message names the path and the reason).
 void writePng(const std::string& path, int width, int height, const std::vector<uint8_t>& rgb);
+
+/// @brief Writes a 16-bit greyscale PNG file; gray holds width*height samples, row 0 = top of
+/// image (stored big-endian, as PNG requires). Each (keyword, text) pair becomes an uncompressed
+/// tEXt chunk before the image data.
+/// @throws InputError if width/height are not positive, gray has the wrong size, or a keyword is
+///         not 1..79 printable Latin-1 characters (PNG's rule) or a text holds a NUL.
+/// @throws IoError if the file cannot be written (message names the path and the reason).
+void writePng16(const std::string& path, int width, int height, const std::vector<std::uint16_t>& gray,
+                const std::vector<std::pair<std::string, std::string>>& text = {});
 
 /// @brief Top-view shaded-relief preview of a terrain: nx*ny*3 RGB bytes, row 0 = north
 /// (grid row j = ny-1), column x = grid column i.
