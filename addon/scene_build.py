@@ -633,6 +633,18 @@ def mesh_grid_heights(obj, island):
     return np.ascontiguousarray(co[..., 2])
 
 
+def grid_attribute(obj, name, shape):
+    """The FLOAT vertex attribute *name* of *obj*'s mesh as a (ny, nx) float32 grid (vertex
+    k = j * nx + i), or None when the mesh has no such attribute or not ny * nx vertices."""
+    attribute = obj.data.attributes.get(name) if obj is not None and obj.type == "MESH" else None
+    ny, nx = shape
+    if attribute is None or attribute.domain != "POINT" or attribute.data_type != "FLOAT" or len(attribute.data) != nx * ny:
+        return None
+    values = np.empty(nx * ny, dtype=np.float32)
+    attribute.data.foreach_get("value", values)
+    return values.reshape(ny, nx)
+
+
 def stored_scene(obj):
     """The scene dict stored on an island object by ``build()``, or None."""
     text = obj.get(SCENE_PROPERTY) if obj is not None else None

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import bpy
 import numpy as np
-from bpy.props import EnumProperty, StringProperty
+from bpy.props import BoolProperty, EnumProperty, StringProperty
 from mathutils import Vector
 
 from .. import ecosystem_build, ecosystem_inputs, engine, erosion_build, exaggeration, scene_build, sketch, view_fit
@@ -288,7 +288,7 @@ class ATOLL_OT_island_from_sketch(bpy.types.Operator):
 
 
 class ATOLL_OT_export_island(bpy.types.Operator):
-    """Re-generate the active Atoll island from its stored scene and write it as EXR, PNG and PLY files"""
+    """Write the active Atoll island as it is in the scene: EXR, PNG and PLY files, and its data maps for other terrain tools"""
 
     bl_idname = "atoll.export_island"
     bl_label = "Export Island Terrain"
@@ -296,6 +296,12 @@ class ATOLL_OT_export_island(bpy.types.Operator):
 
     directory: StringProperty(name="Folder", description="Folder to write the terrain files into", subtype="DIR_PATH")
     stem: StringProperty(name="File Name", description="Name of the files, without extension", default="island")
+    maps: BoolProperty(
+        name="Data Maps",
+        description="Also write the height as a float EXR and a 16-bit PNG, a mask per region, the erosion, sediment, "
+        "net change and flow maps, and a multi-channel EXR named like Houdini's height-field layers (docs/maps.md)",
+        default=True,
+    )
 
     @staticmethod
     def _island(context):
@@ -342,6 +348,23 @@ class ATOLL_OT_export_island(bpy.types.Operator):
                     island.center,
                 )
             paths = atoll.write_outputs(island, directory, stem=self.stem or "island")
+            if self.maps:
+                erosion, deposition = (
+                    (scene_build.grid_attribute(obj, name, island.height.shape) for name in ("erosion", "deposition"))
+                    if heights is not None
+                    else (None, None)
+                )
+                maps = atoll.write_maps(
+                    directory,
+                    self.stem or "island",
+                    island.height,
+                    island.origin,
+                    island.cell_size,
+                    regions=island.regions,
+                    erosion=erosion,
+                    deposition=deposition,
+                )
+                paths = {**paths, **{f"map {name}": path for name, path in maps.items()}}
         except Exception as err:
             self.report({"ERROR"}, f"Export failed: {type(err).__name__}: {err}")
             return {"CANCELLED"}

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from gp_tools import activate, mesh_attribute, world_vertices
 
-from addon import erosion_build, scene_build, sketch
+from addon import engine, erosion_build, scene_build, sketch
 from addon.ui import ops, props
 
 RES = 64
@@ -297,6 +297,30 @@ def test_export_writes_what_the_scene_holds_after_an_erode(sketch_object, tmp_pa
     assert np.abs(eroded - generated).max() > 0.1  # the erosion changed the terrain
     assert bpy.ops.atoll.export_island(directory=str(tmp_path), stem="after") == {"FINISHED"}
     np.testing.assert_allclose(_ply_heights(tmp_path / "after.ply"), eroded, rtol=0, atol=1e-4)
+
+
+def test_export_writes_the_data_maps_of_the_eroded_island(sketch_object, tmp_path):
+    island = _run()
+    activate(island)
+    assert bpy.ops.atoll.erode(preset="rain", particles=200, iterations=2) == {"FINISHED"}
+    assert bpy.ops.atoll.export_island(directory=str(tmp_path), stem="maps") == {"FINISHED"}
+    sidecar = json.loads((tmp_path / "maps.maps.json").read_text())
+    files = sidecar["files"]
+    heights = world_vertices(island)[:, 2]
+    assert sidecar["height"]["min"] == pytest.approx(heights.min(), abs=1e-3)
+    assert sidecar["height"]["max"] == pytest.approx(heights.max(), abs=1e-3)
+    # The erosion and sediment maps are the mesh's own attributes, scaled by their maxima.
+    for name, attribute in (("erosion", "erosion"), ("sediment", "deposition")):
+        assert files[name]["range"][1] == pytest.approx(mesh_attribute(island.data, attribute, np.float32).max(), rel=1e-6)
+        assert (tmp_path / files[name]["file"]).exists()
+    regions = set(np.unique(mesh_attribute(island.data, "region", np.int32)))
+    atoll = engine.get()
+    assert {k for k in files if k.startswith("mask_")} == {f"mask_{atoll.REGIONS[r]}" for r in regions}
+    for key in ("height_exr", "height_png", "change", "flow", "layers"):
+        assert (tmp_path / files[key]["file"]).exists(), key
+    # Without the option, only the terrain files.
+    assert bpy.ops.atoll.export_island(directory=str(tmp_path / "plain"), stem="maps", maps=False) == {"FINISHED"}
+    assert sorted(p.name for p in (tmp_path / "plain").iterdir()) == ["maps.exr", "maps.ply", "maps.png"]
 
 
 def _float_limits():
