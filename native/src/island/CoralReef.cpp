@@ -22,7 +22,8 @@ double smoothMax(double a, double b, double k) {
   return a + d / (1.0 + std::exp(e));
 }
 
-CoralReef::CoralReef(const CoralParams& p, double waterLevel) : smoothness_(p.smoothness), enabled_(p.enabled) {
+CoralReef::CoralReef(const CoralParams& p, double waterLevel)
+    : levelEnd_(3.0 + p.crestStart), smoothness_(p.smoothness), enabled_(p.enabled) {
   const double L = waterLevel;
   // Landmarks in x~ (eq. 2.1): beach ring = 2, lagoon ring = 3, reef ring = 4, abyss ring = 5.
   height_ = PiecewiseLinear({2.0, 3.0, 3.0 + p.crestStart, 4.0, 5.0},
@@ -34,10 +35,14 @@ double CoralReef::presence(double xt) const {
   return smoothstep(2.0, 2.0 + kRamp, xt) * (1.0 - smoothstep(5.0 - kRamp, 5.0, xt));
 }
 
+double CoralReef::levelling(double xt) const { return 1.0 - smoothstep(levelEnd_ - kRamp, levelEnd_, xt); }
+
 double CoralReef::blend(double subsided, double xt) const {
   const double w = presence(xt);
   if (w <= 0.0) return subsided;
-  return subsided + w * (smoothMax(subsided, height(xt), smoothness_) - subsided);
+  const double target = height(xt);
+  const double grown = smoothMax(subsided, target, smoothness_);
+  return subsided + w * (grown + levelling(xt) * (target - grown) - subsided);
 }
 
 }  // namespace Atoll::island

@@ -26,11 +26,18 @@ class CoralReef {
   /// @brief 1 inside the coral bands (lagoon to fore reef), 0 on land and in the abyss,
   /// with short smooth ramps (no growth deeper than the photic depth).
   double presence(double xtilde) const;
-  /// @brief Final height: a + presence * (smax(a, h_coral, k) - a).
+  /// @brief 1 in the lagoon and on the back reef, where the floor lies at its depth whatever the
+  /// sunken ground (raised by coral and sand where the ground is deeper, dissolved where it is
+  /// shallower), falling smoothly to 0 at the crest start (x~ = 3 + crest_start).
+  double levelling(double xtilde) const;
+  /// @brief Final height: a + presence * (g + levelling * (h_coral - g) - a), with
+  /// g = smax(a, h_coral, k) (eq. 2.7): coral only builds up on the crest and the fore reef, and
+  /// the lagoon and back reef lie at their depths (docs/island.md, "Lagoon floors").
   double blend(double subsided, double xtilde) const;
 
  private:
   PiecewiseLinear height_;
+  double levelEnd_ = 3.6;
   double smoothness_ = 1.0;
   bool enabled_ = true;
 };
