@@ -60,12 +60,9 @@ def load_engine():
         raise AtollInputError(str(err)) from err
 
 
-def plan_island(context, values, sketch_object=None, use_worker=False):
-    """Read the sketch, run the engine and lay the island out. Raises AtollInputError.
-
-    *values* are the flat island parameters (see ui.props). With *use_worker* the engine
-    runs in a child process (``atoll.worker``). Nothing in bpy.data changes.
-    """
+def read_island_scene(context, values, sketch_object=None):
+    """``(sketch object, scene dict)``: the sketch read with the flat island parameters *values*.
+    Raises AtollInputError. Nothing in bpy.data changes."""
     atoll = load_engine()
     obj = sketch_object if sketch_object is not None else sketch.find_sketch(context)
     if obj is None:
@@ -73,23 +70,53 @@ def plan_island(context, values, sketch_object=None, use_worker=False):
             "No Atoll sketch: select the Atoll Sketch grease-pencil object or create one with New Island Sketch"
         )
     try:
-        scene = sketch.scene_from_sketch(obj, values, atoll.default_scene(), context.scene.frame_current)
+        return obj, sketch.scene_from_sketch(obj, values, atoll.default_scene(), context.scene.frame_current)
     except ValueError as err:  # atoll.sketch.SketchError
         raise AtollInputError(f"Sketch '{obj.name}': {err}") from err
+
+
+def island_job(scene, use_worker=False):
+    """The engine job that generates *scene*'s island (``atoll.jobs.IslandJob``), not started."""
+    return load_engine().jobs.IslandJob(scene, worker=use_worker)
+
+
+def finish_island_plan(sketch_name, scene, job, values, use_worker=False, seconds=0.0):
+    """The plan of a finished island job: its island laid out as a mesh. Raises AtollInputError
+    (and atoll.Cancelled for a cancelled job). Nothing in bpy.data changes."""
+    atoll = engine.get()
     try:
         start = time.perf_counter()
-        island = atoll.jobs.IslandJob(scene, worker=use_worker).run().result
+        island = job.result().result
         prepared = atoll.island_surface.island_surface(island, scene)
-        engine_ms = 1000.0 * (time.perf_counter() - start)
+        engine_ms = 1000.0 * (seconds + time.perf_counter() - start)
+    except atoll.Cancelled:
+        raise
     except MemoryError as err:
         raise AtollInputError(f"Not enough memory for a {values.get('resolution')}² island; lower the resolution") from err
     except ValueError as err:  # atoll.SceneError is a ValueError
-        raise AtollInputError(f"Sketch '{obj.name}': {atoll.sketch.explain_scene_error(err)}") from err
+        raise AtollInputError(f"Sketch '{sketch_name}': {atoll.sketch.explain_scene_error(err)}") from err
     except RuntimeError as err:
         if not use_worker:
             raise
         raise AtollInputError(f"The Atoll engine process failed: {err}") from err
-    return IslandPlan(scene=scene, prepared=prepared, engine_ms=engine_ms, sketch_name=obj.name)
+    return IslandPlan(scene=scene, prepared=prepared, engine_ms=engine_ms, sketch_name=sketch_name)
+
+
+def plan_island(context, values, sketch_object=None, use_worker=False):
+    """Read the sketch, run the engine and lay the island out. Raises AtollInputError.
+
+    *values* are the flat island parameters (see ui.props). With *use_worker* the engine
+    runs in a child process (``atoll.worker``). Nothing in bpy.data changes.
+    """
+    obj, scene = read_island_scene(context, values, sketch_object)
+    job = island_job(scene, use_worker)
+    start = time.perf_counter()
+    try:
+        job.run()
+    except Exception:  # kept by the job: finish_island_plan reports it
+        if not job.done:
+            raise
+    return finish_island_plan(obj.name, scene, job, values, use_worker, time.perf_counter() - start)
 
 
 #: Custom properties of a sketch pointing at the island and water objects it made last.
@@ -201,8 +228,12 @@ class ATOLL_OT_new_island_sketch(bpy.types.Operator):
         return {"FINISHED"}
 
 
+ISLAND_STATUS_FORMAT = "Atoll: generating the island… {percent} % (Esc to cancel)"
+
+
 class ATOLL_OT_island_from_sketch(bpy.types.Operator):
-    """Generate the island terrain, its materials and the water surface from the Atoll sketch"""
+    """Generate the island terrain, its materials and the water surface from the Atoll sketch. \
+Runs in the background with a progress in the status bar; Esc cancels"""
 
     bl_idname = "atoll.island_from_sketch"
     bl_label = "Island from Sketch"
@@ -242,7 +273,77 @@ class ATOLL_OT_island_from_sketch(bpy.types.Operator):
                 "discards that erosion (Undo brings it back).",
                 "Rebuild",
             )
-        return self.execute(context)
+        if not has_event_loop(context):  # no events would ever reach modal(): run it here
+            return self.execute(context)
+        return self._start_modal(context)
+
+    # -- in the background, with a progress in the status bar and Esc to cancel --
+    def _start_modal(self, context):
+        self._started_at = time.perf_counter()
+        try:
+            values = parameter_values(self)
+            obj, scene = read_island_scene(context, values)
+            self._job = island_job(scene, use_worker_process(context)).start()
+        except AtollInputError as err:
+            self.report({"ERROR"}, str(err))
+            return {"CANCELLED"}
+        except Exception as err:  # the worker process cannot start
+            traceback.print_exc()
+            self.report({"ERROR"}, f"Atoll failed before changing the scene: {type(err).__name__}: {err}")
+            return {"CANCELLED"}
+        self._island_run = (obj.name, scene, values)
+        self._writing = False
+        wm = context.window_manager
+        self._timer = wm.event_timer_add(0.1, window=context.window)
+        wm.modal_handler_add(self)
+        _set_status(context, ISLAND_STATUS_FORMAT.format(percent=0))
+        return {"RUNNING_MODAL"}
+
+    def _end_modal(self, context):
+        timer = getattr(self, "_timer", None)
+        if timer is not None:
+            context.window_manager.event_timer_remove(timer)
+            self._timer = None
+        _set_status(context, None)
+
+    def modal(self, context, event):
+        if event.type == "ESC" and event.value == "PRESS" and not self._writing:
+            self._job.cancel()  # returns at once; the run stops on its own and is dropped
+            self._end_modal(context)
+            self.report({"INFO"}, "Island from Sketch cancelled: the scene is unchanged")
+            return {"CANCELLED"}
+        if event.type != "TIMER":
+            return {"PASS_THROUGH"}
+        done, progress = self._job.poll()
+        if not done:
+            _set_status(context, ISLAND_STATUS_FORMAT.format(percent=int(100.0 * progress)))
+            return {"RUNNING_MODAL"}
+        if not self._writing:  # one more tick, so that the status bar shows the writing
+            self._writing = True
+            _set_status(context, "Atoll: writing the island mesh…")
+            return {"RUNNING_MODAL"}
+        self._end_modal(context)
+        name, scene, values = self._island_run
+        atoll = engine.get()
+        try:
+            plan = finish_island_plan(name, scene, self._job, values, self._job.worker)
+        except atoll.Cancelled:
+            self.report({"INFO"}, "Island from Sketch cancelled: the scene is unchanged")
+            return {"CANCELLED"}
+        except AtollInputError as err:
+            self.report({"ERROR"}, str(err))
+            return {"CANCELLED"}
+        except Exception as err:
+            traceback.print_exc()
+            self.report({"ERROR"}, f"Atoll failed before changing the scene: {type(err).__name__}: {err}")
+            return {"CANCELLED"}
+        return self._write(context, plan, self._started_at, None)
+
+    def cancel(self, context):  # Blender ends the modal operator (window closed, file loaded)
+        job = getattr(self, "_job", None)
+        if job is not None:
+            job.cancel()
+        self._end_modal(context)
 
     def execute(self, context):
         try:
@@ -258,6 +359,10 @@ class ATOLL_OT_island_from_sketch(bpy.types.Operator):
             traceback.print_exc()
             self.report({"ERROR"}, f"Atoll failed before changing the scene: {type(err).__name__}: {err}")
             return {"CANCELLED"}
+        return self._write(context, plan, start, discarded)
+
+    def _write(self, context, plan, start, discarded):
+        """Write a plan into the file and report it."""
         try:
             apply_plan(context, plan)
         except Exception as err:
