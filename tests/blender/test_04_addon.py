@@ -78,7 +78,7 @@ def test_panels_draw_the_buttons_parameters_and_stats(sketch_object):
     for sub in (panel.ATOLL_PT_coral, panel.ATOLL_PT_wind, panel.ATOLL_PT_resistance):
         assert sub.bl_parent_id == panel.ATOLL_PT_island.bl_idname
         drawn |= {name for kind, name in _draw(sub, bpy.context) if kind == "prop"}
-    assert drawn == set(props.PARAMETER_NAMES), "every parameter is in the sidebar"
+    assert drawn == set(props.PARAMETER_NAMES) | {"vertical_exaggeration"}, "every parameter is in the sidebar"
     assert panel.ATOLL_PT_island.bl_category == "Atoll"
     assert panel.ATOLL_PT_island.bl_region_type == "UI"
 
