@@ -13,7 +13,7 @@ import traceback
 import bpy
 from bpy.props import StringProperty
 
-from .. import engine, sketch, view_fit
+from .. import engine, profile_ticks, sketch, view_fit
 from .ops import _engine_poll
 from .props import PARAMETER_NAMES, parameter_values
 
@@ -120,6 +120,7 @@ class ATOLL_OT_apply_island_preset(bpy.types.Operator):
                 view_fit.fit_views(context, centre, max(high[0] - low[0], high[1] - low[1]))
             else:
                 sketch.write_sketch(target, scene, atoll.REGION_COLOURS, context.scene.frame_current)
+                profile_ticks.refresh_if_shown(target, context.scene.frame_current)
         except atoll.sketch.SketchError as err:
             self.report({"ERROR"}, f"Cannot apply the preset: {err}")
             return {"CANCELLED"}

@@ -19,7 +19,17 @@ import numpy as np
 from bpy.props import BoolProperty, EnumProperty, StringProperty
 from mathutils import Vector
 
-from .. import ecosystem_build, ecosystem_inputs, engine, erosion_build, exaggeration, scene_build, sketch, view_fit
+from .. import (
+    ecosystem_build,
+    ecosystem_inputs,
+    engine,
+    erosion_build,
+    exaggeration,
+    profile_ticks,
+    scene_build,
+    sketch,
+    view_fit,
+)
 from .layout import ATOLL_UL_ecosystem_events, draw_ecosystem_parameters, draw_erosion_parameters, draw_parameters
 from .pref import export_directory, use_worker_process
 from .props import (
@@ -169,6 +179,7 @@ def apply_plan(context, plan):
     )
     if drawn_by is not None:
         drawn_by[ISLAND_POINTER], drawn_by[WATER_POINTER] = island, water
+        profile_ticks.refresh_if_shown(drawn_by, context.scene.frame_current)
     exaggeration.show(context.scene)
     # The terrain is the sketch's again: no erosion is recorded on it any more.
     for key in (erosion_build.EROSION_PROPERTY, erosion_build.REPORT_PROPERTY, erosion_build.WARNINGS_PROPERTY):

@@ -30,6 +30,7 @@ class ATOLL_PT_island(bpy.types.Panel):
             box.label(text="Reinstall the Atoll extension for this platform")
         layout.operator("atoll.new_island_sketch", icon="GREASEPENCIL")
         draw_presets(layout)
+        layout.operator("atoll.update_profile_ticks", icon="DRIVER_DISTANCE")
 
         settings = getattr(context.scene, "atoll", None)
         if settings is not None:

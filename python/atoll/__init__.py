@@ -68,6 +68,7 @@ _MODULES = (
     "jobs",
     "maps",
     "mesh_grid",
+    "profile_landmarks",
     "regions",
     "scene",
     "sketch",

@@ -13,6 +13,7 @@ from . import island_surface as island_surface
 from . import jobs as jobs
 from . import maps as maps
 from . import mesh_grid as mesh_grid
+from . import profile_landmarks as profile_landmarks
 from . import regions as regions
 from . import scene as scene
 from . import sketch as sketch

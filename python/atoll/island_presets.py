@@ -6,9 +6,9 @@ A preset is the ``island`` section of a scene (rings, profile, wind, subsidence,
 resistance): ``island_preset(name)`` gives a whole scene dict built on ``atoll.default_scene()``.
 Nothing here loads the native engine except through *base_scene*'s caller.
 
-The built-in rings keep the hand-drawn shape of the default sketch's rings, scaled about the
-island centre to each preset's mean radius, so that their profiles' landmarks (read at the
-rings' mean radii, docs/island.md) fall where the profiles put them.
+The built-in rings keep the hand-drawn shape of the default sketch's rings, each scaled about the
+island centre so that its mean radius (the angle average the engine reads the profile at,
+``atoll.profile_landmarks``) is the preset's: the profiles' landmarks fall where they put them.
 """
 
 import copy
@@ -17,7 +17,8 @@ import os
 
 import numpy as np
 
-from .sketch import RING_LAYERS, polygon_centroid
+from .profile_landmarks import ring_mean_radii
+from .sketch import RING_LAYERS, scene_centre
 
 #: Format tag of a saved preset file.
 PRESET_FORMAT = "atoll-island-preset"
@@ -52,7 +53,7 @@ _BUILT_IN = {
     "barrier_reef": {
         "label": "Barrier Reef",
         "description": "A sinking island inside a wide lagoon, the reef crest far from the shore (λ = 0.5)",
-        "radii": (426.0, 527.0, 1064.0, 1266.0, 1924.0),
+        "radii": None,  # the default sketch's rings (mean radii 420, 520, 1 052, 1 253, 1 906 m)
         "profile": None,  # the default scene's
         "subsidence": 0.5,
         "coral": {"lagoon_depth": 8.0, "back_reef_depth": 3.0},
@@ -98,13 +99,15 @@ def island_preset_label(name):
     return preset["label"], preset["description"]
 
 
-def _scaled_rings(rings, radii):
-    centre = np.asarray(polygon_centroid(rings[0]["points"]))
+def _scaled_rings(scene, radii):
+    """The scene's rings, each scaled about the island centre so that its mean radius (the one
+    the engine reads the profile at, ``atoll.profile_landmarks``) is *radii*'s."""
+    rings = scene["island"]["rings"]
+    centre = np.asarray(scene_centre(scene))
+    means = ring_mean_radii(scene)
     out = []
-    for ring, radius in zip(rings, radii, strict=True):
-        points = np.asarray(ring["points"], dtype=np.float64) - centre
-        mean = float(np.linalg.norm(points, axis=1).mean())
-        scaled = centre + points * (radius / mean)
+    for ring, radius, mean in zip(rings, radii, means, strict=True):
+        scaled = centre + (np.asarray(ring["points"], dtype=np.float64) - centre) * (radius / mean)
         out.append({"region": ring["region"], "points": np.round(scaled, 3).tolist(), "closed": True})
     return out
 
@@ -118,7 +121,8 @@ def island_preset(name, base_scene):
     preset = _BUILT_IN[name]
     scene = copy.deepcopy(base_scene)
     island = scene["island"]
-    island["rings"] = _scaled_rings(island["rings"], preset["radii"])
+    if preset["radii"] is not None:
+        island["rings"] = _scaled_rings(scene, preset["radii"])
     if preset["profile"] is not None:
         island["profile"] = {"points": copy.deepcopy(preset["profile"])}
     island["subsidence"] = preset["subsidence"]

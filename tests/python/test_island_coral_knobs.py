@@ -2,7 +2,6 @@
 their depths (the piecewise-linear coral height field, in closed form from the parameters), and
 the smoothness k is the width of the smooth maximum of eq. 2.7, |smax - max| <= W / k."""
 
-import copy
 import math
 
 import numpy as np
