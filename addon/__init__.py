@@ -9,7 +9,7 @@ the engine's libraries load when a job first runs.
 import bpy
 
 from . import engine, erosion_build
-from .ui import island_presets, ops, panel, pref, profile_ticks_op, props, wind_strokes
+from .ui import erosion_stack_ops, island_presets, ops, panel, pref, profile_ticks_op, props, wind_strokes
 
 bl_info = {
     "name": "Atoll",
@@ -22,7 +22,7 @@ bl_info = {
 }
 
 # Registration order; unregister walks it backwards.
-_MODULES = (props, pref, ops, island_presets, wind_strokes, profile_ticks_op, panel)
+_MODULES = (props, pref, ops, island_presets, wind_strokes, profile_ticks_op, erosion_stack_ops, panel)
 
 
 def _classes():

@@ -198,6 +198,7 @@ class ErosionPlan:
     resolved: dict = field(default_factory=dict)
     scale_note: str = ""  # how the preset was scaled to the terrain ('' when it was not)
     warnings: list = field(default_factory=list)  # found before the run (the particle radius)
+    values: dict = field(default_factory=dict)  # the flat parameters it was planned with
 
 
 def unsaved_folder():
@@ -382,6 +383,7 @@ def plan_erosion(context, obj, values, export_folder="//atoll_export"):
         resolved=resolved,
         scale_note=scaled.describe() if scaled is not None else "",
         warnings=warnings,
+        values=dict(values),
     )
 
 

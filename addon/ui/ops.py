@@ -24,6 +24,7 @@ from .. import (
     ecosystem_inputs,
     engine,
     erosion_build,
+    erosion_stack,
     exaggeration,
     profile_ticks,
     scene_build,
@@ -162,12 +163,14 @@ def erosion_summary(island):
     return f"preset {section.get('preset', '?')}, {section.get('particles', '?')} × {section.get('iterations', '?')}"
 
 
-def apply_plan(context, plan):
+def apply_plan(context, plan, island_object=None):
     """Write a plan into the file: island and water objects (the sketch's own, from the last run,
-    even renamed). Returns the island object."""
+    even renamed; *island_object* when given). Returns the island object."""
     atoll = engine.get()
     drawn_by = bpy.data.objects.get(plan.sketch_name) if plan.sketch_name else None
     known = (drawn_by.get(ISLAND_POINTER), drawn_by.get(WATER_POINTER)) if drawn_by is not None else (None, None)
+    if island_object is not None:
+        known = (island_object, known[1])
     island, water = scene_build.build(
         context.scene,
         plan.prepared,
@@ -250,7 +253,15 @@ Runs in the background with a progress in the status bar; Esc cancels"""
     bl_label = "Island from Sketch"
     bl_options = {"REGISTER", "UNDO"}
 
-    __annotations__ = island_parameters(for_operator=True)
+    __annotations__ = {
+        **island_parameters(for_operator=True),
+        "reapply_erosions": BoolProperty(
+            name="Re-apply Erosions",
+            description="Apply the island's recorded erosions again, in order, on the rebuilt island "
+            "(off: the rebuilt island is the sketch's, and its erosion stack is discarded)",
+            default=True,
+        ),
+    }
 
     @classmethod
     def poll(cls, context):
@@ -274,7 +285,7 @@ Runs in the background with a progress in the status bar; Esc cancels"""
     def invoke(self, context, event):
         self._sync_from_scene(context)
         eroded = eroded_island(context)
-        if eroded is not None:
+        if eroded is not None and not (self.reapply_erosions and erosion_stack.steps_of(eroded)):
             return confirm(
                 context,
                 self,
@@ -361,7 +372,8 @@ Runs in the background with a progress in the status bar; Esc cancels"""
             self._sync_from_scene(context)
             start = time.perf_counter()
             eroded = eroded_island(context)
-            discarded = erosion_summary(eroded) if eroded is not None else None
+            kept = self.reapply_erosions and erosion_stack.steps_of(eroded)
+            discarded = erosion_summary(eroded) if eroded is not None and not kept else None
             plan = plan_island(context, parameter_values(self), use_worker=use_worker_process(context))
         except AtollInputError as err:
             self.report({"ERROR"}, str(err))
@@ -373,9 +385,19 @@ Runs in the background with a progress in the status bar; Esc cancels"""
         return self._write(context, plan, start, discarded)
 
     def _write(self, context, plan, start, discarded):
-        """Write a plan into the file and report it."""
+        """Write a plan into the file, apply the island's erosion stack again, and report it."""
+        drawn_by = bpy.data.objects.get(plan.sketch_name)
+        before = _sketch_island(context, drawn_by) if drawn_by is not None else None
+        steps = erosion_stack.steps_of(before) if self.reapply_erosions else []
         try:
-            apply_plan(context, plan)
+            island = apply_plan(context, plan)
+            if not steps:
+                erosion_stack.set_steps(island, [])
+            else:
+                try:
+                    erosion_stack.apply_steps(context, island, steps, export_directory(context))
+                except erosion_stack.StackError as err:
+                    self.report({"WARNING"}, str(err))
         except Exception as err:
             traceback.print_exc()
             self.report({"ERROR"}, f"Atoll could not build the island: {type(err).__name__}: {err}")
@@ -390,6 +412,10 @@ Runs in the background with a progress in the status bar; Esc cancels"""
             for name in PARAMETER_NAMES:
                 if getattr(settings, name) != getattr(self, name):
                     setattr(settings, name, getattr(self, name))
+        if steps:
+            stats += f", {len(steps)} erosion{'s' if len(steps) > 1 else ''} re-applied"
+            if settings is not None:
+                settings.last_stats = stats
         if discarded is not None:
             self.report({"WARNING"}, f"Rebuilt from the sketch: the erosion ({discarded}) was discarded; Undo brings it back")
         else:
@@ -401,6 +427,7 @@ Runs in the background with a progress in the status bar; Esc cancels"""
         layout.use_property_split = True
         layout.use_property_decorate = False
         draw_parameters(layout, self)
+        layout.prop(self, "reapply_erosions")
 
 
 class ATOLL_OT_export_island(bpy.types.Operator):
@@ -675,6 +702,8 @@ class ATOLL_OT_erode(bpy.types.Operator):
         try:
             erosion_build.apply_erosion(context, plan, prepared)
             exaggeration.show(context.scene)
+            if plan.mode == "REPLACE" and source is not None and scene_build.SCENE_PROPERTY in source:
+                erosion_stack.record_step(source, plan.values)  # an island: rebuilt with its erosions
         except Exception as err:
             traceback.print_exc()
             self.report({"ERROR"}, f"Atoll could not write the erosion: {type(err).__name__}: {err}")

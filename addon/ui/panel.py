@@ -5,6 +5,7 @@ import textwrap
 import bpy
 
 from .. import ecosystem_build, ecosystem_inputs, engine, sketch
+from .erosion_stack_ops import draw_erosion_stack
 from .island_presets import draw_presets
 from .layout import draw_ecosystem_events, draw_ecosystem_parameters, draw_erosion_parameters, draw_parameters
 from .wind_strokes import draw_wind_strokes
@@ -128,6 +129,7 @@ class ATOLL_PT_erosion(bpy.types.Panel):
         if obj is None or obj.type != "MESH":
             layout.label(text="Select a mesh to erode", icon="INFO")
         layout.operator("atoll.erode", icon="MOD_OCEAN")
+        draw_erosion_stack(layout, context)
         if _running("erosion"):
             layout.label(text="Eroding… (Esc cancels)", icon="TIME")
         if settings.last_balance:

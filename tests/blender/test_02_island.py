@@ -428,9 +428,10 @@ def test_a_redo_panel_tweak_is_what_the_next_button_press_starts_from(sketch_obj
 
 
 def test_rebuilding_an_eroded_island_asks_first_and_forgets_the_erosion(sketch_object, monkeypatch):
-    """An Erode replaced the island's terrain: the button asks before rebuilding it from the
-    sketch (invoke shows a confirmation naming the erosion; declined, nothing changes); run
-    directly, it rebuilds and the island no longer says it was eroded."""
+    """An Erode replaced the island's terrain: with Re-apply Erosions off, the button asks before
+    rebuilding it from the sketch (invoke shows a confirmation naming the erosion; declined,
+    nothing changes); run directly, it rebuilds and the island no longer says it was eroded. With
+    it on (the default) nothing is lost, so nothing is asked (test_17_erosion_stack.py)."""
     island = _run()
     activate(island)
     assert bpy.ops.atoll.erode(preset="rain", particles=200, iterations=2) == {"FINISHED"}
@@ -449,11 +450,16 @@ def test_rebuilding_an_eroded_island_asks_first_and_forgets_the_erosion(sketch_o
     # would, on a stand-in that records whether it went on to execute.
     monkeypatch.setattr(ops, "confirm", decline)
     ran = []
-    button = types.SimpleNamespace(_sync_from_scene=lambda context: None, execute=lambda context: ran.append(1) or {"FINISHED"})
+    button = types.SimpleNamespace(
+        _sync_from_scene=lambda context: None, execute=lambda context: ran.append(1) or {"FINISHED"}, reapply_erosions=True
+    )
+    assert ops.ATOLL_OT_island_from_sketch.invoke(button, bpy.context, None) == {"FINISHED"} and ran  # the stack keeps it
+    ran.clear()
+    button.reapply_erosions = False
     assert ops.ATOLL_OT_island_from_sketch.invoke(button, bpy.context, None) == {"CANCELLED"}
     assert len(asked) == 1 and island.name in asked[0] and "rain" in asked[0] and not ran
     np.testing.assert_array_equal(world_vertices(island)[:, 2], eroded)  # declined: nothing changed
-    assert bpy.ops.atoll.island_from_sketch(resolution=RES) == {"FINISHED"}
+    assert bpy.ops.atoll.island_from_sketch(resolution=RES, reapply_erosions=False) == {"FINISHED"}
     assert erosion_build.EROSION_PROPERTY not in island and erosion_build.REPORT_PROPERTY not in island
     assert ops.eroded_island(bpy.context) is None
     assert not np.array_equal(world_vertices(island)[:, 2], eroded)

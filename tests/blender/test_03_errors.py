@@ -92,7 +92,7 @@ class _FakeOperator(types.SimpleNamespace):
     raises instead of returning when an ERROR was reported)."""
 
     def __init__(self, **values):
-        super().__init__(**values, reports=[])
+        super().__init__(**{"reapply_erosions": True, **values}, reports=[])
         self.properties = types.SimpleNamespace(is_property_set=lambda name: True)
 
     def report(self, kind, message):

@@ -100,7 +100,7 @@ def test_redo_panel_shows_every_parameter():
         setattr(fake, name, None)
     fake.bl_rna = bpy.ops.atoll.island_from_sketch.get_rna_type()
     ops.ATOLL_OT_island_from_sketch.draw(fake, bpy.context)
-    assert {name for kind, name in log if kind == "prop"} == set(props.PARAMETER_NAMES)
+    assert {name for kind, name in log if kind == "prop"} == set(props.PARAMETER_NAMES) | {"reapply_erosions"}
 
 
 def test_operator_and_sidebar_share_the_parameters():

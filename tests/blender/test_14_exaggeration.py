@@ -62,7 +62,8 @@ def test_a_rebuilt_island_keeps_the_exaggeration(sketch_object):
 def test_erosion_does_not_depend_on_the_exaggeration(sketch_object):
     results = []
     for factor in (1.0, 5.0):
-        island = _island()
+        assert bpy.ops.atoll.island_from_sketch(resolution=48, reapply_erosions=False) == {"FINISHED"}
+        island = activate(bpy.data.objects[scene_build.ISLAND_NAME])
         before = world_vertices(island)[:, 2].copy()
         bpy.context.scene.atoll.vertical_exaggeration = factor
         assert bpy.ops.atoll.erode(**RAIN) == {"FINISHED"}

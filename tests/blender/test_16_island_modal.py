@@ -46,6 +46,7 @@ class _Operator(types.SimpleNamespace):
     def __init__(self, **values):
         settings = bpy.context.scene.atoll
         super().__init__(reports=[], _timer=None, **{name: getattr(settings, name) for name in props.PARAMETER_NAMES})
+        self.reapply_erosions = True
         self.__dict__.update(values)
         self.properties = types.SimpleNamespace(is_property_set=lambda name: name in values)
 
