@@ -14,6 +14,8 @@ Everything comes from the add-on and the engine, nothing is modelled by hand:
   ``render_demo.py`` does (camera from the south-east, sun, sky, Z scale 3).
 * ``subsidence_0.png``, ``subsidence_50.png``, ``subsidence_90.png``: the same island
   with Subsidence λ = 0, 0.5, 0.9, one camera for all three.
+* ``preset_fringing_reef.png``, ``preset_barrier_reef.png``, ``preset_atoll.png``: the
+  island presets applied to the sketch (Island Preset), with the subsidence pictures' camera.
 * ``wind_off.png``, ``wind_on.png``: the default scene (``atoll.default_scene()``)
   without (``"wind": []``) and with its wind strokes, generated with
   ``atoll.generate_island`` and built with the add-on's ``scene_build``, seen from the
@@ -322,6 +324,18 @@ def main(argv=None):
             island_from_sketch(sketch_object, args.z_scale, subsidence=value)
             done(demo.render(os.path.join(args.out, name), samples(24)), started)
             started = time.perf_counter()
+
+        # island presets: Darwin's three stages, drawn into the sketch, with the same camera
+        sidebar = bpy.context.scene.atoll
+        kept = {name: getattr(sidebar, name) for name in ("subsidence", "lagoon_depth", "back_reef_depth")}
+        for name in ("fringing_reef", "barrier_reef", "atoll"):
+            if bpy.ops.atoll.apply_island_preset(preset=name) != {"FINISHED"}:
+                raise RuntimeError(f"Island preset {name} failed")
+            island_from_sketch(sketch_object, args.z_scale)
+            done(demo.render(os.path.join(args.out, f"preset_{name}.png"), samples(24)), started)
+            started = time.perf_counter()
+        for name, value in kept.items():
+            setattr(sidebar, name, value)
 
         # wind: the default scene through the API, without and with its wind strokes
         from addon import engine
