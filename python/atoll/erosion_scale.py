@@ -36,7 +36,8 @@ RADIUS_WARN_FRACTION = 0.10
 RADIUS_REFUSE_FRACTION = 0.50
 
 #: The engine's defaults of emitter lengths a preset may leave out [m] (native/include/atoll/erosion/Emitters.h):
-#: they belong to the preset's scale too.
+#: they belong to the preset's scale too. tests/python/test_emitter_length_defaults.py runs the engine
+#: with each key left out and with this value written, and requires the same bits.
 EMITTER_LENGTH_DEFAULTS = {"coast": {"band": 10.0, "depth": 2.0}, "surface": {"offset": 0.5}}
 #: Emitter keys that are lengths [m], by emitter kind.
 EMITTER_LENGTHS = {
