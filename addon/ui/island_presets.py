@@ -19,8 +19,10 @@ from .props import PARAMETER_NAMES, parameter_values
 
 #: A saved preset's name: letters, digits, spaces, "-" and "_".
 _NAME = re.compile(r"^[\w][\w \-]{0,62}$")
-# Blender keeps no reference to the strings of dynamic enum items: this list does.
-_ITEMS = []
+# Blender keeps no reference to the strings of dynamic enum items: these lists do, one per
+# callback (a list shared by two menus would free the strings of the one drawn first).
+_PRESET_ITEMS = []
+_USER_ITEMS = []
 
 
 def preset_directory(create=False):
@@ -39,8 +41,8 @@ def _presets_module():
 
 def _preset_items(self, context):
     if not engine.available():
-        _ITEMS[:] = [("", "(engine missing)", "The Atoll engine is missing; reinstall the extension")]
-        return _ITEMS
+        _PRESET_ITEMS[:] = [("", "(engine missing)", "The Atoll engine is missing; reinstall the extension")]
+        return _PRESET_ITEMS
     presets = _presets_module()
     items = []
     for index, name in enumerate(presets.island_preset_names()):
@@ -48,17 +50,17 @@ def _preset_items(self, context):
         items.append((name, label, description, "", index))
     for index, (name, path) in enumerate(presets.preset_files(preset_directory()).items()):
         items.append((f"file:{name}", name, f"Your preset ({path})", "FILE", 100 + index))
-    _ITEMS[:] = items
-    return _ITEMS
+    _PRESET_ITEMS[:] = items
+    return _PRESET_ITEMS
 
 
 def _user_preset_items(self, context):
     if not engine.available():
-        _ITEMS[:] = [("", "(engine missing)", "The Atoll engine is missing; reinstall the extension")]
-        return _ITEMS
+        _USER_ITEMS[:] = [("", "(engine missing)", "The Atoll engine is missing; reinstall the extension")]
+        return _USER_ITEMS
     items = [(name, name, path) for name, path in _presets_module().preset_files(preset_directory()).items()]
-    _ITEMS[:] = items or [("", "(none)", "No saved island presets")]
-    return _ITEMS
+    _USER_ITEMS[:] = items or [("", "(none)", "No saved island presets")]
+    return _USER_ITEMS
 
 
 def preset_scene(atoll, preset):

@@ -124,3 +124,14 @@ def test_bad_names_and_broken_preset_files_change_nothing(sketch_object, atoll, 
             bpy.ops.atoll.apply_island_preset(preset=f"file:{name}")
         assert snapshot() == before
         np.testing.assert_array_equal(positions(sketch_object, "beach"), strokes)
+
+
+def test_each_menu_keeps_its_own_items(atoll):
+    """Blender keeps no reference to a dynamic enum's strings: drawing the remove menu must not
+    replace the items the preset menu returned."""
+    from addon.ui import island_presets
+
+    presets = island_presets._preset_items(None, bpy.context)
+    saved = island_presets._user_preset_items(None, bpy.context)
+    assert [item[0] for item in presets][:3] == ["fringing_reef", "barrier_reef", "atoll"]
+    assert saved is not presets and saved[0][0] == ""
