@@ -40,10 +40,17 @@ class ATOLL_OT_remove_erosion_step(bpy.types.Operator):
         drawn_by = erosion_stack.sketch_of(island)
         try:  # the island it was built from, made again before anything changes
             job = island_job(scene)
-            job.run()
+            try:
+                job.run()
+            except Exception:  # kept by the job: finish_island_plan reports it
+                if not job.done:
+                    raise
             plan = finish_island_plan(island.name, scene, job, {})
         except AtollInputError as err:
             self.report({"ERROR"}, str(err))
+            return {"CANCELLED"}
+        except Exception as err:
+            self.report({"ERROR"}, f"Atoll failed before changing the scene: {type(err).__name__}: {err}")
             return {"CANCELLED"}
         plan = IslandPlan(plan.scene, plan.prepared, plan.engine_ms, drawn_by.name if drawn_by is not None else "")
         rebuilt = apply_plan(context, plan, island_object=island)

@@ -78,3 +78,19 @@ def test_the_panel_lists_the_stack(sketch_object):
     panel.ATOLL_PT_erosion.draw(stand_in, bpy.context)
     assert ("label", "1. rain, 200 × 2") in log
     assert ("operator", "atoll.remove_erosion_step") in log
+
+
+def test_removing_a_step_from_an_island_whose_scene_is_broken_changes_nothing(sketch_object):
+    import json
+
+    island = _island()
+    _erode(island, RAIN)
+    scene = json.loads(island[scene_build.SCENE_PROPERTY])
+    scene["island"]["rings"][1]["points"] = scene["island"]["rings"][3]["points"]  # crossing rings
+    island[scene_build.SCENE_PROPERTY] = json.dumps(scene)
+    before = _heights(island)
+    activate(island)
+    with pytest.raises(RuntimeError, match="beach"):
+        bpy.ops.atoll.remove_erosion_step(index=0)
+    np.testing.assert_array_equal(_heights(island), before)
+    assert len(erosion_stack.steps_of(island)) == 1
