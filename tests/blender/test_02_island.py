@@ -464,3 +464,16 @@ def test_rebuilding_an_eroded_island_asks_first_and_forgets_the_erosion(sketch_o
     assert ops.eroded_island(bpy.context) is None
     assert not np.array_equal(world_vertices(island)[:, 2], eroded)
     assert ops.ATOLL_OT_island_from_sketch.invoke(button, bpy.context, None) == {"FINISHED"} and ran  # nothing to ask
+
+
+def test_the_lagoon_and_back_reef_depths_move_the_island(sketch_object, atoll):
+    """The sidebar's Lagoon Depth and Back Reef Depth deepen the lagoon of the island in the
+    scene (they moved it by 0.55 m and 0.6 m when coral could only build up)."""
+
+    def band_depth(name, **kwargs):
+        island = _run(resolution=128, **kwargs)
+        regions = mesh_attribute(island.data, "region", np.int32)
+        return -float(world_vertices(island)[:, 2][regions == atoll.REGIONS.index(name)].mean())
+
+    assert band_depth("lagoon", lagoon_depth=15.0) - band_depth("lagoon", lagoon_depth=6.0) > 3.0
+    assert band_depth("back_reef", back_reef_depth=8.0) - band_depth("back_reef", back_reef_depth=3.0) > 2.0
