@@ -245,7 +245,32 @@ class ATOLL_OT_new_island_sketch(bpy.types.Operator):
 ISLAND_STATUS_FORMAT = "Atoll: generating the island… {percent} % (Esc to cancel)"
 
 
-class ATOLL_OT_island_from_sketch(bpy.types.Operator):
+class _BackgroundJob:
+    """What the operators that run an engine job in the background share: a timer that polls
+    ``self._job``, the status bar, and cancelling the job when Blender ends the operator."""
+
+    def _begin_modal(self, context, status):
+        wm = context.window_manager
+        self._timer = wm.event_timer_add(0.1, window=context.window)
+        wm.modal_handler_add(self)
+        _set_status(context, status)
+        return {"RUNNING_MODAL"}
+
+    def _end_modal(self, context):
+        timer = getattr(self, "_timer", None)
+        if timer is not None:
+            context.window_manager.event_timer_remove(timer)
+            self._timer = None
+        _set_status(context, None)
+
+    def cancel(self, context):  # Blender ends the modal operator (window closed, file loaded)
+        job = getattr(self, "_job", None)
+        if job is not None:
+            job.cancel()
+        self._end_modal(context)
+
+
+class ATOLL_OT_island_from_sketch(_BackgroundJob, bpy.types.Operator):
     """Generate the island terrain, its materials and the water surface from the Atoll sketch. \
 Runs in the background with a progress in the status bar; Esc cancels"""
 
@@ -315,18 +340,7 @@ Runs in the background with a progress in the status bar; Esc cancels"""
             return {"CANCELLED"}
         self._island_run = (obj.name, scene, values)
         self._writing = False
-        wm = context.window_manager
-        self._timer = wm.event_timer_add(0.1, window=context.window)
-        wm.modal_handler_add(self)
-        _set_status(context, ISLAND_STATUS_FORMAT.format(percent=0))
-        return {"RUNNING_MODAL"}
-
-    def _end_modal(self, context):
-        timer = getattr(self, "_timer", None)
-        if timer is not None:
-            context.window_manager.event_timer_remove(timer)
-            self._timer = None
-        _set_status(context, None)
+        return self._begin_modal(context, ISLAND_STATUS_FORMAT.format(percent=0))
 
     def modal(self, context, event):
         if event.type == "ESC" and event.value == "PRESS" and not self._writing:
@@ -360,12 +374,6 @@ Runs in the background with a progress in the status bar; Esc cancels"""
             self.report({"ERROR"}, f"Atoll failed before changing the scene: {type(err).__name__}: {err}")
             return {"CANCELLED"}
         return self._write(context, plan, self._started_at, None)
-
-    def cancel(self, context):  # Blender ends the modal operator (window closed, file loaded)
-        job = getattr(self, "_job", None)
-        if job is not None:
-            job.cancel()
-        self._end_modal(context)
 
     def execute(self, context):
         try:
@@ -552,7 +560,7 @@ def _terrain_job_poll(cls, context, object_mode, select_mesh, busy):
     return True
 
 
-class ATOLL_OT_erode(bpy.types.Operator):
+class ATOLL_OT_erode(_BackgroundJob, bpy.types.Operator):
     """Erode the active mesh (an Atoll island or any terrain mesh) with particles in air and water \
 (thesis ch. 5). Runs in the background with a progress in the status bar; Esc cancels"""
 
@@ -626,18 +634,7 @@ class ATOLL_OT_erode(bpy.types.Operator):
             self.report({"ERROR"}, f"Erosion failed: {err}")
             return {"CANCELLED"}
         self._erosion_plan = plan
-        wm = context.window_manager
-        self._timer = wm.event_timer_add(0.1, window=context.window)
-        wm.modal_handler_add(self)
-        _set_status(context, STATUS_FORMAT.format(percent=0))
-        return {"RUNNING_MODAL"}
-
-    def _end_modal(self, context):
-        timer = getattr(self, "_timer", None)
-        if timer is not None:
-            context.window_manager.event_timer_remove(timer)
-            self._timer = None
-        _set_status(context, None)
+        return self._begin_modal(context, STATUS_FORMAT.format(percent=0))
 
     def modal(self, context, event):
         if event.type == "ESC" and event.value == "PRESS":
@@ -653,12 +650,6 @@ class ATOLL_OT_erode(bpy.types.Operator):
             return {"RUNNING_MODAL"}
         self._end_modal(context)
         return self.finish(context, self._erosion_plan, self._job)
-
-    def cancel(self, context):  # Blender ends the modal operator (window closed, file loaded)
-        job = getattr(self, "_job", None)
-        if job is not None:
-            job.cancel()
-        self._end_modal(context)
 
     def execute(self, context):
         self._sync_from_scene(context)
@@ -776,7 +767,7 @@ def ecosystem_job(plan, worker=False):
     return atoll.jobs.EcosystemJob(spec, worker=worker)
 
 
-class ATOLL_OT_grow_ecosystem(bpy.types.Operator):
+class ATOLL_OT_grow_ecosystem(_BackgroundJob, bpy.types.Operator):
     """Grow environmental objects (corals, reefs, sand, trees ...) on the active mesh (an Atoll island \
 or any terrain mesh) where they fit best (thesis ch. 3), going on from the objects of the previous run as \
 they are now. Runs in the background; Esc cancels"""
@@ -832,14 +823,7 @@ they are now. Runs in the background; Esc cancels"""
             self.report({"ERROR"}, f"Ecosystem failed: {err}")
             return {"CANCELLED"}
         self._ecosystem_plan = plan
-        wm = context.window_manager
-        self._timer = wm.event_timer_add(0.1, window=context.window)
-        wm.modal_handler_add(self)
-        _set_status(context, ECOSYSTEM_STATUS_FORMAT.format(percent=0))
-        return {"RUNNING_MODAL"}
-
-    _end_modal = ATOLL_OT_erode._end_modal
-    cancel = ATOLL_OT_erode.cancel
+        return self._begin_modal(context, ECOSYSTEM_STATUS_FORMAT.format(percent=0))
 
     def modal(self, context, event):
         if event.type == "ESC" and event.value == "PRESS":

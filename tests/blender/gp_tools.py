@@ -112,3 +112,27 @@ def activate(obj):
     bpy.context.view_layer.objects.active = obj
     obj.select_set(True)
     return obj
+
+
+class FakeWindowManager:
+    """Stands in for a window manager: records the timers and modal handlers an operator adds."""
+
+    def __init__(self):
+        self.timers, self.handlers, self.removed = [], [], []
+
+    def event_timer_add(self, step, window=None):
+        assert window is not None
+        self.timers.append(types.SimpleNamespace(time_step=step))
+        return self.timers[-1]
+
+    def event_timer_remove(self, timer):
+        self.removed.append(timer)
+
+    def modal_handler_add(self, operator):
+        self.handlers.append(operator)
+        return True
+
+
+def event(kind, value="NOTHING"):
+    """A stand-in event (bpy.types.Event has no timer field)."""
+    return types.SimpleNamespace(type=kind, value=value)

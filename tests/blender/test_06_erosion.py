@@ -7,7 +7,7 @@ import types
 import bpy
 import numpy as np
 import pytest
-from gp_tools import LayoutRecorder, mesh_attribute, world_vertices
+from gp_tools import FakeWindowManager, LayoutRecorder, event, mesh_attribute, world_vertices
 from gp_tools import activate as _activate
 
 from addon import erosion_build, scene_build, sketch
@@ -201,10 +201,6 @@ class _FakeOperator(types.SimpleNamespace):
         return ops.ATOLL_OT_erode.finish(self, context, plan, job)
 
 
-def _event(kind, value="NOTHING"):
-    return types.SimpleNamespace(type=kind, value=value)  # bpy.types.Event has no timer field
-
-
 def _modal_operator(island_obj, atoll, **changes):
     values = props.erosion_values(bpy.context.scene.atoll_erosion)
     values.update(changes)
@@ -215,12 +211,12 @@ def _modal_operator(island_obj, atoll, **changes):
 def test_modal_escape_cancels_and_leaves_the_scene(small_island, atoll):
     before = _snapshot()
     fake = _modal_operator(small_island, atoll, particles=100000, iterations=100)
-    assert ops.ATOLL_OT_erode.modal(fake, bpy.context, _event("MOUSEMOVE")) == {"PASS_THROUGH"}
-    assert ops.ATOLL_OT_erode.modal(fake, bpy.context, _event("TIMER")) == {"RUNNING_MODAL"}
+    assert ops.ATOLL_OT_erode.modal(fake, bpy.context, event("MOUSEMOVE")) == {"PASS_THROUGH"}
+    assert ops.ATOLL_OT_erode.modal(fake, bpy.context, event("TIMER")) == {"RUNNING_MODAL"}
     time.sleep(0.3)  # well under way (the whole run takes minutes)
     assert not fake._job.done
     start = time.monotonic()
-    assert ops.ATOLL_OT_erode.modal(fake, bpy.context, _event("ESC", "PRESS")) == {"CANCELLED"}
+    assert ops.ATOLL_OT_erode.modal(fake, bpy.context, event("ESC", "PRESS")) == {"CANCELLED"}
     elapsed = time.monotonic() - start
     assert elapsed < 0.2, f"Esc blocked the UI for {elapsed:.3f} s"
     assert fake.reports == [({"INFO"}, "Erosion cancelled")]
@@ -246,7 +242,7 @@ def test_modal_timer_writes_the_result_when_done(small_island, atoll):
     fake = _modal_operator(small_island, atoll, particles=30, iterations=1)
     assert fake._job.wait(60.0)
     assert "erosion" not in small_island.data.attributes, "nothing is written before the job is seen done"
-    assert ops.ATOLL_OT_erode.modal(fake, bpy.context, _event("TIMER")) == {"FINISHED"}
+    assert ops.ATOLL_OT_erode.modal(fake, bpy.context, event("TIMER")) == {"FINISHED"}
     assert "erosion" in small_island.data.attributes
     assert fake.reports[-1][0] == {"INFO"} and fake.reports[-1][1].startswith("Eroded ")
 
@@ -628,23 +624,6 @@ def test_the_job_runs_synchronously_like_in_a_thread(atoll):
     assert threaded.poll() == (True, 1.0)
 
 
-class _FakeWindowManager:
-    def __init__(self):
-        self.timers, self.handlers, self.removed = [], [], []
-
-    def event_timer_add(self, step, window=None):
-        assert window is not None
-        self.timers.append(types.SimpleNamespace(time_step=step))
-        return self.timers[-1]
-
-    def event_timer_remove(self, timer):
-        self.removed.append(timer)
-
-    def modal_handler_add(self, operator):
-        self.handlers.append(operator)
-        return True
-
-
 class _FakeErode(_FakeOperator):
     """The operator's own invoke/modal/finish on a stand-in instance (the bpy module calls
     execute for INVOKE_DEFAULT: it has no events)."""
@@ -653,6 +632,7 @@ class _FakeErode(_FakeOperator):
     _plan = ops.ATOLL_OT_erode._plan
     _plan_or_report = ops.ATOLL_OT_erode._plan_or_report
     _new_job = ops.ATOLL_OT_erode._new_job
+    _begin_modal = ops.ATOLL_OT_erode._begin_modal
     execute = ops.ATOLL_OT_erode.execute
     invoke = ops.ATOLL_OT_erode.invoke
     modal = ops.ATOLL_OT_erode.modal
@@ -667,7 +647,7 @@ def _window_context(island_obj):
     status = []
     context = types.SimpleNamespace(
         window=object(),
-        window_manager=_FakeWindowManager(),
+        window_manager=FakeWindowManager(),
         scene=bpy.context.scene,
         active_object=island_obj,
         view_layer=bpy.context.view_layer,
@@ -683,23 +663,23 @@ def test_invoke_runs_the_job_modally(small_island, monkeypatch):
     context, status = _window_context(small_island)
     fake = _FakeErode(particles=100000, iterations=100)
     before = _snapshot()
-    assert fake.invoke(context, _event("NOTHING")) == {"RUNNING_MODAL"}
+    assert fake.invoke(context, event("NOTHING")) == {"RUNNING_MODAL"}
     wm = context.window_manager
     assert wm.handlers == [fake] and wm.timers[0].time_step == pytest.approx(0.1)
     assert status == ["Atoll: eroding… 0 % (Esc to cancel)"]
-    assert fake.modal(context, _event("TIMER")) == {"RUNNING_MODAL"}
+    assert fake.modal(context, event("TIMER")) == {"RUNNING_MODAL"}
     assert status[-1].startswith("Atoll: eroding… ") and status[-1].endswith(" % (Esc to cancel)")
-    assert fake.modal(context, _event("ESC", "PRESS")) == {"CANCELLED"}
+    assert fake.modal(context, event("ESC", "PRESS")) == {"CANCELLED"}
     assert wm.removed == wm.timers and status[-1] is None
     assert fake.reports == [({"INFO"}, "Erosion cancelled")]
     assert _snapshot() == before
 
     # a short run: the timer sees it done and only then is the file written
     fake = _FakeErode(particles=30, iterations=1)
-    assert fake.invoke(context, _event("NOTHING")) == {"RUNNING_MODAL"}
+    assert fake.invoke(context, event("NOTHING")) == {"RUNNING_MODAL"}
     assert fake._job.wait(60.0)
     assert _snapshot() == before
-    assert fake.modal(context, _event("TIMER")) == {"FINISHED"}
+    assert fake.modal(context, event("TIMER")) == {"FINISHED"}
     assert status[-1] is None and "erosion" in small_island.data.attributes
 
 
@@ -707,7 +687,7 @@ def test_invoke_reports_bad_input_before_starting(small_island, monkeypatch, ato
     monkeypatch.setattr(ops, "has_event_loop", lambda context: True)
     context, status = _window_context(small_island)
     fake = _FakeErode(particles=0)
-    assert fake.invoke(context, _event("NOTHING")) == {"CANCELLED"}
+    assert fake.invoke(context, event("NOTHING")) == {"CANCELLED"}
     assert fake.reports[0][0] == {"ERROR"} and "Particles per iteration is 0" in fake.reports[0][1]
     assert context.window_manager.handlers == [] and status == []
     assert atoll.jobs.running_jobs() == []

@@ -8,7 +8,7 @@ import types
 import bpy
 import numpy as np
 import pytest
-from gp_tools import LayoutRecorder, mesh_attribute, world_vertices
+from gp_tools import FakeWindowManager, LayoutRecorder, event, mesh_attribute, world_vertices
 from gp_tools import activate as _activate
 
 from addon import ecosystem_build, ecosystem_inputs, scene_build
@@ -196,6 +196,7 @@ class _FakeOperator(types.SimpleNamespace):
     _sync_from_scene = ops.ATOLL_OT_grow_ecosystem._sync_from_scene
     _plan_or_report = ops.ATOLL_OT_grow_ecosystem._plan_or_report
     _end_modal = ops.ATOLL_OT_grow_ecosystem._end_modal
+    _begin_modal = ops.ATOLL_OT_grow_ecosystem._begin_modal
     invoke = ops.ATOLL_OT_grow_ecosystem.invoke
     modal = ops.ATOLL_OT_grow_ecosystem.modal
     finish = ops.ATOLL_OT_grow_ecosystem.finish
@@ -209,31 +210,11 @@ class _FakeOperator(types.SimpleNamespace):
         self.reports.append((kind, message))
 
 
-class _FakeWindowManager:
-    def __init__(self):
-        self.timers, self.handlers, self.removed = [], [], []
-
-    def event_timer_add(self, step, window=None):
-        self.timers.append(types.SimpleNamespace(time_step=step))
-        return self.timers[-1]
-
-    def event_timer_remove(self, timer):
-        self.removed.append(timer)
-
-    def modal_handler_add(self, operator):
-        self.handlers.append(operator)
-        return True
-
-
-def _event(kind, value="NOTHING"):
-    return types.SimpleNamespace(type=kind, value=value)
-
-
 def _window_context(obj):
     status = []
     context = types.SimpleNamespace(
         window=object(),
-        window_manager=_FakeWindowManager(),
+        window_manager=FakeWindowManager(),
         scene=bpy.context.scene,
         active_object=obj,
         view_layer=bpy.context.view_layer,
@@ -249,15 +230,15 @@ def test_invoke_runs_the_job_modally_and_esc_cancels(island, monkeypatch, atoll)
     context, status = _window_context(island)
     before = _snapshot()
     fake = _FakeOperator(iterations=10000, spawns_per_type=5)
-    assert fake.invoke(context, _event("NOTHING")) == {"RUNNING_MODAL"}
+    assert fake.invoke(context, event("NOTHING")) == {"RUNNING_MODAL"}
     assert context.window_manager.handlers == [fake]
     assert status == ["Atoll: growing the ecosystem… 0 % (Esc to cancel)"]
-    assert fake.modal(context, _event("MOUSEMOVE")) == {"PASS_THROUGH"}
-    assert fake.modal(context, _event("TIMER")) == {"RUNNING_MODAL"}
+    assert fake.modal(context, event("MOUSEMOVE")) == {"PASS_THROUGH"}
+    assert fake.modal(context, event("TIMER")) == {"RUNNING_MODAL"}
     time.sleep(0.2)
     assert not fake._job.done
     start = time.monotonic()
-    assert fake.modal(context, _event("ESC", "PRESS")) == {"CANCELLED"}
+    assert fake.modal(context, event("ESC", "PRESS")) == {"CANCELLED"}
     assert time.monotonic() - start < 0.2, "Esc blocks the UI"
     assert fake.reports == [({"INFO"}, "Ecosystem cancelled")]
     assert status[-1] is None
@@ -267,10 +248,10 @@ def test_invoke_runs_the_job_modally_and_esc_cancels(island, monkeypatch, atoll)
 
     # a short run: the timer sees it done, and only then is the file written
     fake = _FakeOperator(**RUN)
-    assert fake.invoke(context, _event("NOTHING")) == {"RUNNING_MODAL"}
+    assert fake.invoke(context, event("NOTHING")) == {"RUNNING_MODAL"}
     assert fake._job.wait(60.0)
     assert _snapshot() == before
-    assert fake.modal(context, _event("TIMER")) == {"FINISHED"}
+    assert fake.modal(context, event("TIMER")) == {"FINISHED"}
     assert status[-1] is None and _collection_objects()
 
 

@@ -5,29 +5,12 @@ import types
 
 import bpy
 import pytest
-from gp_tools import snapshot
+from gp_tools import FakeWindowManager, event, snapshot
 
 from addon import scene_build
 from addon.ui import ops, props
 
 OPERATOR = ops.ATOLL_OT_island_from_sketch
-
-
-class _WindowManager:
-    def __init__(self):
-        self.timers, self.handlers, self.removed = [], [], []
-
-    def event_timer_add(self, step, window=None):
-        assert window is not None
-        self.timers.append(types.SimpleNamespace(time_step=step))
-        return self.timers[-1]
-
-    def event_timer_remove(self, timer):
-        self.removed.append(timer)
-
-    def modal_handler_add(self, operator):
-        self.handlers.append(operator)
-        return True
 
 
 class _Operator(types.SimpleNamespace):
@@ -41,6 +24,7 @@ class _Operator(types.SimpleNamespace):
     _sync_from_scene = OPERATOR._sync_from_scene
     _start_modal = OPERATOR._start_modal
     _end_modal = OPERATOR._end_modal
+    _begin_modal = OPERATOR._begin_modal
     _write = OPERATOR._write
 
     def __init__(self, **values):
@@ -58,7 +42,7 @@ def _context():
     status = []
     context = types.SimpleNamespace(
         window=object(),
-        window_manager=_WindowManager(),
+        window_manager=FakeWindowManager(),
         scene=bpy.context.scene,
         view_layer=bpy.context.view_layer,
         active_object=bpy.context.active_object,
@@ -67,10 +51,6 @@ def _context():
         workspace=types.SimpleNamespace(status_text_set=status.append),
     )
     return context, status
-
-
-def _event(kind, value="NOTHING"):
-    return types.SimpleNamespace(type=kind, value=value)
 
 
 @pytest.fixture
@@ -82,12 +62,12 @@ def test_escape_cancels_a_large_island_and_changes_nothing(sketch_object, with_e
     context, status = _context()
     before = snapshot()
     fake = _Operator(resolution=4096)
-    assert fake.invoke(context, _event("NOTHING")) == {"RUNNING_MODAL"}
+    assert fake.invoke(context, event("NOTHING")) == {"RUNNING_MODAL"}
     wm = context.window_manager
     assert wm.handlers == [fake] and wm.timers[0].time_step == pytest.approx(0.1)
     assert status == [ops.ISLAND_STATUS_FORMAT.format(percent=0)]
-    assert fake.modal(context, _event("MOUSEMOVE")) == {"PASS_THROUGH"}
-    assert fake.modal(context, _event("ESC", "PRESS")) == {"CANCELLED"}
+    assert fake.modal(context, event("MOUSEMOVE")) == {"PASS_THROUGH"}
+    assert fake.modal(context, event("ESC", "PRESS")) == {"CANCELLED"}
     assert wm.removed == wm.timers and status[-1] is None
     assert fake.reports == [({"INFO"}, "Island from Sketch cancelled: the scene is unchanged")]
     assert fake._job.wait(30.0) and fake._job.cancelled
@@ -99,13 +79,13 @@ def test_the_island_is_written_once_the_run_has_ended(sketch_object, with_events
     context, status = _context()
     before = snapshot()
     fake = _Operator(resolution=64)
-    assert fake.invoke(context, _event("NOTHING")) == {"RUNNING_MODAL"}
+    assert fake.invoke(context, event("NOTHING")) == {"RUNNING_MODAL"}
     assert fake._job.wait(60.0)
     assert snapshot() == before  # nothing is written from the job's thread
-    assert fake.modal(context, _event("TIMER")) == {"RUNNING_MODAL"}
+    assert fake.modal(context, event("TIMER")) == {"RUNNING_MODAL"}
     assert status[-1] == "Atoll: writing the island mesh…"
-    assert fake.modal(context, _event("ESC", "PRESS")) != {"CANCELLED"}  # too late to cancel: the mesh is being written
-    assert fake.modal(context, _event("TIMER")) == {"FINISHED"}
+    assert fake.modal(context, event("ESC", "PRESS")) != {"CANCELLED"}  # too late to cancel: the mesh is being written
+    assert fake.modal(context, event("TIMER")) == {"FINISHED"}
     island = bpy.data.objects[scene_build.ISLAND_NAME]
     assert len(island.data.vertices) == 64 * 64 and status[-1] is None
     assert bpy.context.scene.atoll.last_stats.startswith("64×64")
@@ -116,7 +96,7 @@ def test_a_bad_sketch_is_reported_before_any_job_starts(sketch_object, with_even
     context, status = _context()
     before = snapshot()
     fake = _Operator()
-    assert fake.invoke(context, _event("NOTHING")) == {"CANCELLED"}
+    assert fake.invoke(context, event("NOTHING")) == {"CANCELLED"}
     assert fake.reports[0][0] == {"ERROR"} and "Layer 'island'" in fake.reports[0][1]
     assert context.window_manager.handlers == [] and status == []
     assert atoll.jobs.running_jobs() == [] and snapshot() == before
