@@ -134,6 +134,34 @@ def _depth(name, description, default, options, update):
     )
 
 
+def wind_strength_property(name, description, options=("ANIMATABLE",)):
+    """A wind stroke's strength [m]: the sidebar's (every stroke without its own) or one stroke's."""
+    return FloatProperty(
+        name=name,
+        description=description,
+        default=ISLAND_DEFAULTS["wind_strength"],
+        min=0.0,
+        max=MAX_LENGTH,
+        soft_max=500.0,
+        subtype="DISTANCE",
+        options=set(options),
+    )
+
+
+def wind_width_property(name, description, options=("ANIMATABLE",)):
+    """A wind stroke's width σ [m]: the sidebar's or one stroke's."""
+    return FloatProperty(
+        name=name,
+        description=description,
+        default=ISLAND_DEFAULTS["wind_width"],
+        min=1.0,  # the engine samples a stroke every width / 4: 0.01 m on a 4 km stroke is too fine
+        max=MAX_LENGTH,
+        soft_max=2000.0,
+        subtype="DISTANCE",
+        options=set(options),
+    )
+
+
 def island_parameters(for_operator=False):
     """Fresh ``{name: bpy.props definition}`` for every island parameter (the scene dict's knobs).
 
@@ -227,26 +255,8 @@ def island_parameters(for_operator=False):
             precision=3,
             options=options,
         ),
-        "wind_strength": FloatProperty(
-            name="Wind Strength",
-            description="Displacement (m) of the terrain on every wind stroke",
-            default=d["wind_strength"],
-            min=0.0,
-            max=MAX_LENGTH,
-            soft_max=500.0,
-            subtype="DISTANCE",
-            options=options,
-        ),
-        "wind_width": FloatProperty(
-            name="Wind Width",
-            description="Width σ (m) of the band each wind stroke affects",
-            default=d["wind_width"],
-            min=1.0,  # the engine samples a stroke every width / 4: 0.01 m on a 4 km stroke is too fine
-            max=MAX_LENGTH,
-            soft_max=2000.0,
-            subtype="DISTANCE",
-            options=options,
-        ),
+        "wind_strength": wind_strength_property("Wind Strength", "Displacement (m) of the terrain on every wind stroke", options),
+        "wind_width": wind_width_property("Wind Width", "Width σ (m) of the band each wind stroke affects", options),
     }
     for key, label in RESISTANCE_REGIONS:
         parameters[f"resistance_{key}"] = FloatProperty(

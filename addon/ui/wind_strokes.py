@@ -7,10 +7,10 @@ its undo steps and its saved presets.
 """
 
 import bpy
-from bpy.props import BoolProperty, FloatProperty, IntProperty
+from bpy.props import BoolProperty, IntProperty
 
 from .. import sketch
-from .props import ISLAND_DEFAULTS, MAX_LENGTH
+from .props import wind_strength_property, wind_width_property
 
 
 def _sketch_with_wind(context):
@@ -31,24 +31,8 @@ class ATOLL_OT_wind_stroke(bpy.types.Operator):
     own: BoolProperty(
         name="Own Values", description="Use this stroke's strength and width instead of the sidebar's", default=True
     )
-    strength: FloatProperty(
-        name="Strength",
-        description="Displacement (m) of the terrain on this wind stroke",
-        default=ISLAND_DEFAULTS["wind_strength"],
-        min=0.0,
-        max=MAX_LENGTH,
-        soft_max=500.0,
-        subtype="DISTANCE",
-    )
-    width: FloatProperty(
-        name="Width σ",
-        description="Width σ (m) of the band this wind stroke affects",
-        default=ISLAND_DEFAULTS["wind_width"],
-        min=1.0,
-        max=MAX_LENGTH,
-        soft_max=2000.0,
-        subtype="DISTANCE",
-    )
+    strength: wind_strength_property("Strength", "Displacement (m) of the terrain on this wind stroke")
+    width: wind_width_property("Width σ", "Width σ (m) of the band this wind stroke affects")
 
     @classmethod
     def poll(cls, context):
