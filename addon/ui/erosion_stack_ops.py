@@ -6,7 +6,7 @@ import bpy
 from bpy.props import IntProperty
 
 from .. import engine, erosion_stack, scene_build
-from .ops import ISLAND_POINTER, AtollInputError, IslandPlan, _engine_poll, apply_plan, finish_island_plan, island_job
+from .ops import ISLAND_POINTER, AtollInputError, _engine_poll, apply_plan, plan_scene_island
 from .pref import export_directory
 
 
@@ -39,20 +39,15 @@ class ATOLL_OT_remove_erosion_step(bpy.types.Operator):
         scene = scene_build.stored_scene(island)
         drawn_by = erosion_stack.sketch_of(island)
         try:  # the island it was built from, made again before anything changes
-            job = island_job(scene)
-            try:
-                job.run()
-            except Exception:  # kept by the job: finish_island_plan reports it
-                if not job.done:
-                    raise
-            plan = finish_island_plan(island.name, scene, job, {})
+            plan = plan_scene_island(drawn_by.name if drawn_by is not None else island.name, scene, {})
         except AtollInputError as err:
             self.report({"ERROR"}, str(err))
             return {"CANCELLED"}
         except Exception as err:
             self.report({"ERROR"}, f"Atoll failed before changing the scene: {type(err).__name__}: {err}")
             return {"CANCELLED"}
-        plan = IslandPlan(plan.scene, plan.prepared, plan.engine_ms, drawn_by.name if drawn_by is not None else "")
+        if drawn_by is None:
+            plan.sketch_name = ""  # no sketch made it: the island itself is the target
         rebuilt = apply_plan(context, plan, island_object=island)
         if drawn_by is not None and drawn_by.get(ISLAND_POINTER) != rebuilt:
             drawn_by[ISLAND_POINTER] = rebuilt

@@ -120,6 +120,12 @@ def plan_island(context, values, sketch_object=None, use_worker=False):
     runs in a child process (``atoll.worker``). Nothing in bpy.data changes.
     """
     obj, scene = read_island_scene(context, values, sketch_object)
+    return plan_scene_island(obj.name, scene, values, use_worker)
+
+
+def plan_scene_island(sketch_name, scene, values, use_worker=False):
+    """Run the engine on a scene dict in the foreground and lay its island out (the plan of
+    *sketch_name*'s island). Raises AtollInputError. Nothing in bpy.data changes."""
     job = island_job(scene, use_worker)
     start = time.perf_counter()
     try:
@@ -127,7 +133,7 @@ def plan_island(context, values, sketch_object=None, use_worker=False):
     except Exception:  # kept by the job: finish_island_plan reports it
         if not job.done:
             raise
-    return finish_island_plan(obj.name, scene, job, values, use_worker, time.perf_counter() - start)
+    return finish_island_plan(sketch_name, scene, job, values, use_worker, time.perf_counter() - start)
 
 
 #: Custom properties of a sketch pointing at the island and water objects it made last.
